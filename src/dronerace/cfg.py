@@ -1,0 +1,172 @@
+"""Config trees: dataclasses with bounded fields, YAML presets as diffs, dotted overrides.
+
+Every ``*Cfg`` in the package is a dataclass whose fields have defaults. A field made with
+:func:`bounded` carries its allowed range (or choices); :func:`update` merges a nested dict
+(from a YAML preset or from ``key.sub=value`` overrides) into a config, coercing each value by
+its annotation and rejecting unknown keys and out-of-range values with a :class:`ConfigError`
+that names the source, the dotted field and the allowed range.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import difflib
+import enum
+import types
+import typing
+from pathlib import Path
+from typing import Any, TypeVar
+
+import yaml
+
+from dronerace.errors import ConfigError
+
+T = TypeVar("T")
+
+_RANGE = "dronerace_range"
+_CHOICES = "dronerace_choices"
+
+
+def bounded(default: Any, lo: float | None = None, hi: float | None = None, *,
+            choices: tuple | None = None) -> Any:
+    """A dataclass field whose value (or every element of a tuple value) must lie in [lo, hi].
+
+    ``default`` may be a tuple (kept immutable). ``choices`` restricts a value to a fixed set.
+    """
+    meta = {_RANGE: (lo, hi)}
+    if choices is not None:
+        meta[_CHOICES] = tuple(choices)
+    return dataclasses.field(default=default, metadata=meta)
+
+
+def load_yaml(path: str | Path) -> dict:
+    """Read a YAML mapping with ``yaml.safe_load``; an empty file is ``{}``."""
+    path = Path(path)
+    if not path.is_file():
+        raise ConfigError(f"{path}: file not found")
+    try:
+        data = yaml.safe_load(path.read_text())
+    except yaml.YAMLError as exc:
+        raise ConfigError(f"{path}: not valid YAML ({exc})") from None
+    if data is None:
+        return {}
+    if not isinstance(data, dict):
+        raise ConfigError(f"{path}: top level must be a mapping, got {type(data).__name__}")
+    return data
+
+
+def parse_overrides(items: list[str], source: str = "command line") -> dict:
+    """Turn ``["a.b=1", "c=[1, 2]"]`` into a nested dict; values are parsed as YAML scalars/lists."""
+    out: dict = {}
+    for item in items:
+        if "=" not in item:
+            raise ConfigError(f"{source}: override {item!r} must look like key.sub=value")
+        key, raw = item.split("=", 1)
+        try:
+            value = yaml.safe_load(raw) if raw.strip() else ""
+        except yaml.YAMLError:
+            value = raw
+        node = out
+        parts = key.strip().split(".")
+        for part in parts[:-1]:
+            node = node.setdefault(part, {})
+            if not isinstance(node, dict):
+                raise ConfigError(f"{source}: override {item!r} conflicts with another override")
+        node[parts[-1]] = value
+    return out
+
+
+def update(cfg: T, data: dict, source: str, prefix: str = "") -> T:
+    """Return a copy of dataclass ``cfg`` with ``data`` (nested dict) merged in, validated."""
+    if not isinstance(data, dict):
+        raise ConfigError(f"{source}: {prefix.rstrip('.') or 'config'}: expected a mapping, got {data!r}")
+    fields = {f.name: f for f in dataclasses.fields(cfg)}
+    hints = typing.get_type_hints(type(cfg))
+    changes = {}
+    for key, value in data.items():
+        name = f"{prefix}{key}"
+        if key not in fields:
+            close = difflib.get_close_matches(str(key), list(fields), n=1)
+            hint = f"; did you mean '{close[0]}'?" if close else f"; allowed: {', '.join(fields)}"
+            raise ConfigError(f"{source}: {name}: unknown field{hint}")
+        current = getattr(cfg, key)
+        if dataclasses.is_dataclass(current):
+            changes[key] = update(current, value, source, f"{name}.")
+        else:
+            changes[key] = _coerce(value, hints[key], fields[key], source, name)
+    return dataclasses.replace(cfg, **changes)
+
+
+def to_dict(cfg: Any) -> dict:
+    """Plain nested dict of a config (tuples as lists, enums as values), ready for YAML."""
+    def plain(v: Any) -> Any:
+        if dataclasses.is_dataclass(v):
+            return {f.name: plain(getattr(v, f.name)) for f in dataclasses.fields(v)}
+        if isinstance(v, (tuple, list)):
+            return [plain(x) for x in v]
+        if isinstance(v, enum.Enum):
+            return v.value
+        return v
+    return plain(cfg)
+
+
+def _coerce(value: Any, hint: Any, field: dataclasses.Field, source: str, name: str) -> Any:
+    origin = typing.get_origin(hint)
+    args = typing.get_args(hint)
+    if origin in (typing.Union, types.UnionType):
+        if value is None and type(None) in args:
+            return None
+        hint = next(a for a in args if a is not type(None))
+        origin, args = typing.get_origin(hint), typing.get_args(hint)
+    if origin is tuple:
+        if not isinstance(value, (list, tuple)):
+            raise ConfigError(f"{source}: {name}: expected a list, got {value!r}")
+        if len(args) == 2 and args[1] is Ellipsis:
+            elem_hints = [args[0]] * len(value)
+        else:
+            if len(value) != len(args):
+                raise ConfigError(f"{source}: {name}: expected {len(args)} values, got {len(value)}")
+            elem_hints = list(args)
+        return tuple(_check_scalar(v, h, field, source, f"{name}[{i}]")
+                     for i, (v, h) in enumerate(zip(value, elem_hints)))
+    return _check_scalar(value, hint, field, source, name)
+
+
+def _check_scalar(value: Any, hint: Any, field: dataclasses.Field, source: str, name: str) -> Any:
+    if isinstance(hint, type) and issubclass(hint, enum.Enum):
+        try:
+            return hint(value)
+        except ValueError:
+            allowed = ", ".join(str(m.value) for m in hint)
+            raise ConfigError(f"{source}: {name}: {value!r} is not one of {allowed}") from None
+    if hint is bool:
+        if not isinstance(value, bool):
+            raise ConfigError(f"{source}: {name}: expected true or false, got {value!r}")
+        return value
+    if hint is int:
+        if isinstance(value, bool) or not isinstance(value, int):
+            if isinstance(value, float) and value.is_integer():
+                value = int(value)
+            else:
+                raise ConfigError(f"{source}: {name}: expected an integer, got {value!r}")
+    elif hint is float:
+        if isinstance(value, bool) or not isinstance(value, (int, float)):
+            raise ConfigError(f"{source}: {name}: expected a number, got {value!r}")
+        value = float(value)
+        if value != value or value in (float("inf"), float("-inf")):
+            raise ConfigError(f"{source}: {name}: expected a finite number, got {value!r}")
+    elif hint is str:
+        if not isinstance(value, str):
+            raise ConfigError(f"{source}: {name}: expected a string, got {value!r}")
+    choices = field.metadata.get(_CHOICES)
+    if choices is not None and value not in choices:
+        raise ConfigError(f"{source}: {name}: {value!r} is not one of {', '.join(map(str, choices))}")
+    lo, hi = field.metadata.get(_RANGE, (None, None))
+    if isinstance(value, (int, float)) and not isinstance(value, bool):
+        if (lo is not None and value < lo) or (hi is not None and value > hi):
+            raise ConfigError(f"{source}: {name}: {value} is out of range [{_fmt(lo)}, {_fmt(hi)}]")
+    return value
+
+
+def _fmt(x: float | None) -> str:
+    return "unbounded" if x is None else f"{x:g}"

@@ -1,0 +1,1 @@
+"""The racing environment (the paper POMDP) and its API adapters."""

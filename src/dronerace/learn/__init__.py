@@ -1,0 +1,1 @@
+"""Learning: depth encoder, actor-critic, PPO runner, recipes, checkpoints."""

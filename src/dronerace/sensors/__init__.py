@@ -1,0 +1,1 @@
+"""Sensors: the depth camera (Warp renderer and a PyTorch reference)."""

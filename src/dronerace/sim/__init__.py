@@ -1,0 +1,1 @@
+"""Batched quadrotor simulator: rigid body, rotors, drag and a Betaflight-style rate controller."""

@@ -1,0 +1,1 @@
+"""The world: primitives (Scene), waypoints, track generator, obstacles, levels, track files, collision."""

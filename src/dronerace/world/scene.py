@@ -1,0 +1,126 @@
+"""The one geometry representation: a batched, padded set of primitives per env, plus the ground.
+
+The renderer, the collision and distance queries, the track files and the plots all read a
+:class:`Scene`; no module keeps its own copy of the obstacles. Frames and quaternion order are
+defined in :mod:`dronerace.sim.frames`.
+
+Primitive conventions (local frame of each primitive, centred at ``pos_w``):
+
+* ``BOX``: ``size`` = half-extents (hx, hy, hz) along local x, y, z.
+* ``CAPSULE``: ``size`` = (radius, half-length of the axis segment along local z, 0); the
+  total length is ``2 * half_length + 2 * radius``.
+* ``CYLINDER``: ``size`` = (radius, half-height along local z, 0); flat caps.
+* ``SPHERE``: ``size`` = (radius, 0, 0).
+
+The ground is the half-space ``z <= ground_z`` (its top surface at ``ground_z``); an env
+without ground has ``ground_z = -inf``.
+"""
+
+from __future__ import annotations
+
+import enum
+from dataclasses import dataclass, replace
+
+import torch
+from torch import Tensor
+
+
+class Kind(enum.IntEnum):
+    """Primitive type stored in :attr:`Scene.kind`."""
+
+    BOX = 0
+    CAPSULE = 1
+    CYLINDER = 2
+    SPHERE = 3
+
+
+class Tag(enum.IntEnum):
+    """What a primitive belongs to, for crash reports and plot colours (not used by geometry)."""
+
+    GATE = 0
+    """Gate bar or gate frame."""
+    TREE = 1
+    WALL = 2
+    ORBIT = 3
+    """Orbiting obstacle of the obstacle manager."""
+    TRACK = 4
+    """Obstacle placed by a track file."""
+
+
+@dataclass
+class Scene:
+    """Per-env primitives. Padding slots and hidden obstacles have ``active = False``."""
+
+    kind: Tensor
+    """(N, P) int64, a :class:`Kind`."""
+    pos_w: Tensor
+    """(N, P, 3) m, world frame: primitive centre."""
+    quat_w: Tensor
+    """(N, P, 4) (w, x, y, z), primitive -> world."""
+    size: Tensor
+    """(N, P, 3) m, see the module docstring for each kind."""
+    active: Tensor
+    """(N, P) bool: the primitive exists (is rendered and collides)."""
+    tag: Tensor
+    """(N, P) int64, a :class:`Tag`."""
+    ground_z: Tensor
+    """(N,) m, world frame: height of the ground's top surface, -inf for no ground."""
+
+    @property
+    def num_envs(self) -> int:
+        return self.kind.shape[0]
+
+    @property
+    def num_prims(self) -> int:
+        return self.kind.shape[1]
+
+    @property
+    def device(self) -> torch.device:
+        return self.pos_w.device
+
+    @staticmethod
+    def empty(num_envs: int, num_prims: int, device: torch.device | str = "cpu") -> "Scene":
+        """A scene of ``num_prims`` inactive slots per env and no ground."""
+        n, p = num_envs, num_prims
+        quat = torch.zeros(n, p, 4, device=device)
+        quat[..., 0] = 1.0
+        return Scene(
+            kind=torch.zeros(n, p, dtype=torch.long, device=device),
+            pos_w=torch.zeros(n, p, 3, device=device),
+            quat_w=quat,
+            size=torch.zeros(n, p, 3, device=device),
+            active=torch.zeros(n, p, dtype=torch.bool, device=device),
+            tag=torch.zeros(n, p, dtype=torch.long, device=device),
+            ground_z=torch.full((n,), float("-inf"), device=device),
+        )
+
+    @staticmethod
+    def cat(scenes: list["Scene"]) -> "Scene":
+        """Concatenate scenes of the same N along the primitive axis (ground from the first)."""
+        first = scenes[0]
+        return Scene(
+            kind=torch.cat([s.kind for s in scenes], 1),
+            pos_w=torch.cat([s.pos_w for s in scenes], 1),
+            quat_w=torch.cat([s.quat_w for s in scenes], 1),
+            size=torch.cat([s.size for s in scenes], 1),
+            active=torch.cat([s.active for s in scenes], 1),
+            tag=torch.cat([s.tag for s in scenes], 1),
+            ground_z=first.ground_z.clone(),
+        )
+
+    def select(self, env_ids: Tensor) -> "Scene":
+        """The sub-scene of some envs (a copy). env_ids: (K,) long."""
+        return Scene(
+            kind=self.kind[env_ids], pos_w=self.pos_w[env_ids], quat_w=self.quat_w[env_ids],
+            size=self.size[env_ids], active=self.active[env_ids], tag=self.tag[env_ids],
+            ground_z=self.ground_z[env_ids],
+        )
+
+    def assign(self, env_ids: Tensor, other: "Scene") -> None:
+        """Overwrite the envs ``env_ids`` with ``other`` (same P) in place; other envs are untouched."""
+        for name in ("kind", "pos_w", "quat_w", "size", "active", "tag", "ground_z"):
+            getattr(self, name)[env_ids] = getattr(other, name).to(self.device)
+
+    def to(self, device: torch.device | str) -> "Scene":
+        return replace(self, **{k: getattr(self, k).to(device) for k in
+                                ("kind", "pos_w", "quat_w", "size", "active", "tag", "ground_z")})
