@@ -1,0 +1,85 @@
+"""The config loader: coercion, ranges, unknown keys, overrides, YAML errors."""
+
+from dataclasses import dataclass, field
+
+import pytest
+
+from dronerace import cfg as cfgmod
+from dronerace.errors import ConfigError
+
+
+@dataclass
+class InnerCfg:
+    width: int = cfgmod.bounded(64, 1, 4096)
+    """pixels"""
+    tilt_deg: float = cfgmod.bounded(30.0, -90.0, 90.0)
+    """deg"""
+
+
+@dataclass
+class OuterCfg:
+    name: str = cfgmod.bounded("cpu", choices=("cpu", "paper"))
+    """profile"""
+    gains: tuple[float, float, float] = cfgmod.bounded((70.0, 70.0, 125.0), 0.0, None)
+    """per axis"""
+    enabled: bool = False
+    """switch"""
+    inner: InnerCfg = field(default_factory=InnerCfg)
+
+
+def test_update_coerces_and_keeps_other_fields():
+    c = cfgmod.update(OuterCfg(), {"inner": {"tilt_deg": 10}, "gains": [1, 2, 3]}, "test.yaml")
+    assert c.inner.tilt_deg == 10.0 and isinstance(c.inner.tilt_deg, float)
+    assert c.gains == (1.0, 2.0, 3.0)
+    assert c.inner.width == 64 and c.name == "cpu"
+
+
+@pytest.mark.parametrize(
+    "data, message",
+    [
+        ({"inner": {"widht": 3}}, "test.yaml: inner.widht: unknown field; did you mean 'width'?"),
+        ({"inner": {"width": 0}}, "test.yaml: inner.width: 0 is out of range [1, 4096]"),
+        ({"inner": {"width": 2.5}}, "test.yaml: inner.width: expected an integer"),
+        ({"inner": {"tilt_deg": "up"}}, "test.yaml: inner.tilt_deg: expected a number"),
+        ({"inner": {"tilt_deg": float("nan")}}, "expected a finite number"),
+        ({"name": "gpu"}, "test.yaml: name: 'gpu' is not one of cpu, paper"),
+        ({"gains": [1, 2]}, "test.yaml: gains: expected 3 values, got 2"),
+        ({"gains": [1, -2, 3]}, "test.yaml: gains[1]: -2.0 is out of range [0, unbounded]"),
+        ({"enabled": 1}, "test.yaml: enabled: expected true or false"),
+        ({"inner": 5}, "test.yaml: inner: expected a mapping"),
+    ],
+)
+def test_bad_values_name_file_field_and_range(data, message):
+    with pytest.raises(ConfigError) as err:
+        cfgmod.update(OuterCfg(), data, "test.yaml")
+    assert message in str(err.value)
+
+
+def test_overrides_parse_dotted_keys_and_yaml_values():
+    data = cfgmod.parse_overrides(["inner.width=32", "gains=[1, 2, 3]", "enabled=true"])
+    assert data == {"inner": {"width": 32}, "gains": [1, 2, 3], "enabled": True}
+    c = cfgmod.update(OuterCfg(), data, "command line")
+    assert c.inner.width == 32 and c.enabled is True
+    with pytest.raises(ConfigError, match="must look like key.sub=value"):
+        cfgmod.parse_overrides(["inner.width"])
+
+
+def test_load_yaml_errors(tmp_path):
+    with pytest.raises(ConfigError, match="file not found"):
+        cfgmod.load_yaml(tmp_path / "missing.yaml")
+    bad = tmp_path / "bad.yaml"
+    bad.write_text("a: [1, 2\n")
+    with pytest.raises(ConfigError, match="not valid YAML"):
+        cfgmod.load_yaml(bad)
+    lst = tmp_path / "list.yaml"
+    lst.write_text("- 1\n- 2\n")
+    with pytest.raises(ConfigError, match="top level must be a mapping"):
+        cfgmod.load_yaml(lst)
+    empty = tmp_path / "empty.yaml"
+    empty.write_text("")
+    assert cfgmod.load_yaml(empty) == {}
+
+
+def test_to_dict_roundtrip():
+    c = cfgmod.update(OuterCfg(), {"inner": {"width": 8}}, "x")
+    assert cfgmod.update(OuterCfg(), cfgmod.to_dict(c), "roundtrip") == c
