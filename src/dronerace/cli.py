@@ -36,6 +36,31 @@ def _cmd_track_show(args: argparse.Namespace) -> None:
     print(f"wrote {out}")
 
 
+def _cmd_train(args: argparse.Namespace) -> None:
+    from dronerace.learn.train import train
+
+    run_dir = train(config=args.config, overrides=args.overrides, resume=args.resume,
+                    run_dir=args.run_dir, device=args.device, seed=args.seed)
+    print(f"run directory: {run_dir}")
+
+
+def _cmd_pretrain(args: argparse.Namespace) -> None:
+    from dronerace.learn.pretrain import pretrain_encoder
+
+    out = pretrain_encoder(profile=args.profile, out_dir=args.out, num_images=args.num_images,
+                           epochs=args.epochs, beta=args.beta, device=args.device, seed=args.seed)
+    print(f"encoder weights: {out}")
+
+
+def _cmd_eval(args: argparse.Namespace) -> None:
+    from dronerace.evaluate.run import evaluate
+
+    run_dir = evaluate(suite=args.suite, policy=args.policy, out_dir=args.out, quick=args.quick,
+                       device=args.device, seed=args.seed, episodes=args.episodes,
+                       tracks_per_level=args.tracks_per_level, level=args.level, track=args.track)
+    print(f"report: {run_dir / 'report.html'}")
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(
         prog="dronerace",
@@ -56,6 +81,7 @@ def build_parser() -> argparse.ArgumentParser:
     fly.set_defaults(func=_cmd_fly)
 
     track = sub.add_parser("track", help="inspect tracks")
+    track.set_defaults(func=lambda _args: track.print_help())
     track_sub = track.add_subparsers(dest="track_command", metavar="ACTION")
     show = track_sub.add_parser("show", help="save a top and side view of a track as PNG")
     show.add_argument("file", nargs="?", default=None, help="a shipped track name or a track YAML file")
@@ -63,6 +89,39 @@ def build_parser() -> argparse.ArgumentParser:
     show.add_argument("--seed", type=int, default=0, help="seed for --level (default 0)")
     show.add_argument("--out", type=Path, default=None, help="output PNG (default: <name>.png)")
     show.set_defaults(func=_cmd_track_show)
+
+    train = sub.add_parser("train", help="train a racing policy with PPO (new random tracks every rollout)")
+    train.add_argument("--config", default="cpu", help="training preset: paper, cpu or state (default cpu)")
+    train.add_argument("overrides", nargs="*", metavar="key.sub=value", help="config overrides")
+    train.add_argument("--resume", type=Path, default=None, metavar="RUN_DIR", help="continue a run")
+    train.add_argument("--run-dir", type=Path, default=None, help="run directory (default runs/<config>-<time>)")
+    train.add_argument("--device", default="cpu")
+    train.add_argument("--seed", type=int, default=None, help="override the preset's seed")
+    train.set_defaults(func=_cmd_train)
+
+    pre = sub.add_parser("pretrain-encoder", help="pretrain the depth (collision) encoder on random scenes")
+    pre.add_argument("--profile", default="cpu", help="resolution profile: cpu or paper (default cpu)")
+    pre.add_argument("--out", type=Path, default=Path("runs/encoder"), help="output directory")
+    pre.add_argument("--num-images", type=int, default=20000, help="training images (default 20000)")
+    pre.add_argument("--epochs", type=int, default=20)
+    pre.add_argument("--beta", type=float, default=3.0, help="KL weight beta (default 3)")
+    pre.add_argument("--device", default="cpu")
+    pre.add_argument("--seed", type=int, default=0)
+    pre.set_defaults(func=_cmd_pretrain)
+
+    ev = sub.add_parser("eval", help="run the paper's evaluation suites and write a report")
+    ev.add_argument("--suite", default="all", help="levels, tracks, hard or all (default all)")
+    ev.add_argument("--policy", default=None,
+                    help="checkpoint, 'scripted', or module:function (default: the shipped policy)")
+    ev.add_argument("--quick", action="store_true", help="fewer tracks and episodes (minutes on a CPU)")
+    ev.add_argument("--out", type=Path, default=None, help="run directory (default runs/eval-<time>)")
+    ev.add_argument("--track", default=None, help="evaluate one track file or shipped track name")
+    ev.add_argument("--level", type=int, default=None, help="evaluate random tracks of one level (1-4)")
+    ev.add_argument("--episodes", type=int, default=None, help="episodes per track")
+    ev.add_argument("--tracks-per-level", type=int, default=None, help="random tracks per level")
+    ev.add_argument("--device", default="cpu")
+    ev.add_argument("--seed", type=int, default=0)
+    ev.set_defaults(func=_cmd_eval)
     return parser
 
 

@@ -1,0 +1,160 @@
+"""End-to-end PPO throughput of the ``state`` and ``cpu`` presets: samples/s, collection vs update time.
+
+Runs ``dronerace.learn.train.train`` for a few iterations per preset (the first is warm-up and
+not counted) on the real racing env and reads the per-iteration times from progress.jsonl.
+The ``cpu`` preset needs DCE weights of its resolution; without ``--encoder`` a randomly
+initialized encoder is used, which costs the same time.
+
+    .venv/bin/python benchmarks/train.py [--quick] [--device cpu] [--threads 1]
+
+``--curve RUN_DIR`` instead evaluates every checkpoint of a training run: the deterministic policy
+(``load_policy``) flies one episode on each of ``--episodes`` fresh random segments of the run's
+env config (a seed the run never used); success = the episode finished (passed waypoint 2).
+It writes results/train_curve.json, results/train_curve.png and the "train_curve" section.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import statistics
+import tempfile
+from pathlib import Path
+
+import torch
+from _common import RESULTS, machine_info, write_results
+
+from dronerace.learn.config import load_train_cfg
+from dronerace.learn.train import train
+
+PRESETS = ("state", "cpu")
+
+
+def measure(preset: str, iterations: int, device: str, quick: bool, encoder: str | None) -> dict:
+    cfg = load_train_cfg(preset)
+    overrides = [f"run.iterations={iterations + 1}", "run.progress_bar=false", f"run.save_interval={10**6}"]
+    if quick:
+        overrides += ["num_envs=8", "ppo.num_steps_per_env=16", "ppo.minibatch_size=32", "ppo.num_learning_epochs=1"]
+    if encoder:
+        overrides.append(f"encoder.weights={encoder}")
+    with tempfile.TemporaryDirectory() as tmp:
+        run = train(preset, overrides, run_dir=Path(tmp) / preset, device=device, seed=0)
+        lines = [json.loads(ln) for ln in (run / "progress.jsonl").read_text().splitlines()][1:]
+    cfg_run = load_train_cfg(preset, overrides)
+    collect = statistics.median(ln["Perf/collection_time"] for ln in lines)
+    learn = statistics.median(ln["Perf/learning_time"] for ln in lines)
+    samples = cfg_run.num_envs * cfg_run.ppo.num_steps_per_env
+    return {"preset": preset, "num_envs": cfg_run.num_envs, "horizon": cfg_run.ppo.num_steps_per_env,
+            "epochs": cfg_run.ppo.num_learning_epochs, "minibatch": cfg_run.ppo.minibatch_size,
+            "camera": f"{cfg.env.camera.height}x{cfg.env.camera.width}" if cfg.env.obs.camera else "none",
+            "iterations_measured": len(lines), "samples_per_iteration": samples,
+            "collection_s": collect, "update_s": learn, "samples_per_s": samples / (collect + learn),
+            "collection_samples_per_s": samples / collect}
+
+
+def success_rate(checkpoint: Path, env_cfg, episodes: int, seed: int) -> dict:
+    """First-episode outcome of each of ``episodes`` envs under the deterministic policy."""
+    from dronerace.env.racing_env import RacingEnv
+    from dronerace.learn.policy import load_policy
+
+    policy = load_policy(checkpoint)
+    env = RacingEnv(env_cfg, episodes, "cpu", seed)
+    obs = env.randomize()
+    outcome = torch.full((episodes,), -1)  # -1 running, 0 finish, 1 crash, 2 timeout
+    with torch.inference_mode():
+        for _ in range(env.max_episode_length):
+            obs, _, done, _ = env.step(policy(obs))
+            t = env.last_terminations
+            code = torch.where(t.finish, 0, torch.where(t.timeout, 2, 1))
+            outcome = torch.where((outcome < 0) & done, code, outcome)
+            if bool((outcome >= 0).all()):
+                break
+    return {"success": float((outcome == 0).float().mean()), "crash": float((outcome == 1).float().mean()),
+            "timeout": float((outcome == 2).float().mean())}
+
+
+def curve(run_dir: Path, episodes: int) -> None:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    import yaml
+
+    from dronerace.learn.checkpoint import list_checkpoints
+    from dronerace.learn.config import train_cfg_from_dict
+
+    cfg = train_cfg_from_dict(yaml.safe_load((run_dir / "config.yaml").read_text()), str(run_dir))
+    wall = {json.loads(ln)["iteration"]: json.loads(ln)["wall_s"]
+            for ln in (run_dir / "progress.jsonl").read_text().splitlines()}
+    points = []
+    for path in list_checkpoints(run_dir):
+        state = torch.load(path, map_location="cpu", weights_only=True)
+        it = int(state["iter"])
+        points.append({"iteration": it, "wall_s": wall.get(it), "samples": it * cfg.num_envs * cfg.ppo.num_steps_per_env,
+                       **success_rate(path, cfg.env, episodes, seed=987_654_321)})
+        print(points[-1])
+    fig, ax = plt.subplots(figsize=(6, 3.5))
+    minutes = [p["wall_s"] / 60 for p in points]
+    for key in ("success", "crash", "timeout"):
+        ax.plot(minutes, [100 * p[key] for p in points], marker="o", ms=3, label=key)
+    ax.axhline(90, color="grey", lw=0.8, ls="--")
+    ax.set_xlabel("training wall time [min]")
+    ax.set_ylabel(f"% of {episodes} random segments")
+    ax.set_title(f"{run_dir.name}: deterministic policy, {cfg.env_preset} env", fontsize=9)
+    ax.legend(fontsize=8)
+    fig.tight_layout()
+    RESULTS.mkdir(parents=True, exist_ok=True)
+    fig.savefig(RESULTS / "train_curve.png", dpi=110)
+    payload = {"machine": machine_info("cpu"), "run": str(run_dir), "episodes": episodes, "points": points}
+    best = max(points, key=lambda p: p["success"])
+    md = (f"## train_curve\n\nSuccess of the deterministic policy of each checkpoint of `{run_dir.name}` "
+          f"({cfg.env_preset} env, {cfg.num_envs} envs x {cfg.ppo.num_steps_per_env} steps per iteration) on "
+          f"{episodes} fresh random segments; wall time = the run's own training time. Best: "
+          f"{100 * best['success']:.0f} % at iteration {best['iteration']} ({best['wall_s'] / 60:.1f} min). "
+          f"Plot: results/train_curve.png.\n\n| iteration | wall min | success % | crash % | timeout % |\n"
+          f"|---|---|---|---|---|\n" + "\n".join(
+              f"| {p['iteration']} | {p['wall_s'] / 60:.1f} | {100 * p['success']:.0f} | {100 * p['crash']:.0f} | "
+              f"{100 * p['timeout']:.0f} |" for p in points) + "\n")
+    print(write_results("train_curve", payload, md))
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--quick", action="store_true", help="tiny sizes, to validate the script")
+    parser.add_argument("--device", default="cpu")
+    parser.add_argument("--threads", type=int, default=1, help="torch CPU threads (default 1)")
+    parser.add_argument("--iterations", type=int, default=3, help="measured iterations per preset")
+    parser.add_argument("--encoder", default=None, help="DCE weights for the cpu preset (36x64)")
+    parser.add_argument("--curve", type=Path, default=None, metavar="RUN_DIR",
+                        help="evaluate the checkpoints of a run instead (success vs wall time)")
+    parser.add_argument("--episodes", type=int, default=256, help="segments per checkpoint for --curve")
+    args = parser.parse_args()
+    torch.set_num_threads(args.threads)
+    if args.curve is not None:
+        curve(args.curve, args.episodes)
+        return
+    load = os.getloadavg()[0]
+    rows = [measure(p, 1 if args.quick else args.iterations, args.device, args.quick, args.encoder)
+            for p in PRESETS]
+    payload = {"machine": machine_info(args.device), "load_avg_1min_at_start": load, "quick": args.quick,
+               "results": rows}
+    table = ["| preset | envs x horizon | camera | samples/s | collection s/it | update s/it |",
+             "|---|---|---|---|---|---|"]
+    table += [f"| {r['preset']} | {r['num_envs']} x {r['horizon']} | {r['camera']} | {r['samples_per_s']:.0f} | "
+              f"{r['collection_s']:.2f} | {r['update_s']:.2f} |" for r in rows]
+    info = payload["machine"]
+    md = (f"## train\n\nEnd-to-end PPO (rollout incl. randomize + GAE + update), median of "
+          f"{rows[0]['iterations_measured']} iterations after one warm-up; {info['cpu']}, "
+          f"{args.threads} torch thread(s), device {args.device}, load average {load:.1f} at start"
+          f"{' (QUICK sizes, not representative)' if args.quick else ''}.\n\n" + "\n".join(table) + "\n")
+    if args.quick:
+        print(md)
+        print(json.dumps(payload, indent=2))
+        return
+    print(write_results("train", payload, md))
+    print(md)
+
+
+if __name__ == "__main__":
+    main()

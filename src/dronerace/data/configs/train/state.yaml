@@ -1,0 +1,10 @@
+# Obstacle-free, camera-less racing (env preset state, 56-d observations), sized for 2 CPU cores.
+env_preset: state
+num_envs: 256
+ppo:
+  num_steps_per_env: 160
+  minibatch_size: 10240
+  num_learning_epochs: 5
+run:
+  iterations: 400
+  save_interval: 10

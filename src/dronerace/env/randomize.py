@@ -1,0 +1,35 @@
+"""Domain randomization of the worlds: new tracks and obstacles per env (paper §III-C).
+
+Segment mode draws a random 4-waypoint segment with obstacles for every env (``world.random_world``);
+track mode loads the same track file into every env and appends the gate-less dummy waypoint.
+"""
+
+from __future__ import annotations
+
+import torch
+
+from dronerace.env.config import EnvCfg, Mode
+from dronerace.world.levels import random_world
+from dronerace.world.scene import Tag
+from dronerace.world.tracks import load_track
+from dronerace.world.world import World
+
+
+def new_worlds(cfg: EnvCfg, num_envs: int, generator: torch.Generator, device: torch.device) -> World:
+    """Worlds for ``num_envs`` envs per ``cfg.episode.mode``, drawn with ``generator``."""
+    match cfg.episode.mode:
+        case Mode.SEGMENT:
+            return random_world(cfg.world, num_envs, generator, device)
+        case Mode.TRACK:
+            return track_world(cfg, num_envs, device)
+
+
+def track_world(cfg: EnvCfg, num_envs: int, device: torch.device) -> World:
+    """The track file of ``cfg.episode.track`` in every env, plus the dummy waypoint (original §14.1)."""
+    world = load_track(cfg.episode.track).to_world(num_envs, device)
+    if not cfg.episode.obstacles:
+        world.scene.active &= world.scene.tag != int(Tag.TRACK)
+    radius = world.obstacle_free_radius
+    world.waypoints = world.waypoints.append_dummy(cfg.episode.append_dummy_dist)
+    world.obstacle_free_radius = torch.cat((radius, radius[:, -1:]), dim=1)
+    return world

@@ -1,0 +1,202 @@
+"""Which policy flies: the policy contract, the loader of a ``--policy`` string, its checks.
+
+The contract. A policy is a callable ``policy(obs) -> actions``:
+
+* ``obs``: a :class:`tensordict.TensorDict` of batch size ``[N]`` holding the env's observation
+  groups: ``policy`` (N, 56) = ``state`` (N, 18) + ``waypoints`` (N, 34) + ``last_action``
+  (N, 4) concatenated, the three parts also as their own groups, and, with the camera on,
+  ``depth`` (N, 1, H, W) normalized depth (see ``dronerace.env.observations`` and docs/env.md).
+* ``actions``: a (N, 4) float tensor on the obs device, AETR (aileron = roll rate, elevator =
+  pitch rate, throttle, rudder = yaw rate, Betaflight/FRD convention) in [-1, 1]; values outside
+  are clipped, as rl_games does.
+* optional attribute ``obs_dims``: group name -> per-env shape (e.g. ``{"state": (18,)}``)
+  the policy was built for; when present it is checked against the env before the first step.
+
+Policy strings: ``scripted`` (the env's pursuit pilot, :class:`ScriptedPolicy`), a training
+checkpoint ``.pt`` (``dronerace.learn.policy.load_policy``: mean action, DCE latent mean; the
+env is built from the checkpoint's own env config), a TorchScript ``.pt`` exported from the
+flat ``policy`` group ((N, 56) -> (N, 4)), or ``package.module:function``.
+
+A policy keeps no per-episode state (a recurrent one would need the env's reset signal, which
+this contract does not carry).
+"""
+
+from __future__ import annotations
+
+import importlib
+import warnings
+from collections.abc import Callable
+from pathlib import Path
+
+import torch
+from torch import Tensor
+
+from dronerace.errors import DroneraceError
+
+Policy = Callable[..., Tensor]
+SCRIPTED = "scripted"
+SHIPPED = Path("policies/shipped.pt")
+"""The project's shipped policy, relative to the working directory; the default if it exists."""
+
+
+def default_policy() -> str:
+    """``policies/shipped.pt`` if it exists, else the scripted gate-following baseline."""
+    return str(SHIPPED) if SHIPPED.is_file() else SCRIPTED
+
+
+def policy_label(spec: str) -> str:
+    """A short name of a policy string for tables and titles."""
+    return Path(spec).name if spec.endswith((".pt", ".pth", ".onnx")) else spec
+
+
+def resolve_policy(spec: str, env, device: str) -> Policy:
+    """The callable a ``--policy`` string names, bound to ``env`` where it needs the env.
+
+    Args:
+        spec: ``scripted``; a checkpoint or exported policy path (``.pt``, ``.pth``, ``.onnx``);
+            or ``package.module:function`` naming a callable that follows the contract.
+        env: the :class:`~dronerace.env.RacingEnv` it will fly (the scripted baseline reads the
+            track from it).
+        device: torch device of the env.
+
+    Raises:
+        DroneraceError: missing checkpoint, unknown module or attribute, or not a callable.
+    """
+    if spec == SCRIPTED:
+        return ScriptedPolicy(env)
+    if spec.endswith((".pt", ".pth")):
+        path = Path(spec)
+        if not path.is_file():
+            raise DroneraceError(f"policy checkpoint {spec} not found")
+        return _load_file(path, device)
+    if ":" in spec:
+        return _import_callable(spec)
+    raise DroneraceError(f"unknown policy {spec!r}: give 'scripted', a checkpoint or TorchScript "
+                         "path (.pt) or 'package.module:function'")
+
+
+def checkpoint_env_cfg(spec: str):
+    """The env config a training checkpoint was trained with, or None for any other policy."""
+    from dronerace.cfg import update
+    from dronerace.env.config import EnvCfg
+
+    state = _training_state(Path(spec)) if spec.endswith((".pt", ".pth")) else None
+    if state is None:
+        return None
+    return update(EnvCfg(), state["config"]["env"], f"{spec}: config.env")
+
+
+def check_policy(policy: Policy, obs, num_envs: int) -> None:
+    """Fail with a clear message if ``policy`` cannot fly on ``obs`` (the env's first observation).
+
+    Compares the policy's ``obs_dims`` (if it has one) with the env's groups, then calls it once
+    and checks the action shape and dtype.
+
+    Raises:
+        DroneraceError: wrong observation size, failing call, or wrong action shape.
+    """
+    env_dims = {k: tuple(v.shape[1:]) for k, v in obs.items()}
+    wanted = getattr(policy, "obs_dims", None)
+    if wanted is not None:
+        for group, dims in dict(wanted).items():
+            if group not in env_dims:
+                raise DroneraceError(f"policy needs observation group {group!r}, which the env does "
+                                     f"not produce (env groups: {_fmt_dims(env_dims)}); check the "
+                                     "camera / obs settings the policy was trained with")
+            if tuple(dims) != env_dims[group]:
+                raise DroneraceError(f"policy expects observation {group!r} of size {tuple(dims)}, the "
+                                     f"env gives {env_dims[group]} (env groups: {_fmt_dims(env_dims)})")
+    try:
+        with torch.inference_mode():
+            actions = policy(obs)
+    except (RuntimeError, KeyError, ValueError, TypeError, IndexError) as exc:
+        raise DroneraceError(f"policy failed on the env's observation ({_fmt_dims(env_dims)}): "
+                             f"{type(exc).__name__}: {exc}") from None
+    if not isinstance(actions, Tensor) or tuple(actions.shape) != (num_envs, 4):
+        got = tuple(actions.shape) if isinstance(actions, Tensor) else type(actions).__name__
+        raise DroneraceError(f"policy must return a ({num_envs}, 4) AETR tensor, got {got}")
+    if not actions.is_floating_point():
+        raise DroneraceError(f"policy must return float actions, got {actions.dtype}")
+
+
+class ScriptedPolicy:
+    """The env's scripted pursuit pilot behind the policy contract.
+
+    A privileged baseline: it flies from the env's true state and target waypoint, not from the
+    observation it is handed.
+    """
+
+    def __init__(self, env) -> None:
+        from dronerace.env.scripted import PursuitCfg, PursuitPilot
+
+        self.env = env
+        self.pilot = PursuitPilot(env.cfg.sim, PursuitCfg(), env.device)
+
+    def __call__(self, obs) -> Tensor:
+        from dronerace.env.observations import gather_waypoint
+
+        env, s = self.env, self.env.quad.state
+        aim_w = gather_waypoint(env.world.waypoints.pos_w, env.target.clamp(max=env.num_tracked))
+        return self.pilot.actions(s.pos_w, s.vel_w, s.quat_w, aim_w)
+
+
+def _training_state(path: Path) -> dict | None:
+    """The contents of a dronerace training checkpoint; None if ``path`` is another kind of file."""
+    from dronerace.learn.checkpoint import load_checkpoint
+
+    if not path.is_file():
+        raise DroneraceError(f"policy checkpoint {path} not found")
+    try:
+        with warnings.catch_warnings():  # torch.load notes a TorchScript archive; we load those next
+            warnings.simplefilter("ignore", UserWarning)
+            return load_checkpoint(path)
+    except DroneraceError:
+        return None
+
+
+def _load_file(path: Path, device: str) -> Policy:
+    """A training checkpoint (with its observation sizes) or a TorchScript module of the flat obs."""
+    state = _training_state(path)
+    if state is not None:
+        from dronerace.learn.policy import load_policy
+
+        policy = load_policy(path, device=device)
+        dims = state["obs_dims"]
+        policy.obs_dims = {g: (dims[g],) for g in policy.groups if g in dims and g != "latent"}
+        if "encoder_resolution" in state:
+            policy.obs_dims["depth"] = (1, *state["encoder_resolution"])
+        return policy
+    try:
+        module = torch.jit.load(str(path), map_location=device)
+    except (RuntimeError, ValueError) as exc:
+        raise DroneraceError(f"{path}: neither a dronerace training checkpoint nor a TorchScript "
+                             f"policy ({type(exc).__name__}: {exc})") from None
+    return _FlatPolicy(module.eval())
+
+
+class _FlatPolicy:
+    """An exported (TorchScript) policy of the flat ``policy`` group: (N, 56) -> (N, 4)."""
+
+    def __init__(self, module: torch.nn.Module) -> None:
+        self.module = module
+
+    def __call__(self, obs) -> Tensor:
+        return self.module(obs["policy"])
+
+
+def _import_callable(spec: str) -> Policy:
+    module_name, _, attr = spec.partition(":")
+    try:
+        module = importlib.import_module(module_name)
+    except ImportError as exc:
+        raise DroneraceError(f"policy {spec!r}: cannot import module {module_name!r} ({exc})") from None
+    fn = getattr(module, attr, None)
+    if fn is None:
+        raise DroneraceError(f"policy {spec!r}: module {module_name!r} has no attribute {attr!r}")
+    if not callable(fn):
+        raise DroneraceError(f"policy {spec!r}: {attr!r} is not callable")
+    return fn
+
+
+def _fmt_dims(dims: dict[str, tuple]) -> str:
+    return ", ".join(f"{k} {v}" for k, v in dims.items())

@@ -1,0 +1,115 @@
+"""The markdown results table and the self-contained ``report.html`` of an evaluation run."""
+
+from __future__ import annotations
+
+import base64
+import html
+import math
+from collections.abc import Sequence
+from dataclasses import dataclass
+from pathlib import Path
+
+from dronerace.evaluate.metrics import Termination
+
+
+@dataclass(frozen=True)
+class FigureEntry:
+    """A PNG of the run directory and what it shows."""
+
+    path: Path
+    title: str
+    caption: str
+
+
+def format_summary_table(summary: dict) -> str:
+    """Markdown results table: one row per case, then one per pooled group (e.g. hard tracks).
+
+    Columns: success rate with its 95 % Wilson interval, mean lap time of the finished episodes,
+    top speed (fastest substep of any episode) and median safety margin (body centre).
+    """
+    lines = ["| suite | case | episodes | success rate [95 % CI] | lap time [s] | top speed [km/h] "
+             "| safety margin [m] |", "|---|---|---|---|---|---|---|"]
+    for c in summary["cases"]:
+        lines.append(f"| {c['suite']} | {c['case']} | {c['episodes']} | {_rate(c['success'])} "
+                     f"| {_num(c['lap_time']['mean'], 2)} | {_num(c['top_speed_kmh'], 1)} "
+                     f"| {_num(c['safety_margin']['median'], 2)} |")
+    for g in summary.get("pools", []):
+        lines.append(f"| {g['name']} | **all** (pooled) | {g['success']['trials']} | {_rate(g['success'])} "
+                     f"| | {_num(g['top_speed_kmh'], 1)} | |")
+    return "\n".join(lines)
+
+
+def build_report(path: Path, summary: dict, figures: Sequence[FigureEntry], notes: Sequence[str] = ()
+                 ) -> Path:
+    """Write one HTML file with the tables and every figure embedded as a base64 PNG.
+
+    It needs no server and no other file: ``notes`` are short run facts (wall time, device).
+    """
+    parts = [
+        "<!DOCTYPE html>", '<html lang="en"><head><meta charset="utf-8">',
+        f"<title>dronerace evaluation: {html.escape(str(summary['suite']))}</title>",
+        f"<style>{_CSS}</style></head><body>",
+        f"<h1>dronerace evaluation &mdash; suite <code>{html.escape(str(summary['suite']))}</code></h1>",
+        _facts(summary, notes),
+        "<h2>Results</h2>", _results_table(summary), "<h2>Terminations</h2>", _termination_table(summary),
+        "<h2>Figures</h2>",
+    ]
+    for fig in figures:
+        data = base64.b64encode(fig.path.read_bytes()).decode("ascii")
+        parts.append(f'<figure><img alt="{html.escape(fig.title)}" src="data:image/png;base64,{data}">'
+                     f"<figcaption><b>{html.escape(fig.title)}.</b> {html.escape(fig.caption)}"
+                     "</figcaption></figure>")
+    parts.append("</body></html>")
+    path.write_text("\n".join(parts) + "\n")
+    return path
+
+
+_CSS = ("body{font-family:system-ui,sans-serif;max-width:60em;margin:2em auto;padding:0 1em;color:#222}"
+        "table{border-collapse:collapse;margin:1em 0;font-size:0.9em}"
+        "th,td{border:1px solid #ccc;padding:0.25em 0.6em;text-align:right}"
+        "th:first-child,td:first-child{text-align:left}th{background:#f3f3f3}"
+        "figure{display:inline-block;vertical-align:top;margin:1em;max-width:28em}"
+        "img{width:100%}figcaption{font-size:0.85em}code{background:#f3f3f3;padding:0 0.2em}")
+
+
+def _facts(summary: dict, notes: Sequence[str]) -> str:
+    facts = [f"policy <code>{html.escape(str(summary['policy']))}</code>",
+             f"device <code>{html.escape(str(summary['device']))}</code>",
+             f"seed {summary['seed']}", "quick" if summary["quick"] else "full size"]
+    facts += [html.escape(n) for n in notes]
+    return "<p>" + " &middot; ".join(facts) + "</p>"
+
+
+def _results_table(summary: dict) -> str:
+    head = ("suite", "case", "episodes", "success [95 % CI]", "lap time mean [s]", "top speed [km/h]",
+            "speed max median [m/s]", "margin median [m]", "body margin median [m]")
+    rows = [[c["suite"], c["case"], c["episodes"], _rate(c["success"]), _num(c["lap_time"]["mean"], 2),
+             _num(c["top_speed_kmh"], 1), _num(c["speed_max"]["median"], 2),
+             _num(c["safety_margin"]["median"], 2), _num(c["safety_margin_body"]["median"], 2)]
+            for c in summary["cases"]]
+    rows += [[g["name"], "all (pooled)", g["success"]["trials"], _rate(g["success"]), "",
+              _num(g["top_speed_kmh"], 1), "", "", ""] for g in summary.get("pools", [])]
+    return _table(head, rows)
+
+
+def _termination_table(summary: dict) -> str:
+    modes = [t.name.lower() for t in Termination]
+    crash = list(summary["cases"][0]["crash_with"]) if summary["cases"] else []
+    head = ("suite", "case", *modes, *(f"crash: {c}" for c in crash))
+    rows = [[c["suite"], c["case"], *(c["terminations"][m] for m in modes), *(c["crash_with"][k] for k in crash)]
+            for c in summary["cases"]]
+    return _table(head, rows)
+
+
+def _table(head: Sequence[str], rows: Sequence[Sequence[object]]) -> str:
+    out = ["<table><tr>" + "".join(f"<th>{html.escape(str(h))}</th>" for h in head) + "</tr>"]
+    out += ["<tr>" + "".join(f"<td>{html.escape(str(x))}</td>" for x in r) + "</tr>" for r in rows]
+    return "\n".join(out) + "</table>"
+
+
+def _rate(p: dict) -> str:
+    return f"{p['rate']:.2f} [{p['ci_low']:.2f}, {p['ci_high']:.2f}]"
+
+
+def _num(x: float | None, digits: int) -> str:
+    return "–" if x is None or not math.isfinite(x) else f"{x:.{digits}f}"

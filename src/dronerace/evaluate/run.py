@@ -1,0 +1,209 @@
+"""``dronerace eval``: run a suite with a policy and write the run directory.
+
+The run directory holds ``episodes.csv`` (one row per episode), ``summary.json`` (per-case
+success rates with Wilson 95 % intervals and metric distributions; the same policy, seeds and
+device give the same file), the figures as PNG and ``report.html`` (everything in one file).
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import time
+from dataclasses import replace
+from pathlib import Path
+
+import numpy as np
+import torch
+from tqdm import tqdm
+
+from dronerace.cfg import parse_overrides, update
+from dronerace.env.config import EnvCfg, load_env_cfg
+from dronerace.errors import DroneraceError
+from dronerace.evaluate import figures
+from dronerace.evaluate.metrics import Termination, episode_metrics
+from dronerace.evaluate.policies import checkpoint_env_cfg, default_policy, policy_label
+from dronerace.evaluate.report import FigureEntry, build_report, format_summary_table
+from dronerace.evaluate.rollout import CaseRollout, fly_case
+from dronerace.evaluate.stats import Proportion
+from dronerace.evaluate.suites import FULL, QUICK, Case, build_cases
+from dronerace.evaluate.summary import episode_rows, summarize_case, summarize_pool, write_episodes_csv
+from dronerace.evaluate.training import read_scalars
+
+DEFAULT_OUT = Path("runs")
+"""Parent of the default run directories (``runs/eval-...``), relative to the working directory."""
+
+
+def evaluate(suite: str = "all", policy: str | None = None, out_dir: Path | None = None,
+             quick: bool = False, device: str = "cpu", seed: int = 0, episodes: int | None = None,
+             tracks_per_level: int | None = None, level: int | None = None, track: str | None = None,
+             preset: str | None = None, overrides: list[str] | None = None,
+             progress: bool = True) -> Path:
+    """Evaluate a policy on a suite and write the run directory.
+
+    Args:
+        suite: ``levels``, ``tracks``, ``hard`` or ``all`` (see :mod:`dronerace.evaluate.suites`);
+            ignored when ``level`` or ``track`` is given.
+        policy: ``scripted``, a checkpoint / exported policy path, or ``module:function``;
+            None = ``policies/shipped.pt`` if it exists, else ``scripted``.
+        out_dir: run directory (created); default ``runs/eval-<suite>[-quick]-<policy>-seed<seed>``.
+        quick: a few tracks and episodes per case (minutes on a CPU).
+        device: torch device, e.g. ``cpu`` or ``cuda``.
+        seed: base seed of tracks and spawns.
+        episodes: episodes per random track (levels) or per named track (tracks, hard, --track).
+        tracks_per_level: random tracks per difficulty level.
+        level: evaluate only this difficulty level (1-4) with ``seed``.
+        track: evaluate only this shipped track name or track YAML file.
+        preset: env preset; default: a training checkpoint's own env config, else ``state``
+            (no camera). overrides: dotted ``key=value`` env overrides.
+        progress: show a tqdm progress bar.
+
+    Returns:
+        The run directory.
+
+    Raises:
+        DroneraceError: unknown suite, track or level, missing checkpoint, a policy that does
+            not fit the env's observations, or an unwritable output directory.
+    """
+    spec = policy if policy is not None else default_policy()
+    print(f"dronerace eval: policy {spec}" + ("" if policy is not None else " (default)"))
+    cases = build_cases(suite, QUICK if quick else FULL, seed, episodes, tracks_per_level, level, track)
+    label = suite if level is None and track is None else cases[0].name
+    run_dir = Path(out_dir) if out_dir is not None else (
+        DEFAULT_OUT / f"eval-{label}{'-quick' if quick else ''}-{_slug(policy_label(spec))}-seed{seed}")
+    try:
+        run_dir.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        raise DroneraceError(f"cannot create the run directory {run_dir}: {exc}") from None
+    base = _base_cfg(spec, preset, overrides)
+
+    t0 = time.perf_counter()
+    rollouts: list[CaseRollout] = []
+    with tqdm(total=sum(c.episodes for c in cases), unit="ep", disable=not progress,
+              desc="eval") as bar:
+        flown: dict[Case, CaseRollout] = {}
+        for case in cases:
+            bar.set_postfix_str(case.name)
+            key = replace(case, name="", suite="")  # a track in two suites is flown once
+            if key not in flown:
+                flown[key] = fly_case(case, spec, base, device, bar.update)
+            else:
+                bar.update(case.episodes)
+            rollouts.append(replace(flown[key], case=case))
+    wall_s = time.perf_counter() - t0
+
+    summary, all_rows = _summarize(rollouts, label, spec, device, seed, quick)
+    (run_dir / "summary.json").write_text(json.dumps(_json_safe(summary), indent=2) + "\n")
+    write_episodes_csv(run_dir / "episodes.csv", all_rows)
+    entries = _figures(run_dir, rollouts, all_rows, summary, spec)
+    notes = [f"{sum(c.episodes for c in cases)} episodes in {wall_s:.0f} s wall time",
+             f"torch {torch.__version__}"]
+    build_report(run_dir / "report.html", _json_safe(summary), entries, notes)
+    print(format_summary_table(_json_safe(summary)))
+    return run_dir
+
+
+def _base_cfg(spec: str, preset: str | None, overrides: list[str] | None) -> EnvCfg:
+    """The env a policy flies in: a preset, else a checkpoint's own training env, else ``state``."""
+    trained = checkpoint_env_cfg(spec) if preset is None else None
+    if trained is None:
+        return load_env_cfg(preset or "state", overrides)
+    return update(trained, parse_overrides(list(overrides or [])), "command line")
+
+
+def _summarize(rollouts: list[CaseRollout], label: str, spec: str, device: str, seed: int,
+               quick: bool) -> tuple[dict, list[dict]]:
+    cases, all_rows = [], []
+    for r in rollouts:
+        crashed = r.table.termination == Termination.CRASHED
+        rows = episode_rows(r.case.columns(), r.table, episode_metrics(r.samples, crashed), r.step_dt)
+        all_rows.append(rows)
+        cases.append(summarize_case(rows, r.case.columns()))
+    hard = [c for c in cases if c["suite"] == "hard"]
+    pools = [summarize_pool("hard", hard)] if hard else []
+    summary = {"suite": label, "policy": policy_label(spec), "device": device, "seed": seed,
+               "quick": quick, "cases": cases, "pools": pools}
+    return summary, all_rows
+
+
+def _figures(run_dir: Path, rollouts: list[CaseRollout], all_rows: list[dict], summary: dict,
+             spec: str) -> list[FigureEntry]:
+    from dronerace.world.plot import plot_world
+
+    def drawer(world, env):
+        return lambda ax, view: plot_world(ax, world, env, view)
+
+    entries = []
+    levels = [(r, rows, c) for r, rows, c in zip(rollouts, all_rows, summary["cases"]) if r.case.level is not None]
+    named = [(r, c) for r, c in zip(rollouts, summary["cases"]) if r.case.level is None]
+    if levels:
+        labels = [str(r.case.level) for r, _, _ in levels]
+        values = {k: [rows[k] for _, rows, _ in levels] for k in figures.VIOLIN_PANELS}
+        fig = figures.metric_violins(labels, values, [_proportion(c) for _, _, c in levels])
+        entries.append(FigureEntry(figures.save(fig, run_dir / "levels-metrics.png"), "Metrics by level",
+                                   "Per-episode metrics against difficulty level (violins, median line); "
+                                   "red: success rate with its 95 % Wilson interval. Safety margin: minimum "
+                                   "distance of the body centre to any obstacle, gate or the ground."))
+        panels, drawers, trajs = [], [], []
+        for r, _, _ in levels:
+            for k, env in enumerate(r.plot_envs):
+                panels.append(f"level {r.case.level}, track {env}")
+                drawers.append(drawer(r.world, k))
+                trajs.append([t for t in r.trajectories if t.env == env])
+        fig = figures.level_samples_figure(drawers, trajs, panels)
+        entries.append(FigureEntry(figures.save(fig, run_dir / "levels-samples.png"), "Sample random tracks",
+                                   "Top views of sample tracks of each level with every episode flown on "
+                                   "them, coloured by speed; x marks a crash or timeout end."))
+    if named:
+        fig = figures.success_bars([f"{r.case.name} ({r.case.suite})" for r, _ in named],
+                                   [_proportion(c) for _, c in named])
+        entries.append(FigureEntry(figures.save(fig, run_dir / "tracks-success.png"), "Success on full tracks",
+                                   "Success rate per track with its 95 % Wilson interval (stress "
+                                   "initialization)."))
+        for r, c in named:
+            rate = c["success"]
+            title = f"{r.case.name} ({r.case.suite}): success {rate['successes']}/{rate['trials']}"
+            fig = figures.trajectory_figure(drawer(r.world, 0), r.trajectories, title)
+            entries.append(FigureEntry(figures.save(fig, run_dir / f"{r.case.suite}-{_slug(r.case.name)}.png"),
+                                       f"Trajectories on {r.case.name}",
+                                       "Top and side views, every episode coloured by speed; x marks an "
+                                       "episode that did not finish."))
+    train_dir = _training_dir(spec)
+    if train_dir is not None:
+        fig = figures.training_figure(read_scalars(train_dir))
+        if fig is not None:
+            entries.append(FigureEntry(figures.save(fig, run_dir / "training.png"), "Training curves",
+                                       f"From the training run {train_dir}."))
+    return entries
+
+
+def _training_dir(spec: str) -> Path | None:
+    """The training run of a checkpoint: the nearest parent with TensorBoard events or a CSV log."""
+    path = Path(spec)
+    if not path.is_file():
+        return None
+    for d in (path.parent, path.parent.parent):
+        if any(d.rglob("events.out.tfevents.*")) or any(d.glob("*.csv")):
+            return d
+    return None
+
+
+def _proportion(case: dict) -> Proportion:
+    return Proportion(**case["success"])
+
+
+def _slug(name: str) -> str:
+    return "".join(ch if ch.isalnum() or ch in "-_." else "_" for ch in name)
+
+
+def _json_safe(x):
+    """NaN and inf become null (strict JSON); numpy scalars become Python numbers."""
+    if isinstance(x, dict):
+        return {k: _json_safe(v) for k, v in x.items()}
+    if isinstance(x, (list, tuple)):
+        return [_json_safe(v) for v in x]
+    if isinstance(x, (np.floating, float)):
+        return float(x) if math.isfinite(x) else None
+    if isinstance(x, np.integer):
+        return int(x)
+    return x

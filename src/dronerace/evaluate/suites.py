@@ -1,0 +1,149 @@
+"""The evaluation suites as data: which cases a suite runs, how big, with which seeds.
+
+A *case* is one rollout batch: one difficulty level (N random tracks, one per env, each flown
+``episodes_per_env`` times) or one shipped/hand-made track (N drones on the same track, one
+episode each, with the stress initialization of the original test scripts).
+
+Suites (paper §IV, reference §14):
+
+* ``levels``: difficulty levels 1-4, 100 random tracks x 10 episodes each (1000 per level).
+* ``tracks``: every shipped track tagged ``no_obstacles`` (flown without its obstacles) and
+  every one tagged ``obstacles`` (flown with them), 100 episodes each.
+* ``hard``: the shipped tracks tagged ``hard``, with obstacles, 100 episodes each.
+* ``all``: levels, tracks and hard.
+* ``--track FILE|NAME`` or ``--level N --seed S`` replace the suite by that single case.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from pathlib import Path
+
+from dronerace.errors import DroneraceError
+
+SUITES = ("levels", "tracks", "hard", "all")
+LEVELS = (1, 2, 3, 4)
+
+
+@dataclass(frozen=True)
+class SuiteSize:
+    """How many tracks and episodes each case runs."""
+
+    tracks_per_level: int = 100
+    """random tracks (= envs) per difficulty level."""
+    episodes_per_track: int = 10
+    """episodes flown on each random track (paper: 10)."""
+    episodes_per_named_track: int = 100
+    """episodes (= envs, one each) per shipped or hand-made track (paper: 100)."""
+    level_timeout_s: float = 20.0
+    """s: episode time limit on random tracks (the original tests have none; 20 s is over 3x the
+    training episode and far beyond any finishing lap)."""
+    track_timeout_s: float = 60.0
+    """s: episode time limit on full tracks."""
+
+
+FULL = SuiteSize()
+QUICK = SuiteSize(tracks_per_level=4, episodes_per_track=2, episodes_per_named_track=4)
+"""``--quick``: the same cases with a few tracks and episodes, minutes on a CPU."""
+
+
+@dataclass(frozen=True)
+class Case:
+    """One rollout batch of a suite."""
+
+    name: str
+    """row label: ``level-1``, ``kebab``, ``kebab+obstacles``."""
+    suite: str
+    """levels, tracks, hard or custom."""
+    level: int | None
+    """difficulty level of random tracks, None for a track file."""
+    track: str | None
+    """shipped track name or track file path, None for random tracks."""
+    obstacles: bool
+    """keep the track file's obstacles."""
+    num_envs: int
+    """parallel envs: random tracks (levels) or drones on the same track."""
+    episodes_per_env: int
+    """episodes each env flies back to back (random tracks: same track, no re-randomization)."""
+    seed: int
+    """seed of the env's generator (tracks, spawns)."""
+    timeout_s: float
+    """s: episode time limit."""
+
+    @property
+    def episodes(self) -> int:
+        return self.num_envs * self.episodes_per_env
+
+    def columns(self) -> dict:
+        """The case's values in the episode table and the summary."""
+        return {"suite": self.suite, "case": self.name, "level": self.level, "track": self.track,
+                "obstacles": self.obstacles, "seed": self.seed}
+
+
+def build_cases(suite: str, size: SuiteSize, seed: int, episodes: int | None = None,
+                tracks_per_level: int | None = None, level: int | None = None,
+                track: str | None = None) -> list[Case]:
+    """The cases of a suite, or the single case ``--track`` / ``--level`` asks for.
+
+    Args:
+        suite: one of :data:`SUITES` (ignored when ``level`` or ``track`` is given).
+        size: full or quick sizes.
+        seed: base seed; level L uses ``seed * 100 + L`` (``--level`` uses ``seed`` itself), track
+            cases use ``seed``.
+        episodes: overrides the episodes per random track (levels) or per named track.
+        tracks_per_level: overrides the random tracks per level.
+
+    Raises:
+        DroneraceError: unknown suite or level, both ``level`` and ``track``, or a bad count.
+    """
+    for name, value in (("episodes", episodes), ("tracks_per_level", tracks_per_level)):
+        if value is not None and value < 1:
+            raise DroneraceError(f"{name} must be at least 1, got {value}")
+    if level is not None and track is not None:
+        raise DroneraceError("give either --level or --track, not both")
+    per_level = tracks_per_level or size.tracks_per_level
+    per_track = episodes or size.episodes_per_track
+    per_named = episodes or size.episodes_per_named_track
+    if level is not None:
+        _check_level(level)
+        return [Case(f"level-{level}", "custom", level, None, True, per_level, per_track, seed,
+                     size.level_timeout_s)]
+    if track is not None:
+        return [Case(_track_label(track), "custom", None, track, True, per_named, 1, seed,
+                     size.track_timeout_s)]
+    if suite not in SUITES:
+        raise DroneraceError(f"unknown suite {suite!r}; choose one of {', '.join(SUITES)} "
+                             "(or give --track FILE|NAME, or --level N --seed S)")
+    cases: list[Case] = []
+    if suite in ("levels", "all"):
+        cases += [Case(f"level-{lv}", "levels", lv, None, True, per_level, per_track, seed * 100 + lv,
+                       size.level_timeout_s) for lv in LEVELS]
+    if suite in ("tracks", "all"):
+        for name, tags in _shipped_tracks():
+            both = "no_obstacles" in tags and "obstacles" in tags  # one file flown both ways
+            if "no_obstacles" in tags:
+                cases.append(Case(name, "tracks", None, name, False, per_named, 1, seed, size.track_timeout_s))
+            if "obstacles" in tags:
+                cases.append(Case(f"{name}+obstacles" if both else name, "tracks", None, name, True,
+                                  per_named, 1, seed, size.track_timeout_s))
+    if suite in ("hard", "all"):
+        cases += [Case(name, "hard", None, name, True, per_named, 1, seed, size.track_timeout_s)
+                  for name, tags in _shipped_tracks() if "hard" in tags]
+    if not cases:
+        raise DroneraceError(f"suite {suite!r} has no case: no shipped track is tagged for it")
+    return cases
+
+
+def _check_level(level: int) -> None:
+    if level not in LEVELS:
+        raise DroneraceError(f"unknown difficulty level {level}; choose one of {', '.join(map(str, LEVELS))}")
+
+
+def _track_label(track: str) -> str:
+    return Path(track).stem if track.endswith((".yaml", ".yml")) else track
+
+
+def _shipped_tracks() -> list[tuple[str, tuple[str, ...]]]:
+    from dronerace.world.tracks import list_tracks, load_track
+
+    return [(name, load_track(name).suite) for name in list_tracks()]

@@ -1,0 +1,97 @@
+"""Per-episode rows of a case, the case summaries of ``summary.json``, and ``episodes.csv``."""
+
+from __future__ import annotations
+
+import csv
+import math
+from collections.abc import Sequence
+from pathlib import Path
+
+import numpy as np
+import torch
+from torch import Tensor
+
+from dronerace.evaluate.metrics import CRASH_WITH_NAMES, EPISODE_METRICS, Termination
+from dronerace.evaluate.recording import EpisodeTable
+from dronerace.evaluate.stats import describe, wilson_interval
+
+Rows = dict[str, np.ndarray]
+"""Column name -> (E,) values: the episodes of one case."""
+
+CASE_COLUMNS = ("suite", "case", "level", "track", "obstacles", "seed")
+EPISODE_COLUMNS = (CASE_COLUMNS + ("env", "episode", "termination", "crash_with", "gates_passed",
+                                   "steps", "time_s", "lap_time") + EPISODE_METRICS)
+DISTRIBUTIONS = ("lap_time", "gates_passed") + EPISODE_METRICS
+"""Columns whose distribution :func:`summarize_case` reports."""
+
+
+def episode_rows(case: dict, table: EpisodeTable, metrics: dict[str, Tensor], step_dt: float) -> Rows:
+    """The episodes of one case as columns (see :data:`EPISODE_COLUMNS`).
+
+    Args:
+        case: the case's ``suite, case, level, track, obstacles, seed`` values.
+        table: the episode outcomes.
+        metrics: (E,) per-episode metrics of :func:`~dronerace.evaluate.metrics.episode_metrics`.
+        step_dt: s, one env (policy) step.
+    """
+    num = table.env.shape[0]
+    time_s = table.steps.double() * step_dt
+    finished = table.termination == Termination.FINISHED
+    rows: Rows = {k: np.full(num, case[k], dtype=object) for k in CASE_COLUMNS}
+    rows.update(
+        env=table.env.numpy(), episode=table.index.numpy(),
+        termination=np.array([Termination(int(t)).name.lower() for t in table.termination], dtype=object),
+        crash_with=np.array([CRASH_WITH_NAMES[int(c)] for c in table.crash_with], dtype=object),
+        gates_passed=table.gates_passed.numpy(), steps=table.steps.numpy(), time_s=time_s.numpy(),
+        lap_time=torch.where(finished, time_s, torch.nan).numpy())
+    rows.update({k: v.double().numpy() for k, v in metrics.items()})
+    return rows
+
+
+def summarize_case(rows: Rows, case: dict) -> dict:
+    """Success rate with its Wilson 95 % interval, termination and crash counts, distributions."""
+    term = rows["termination"]
+    success = wilson_interval(int((term == "finished").sum()), len(term))
+    return {
+        **case,
+        "episodes": len(term),
+        "tracks": len(set(rows["env"].tolist())),
+        "success": success.as_dict(),
+        "terminations": {t.name.lower(): int((term == t.name.lower()).sum()) for t in Termination},
+        "crash_with": {c: int((rows["crash_with"] == c).sum()) for c in CRASH_WITH_NAMES[1:]},
+        "top_speed_kmh": _finite_max(rows["speed_max"]) * 3.6,
+        **{k: describe(torch.as_tensor(rows[k].astype(float))) for k in DISTRIBUTIONS},
+    }
+
+
+def summarize_pool(name: str, cases: Sequence[dict]) -> dict:
+    """Pooled success rate of several cases (e.g. all hard tracks)."""
+    k = sum(c["success"]["successes"] for c in cases)
+    n = sum(c["success"]["trials"] for c in cases)
+    return {"name": name, "cases": [c["case"] for c in cases], "success": wilson_interval(k, n).as_dict(),
+            "top_speed_kmh": max((c["top_speed_kmh"] for c in cases), default=math.nan)}
+
+
+def write_episodes_csv(path: Path, all_rows: Sequence[Rows]) -> Path:
+    """One CSV line per episode of every case, columns :data:`EPISODE_COLUMNS`."""
+    with path.open("w", newline="") as f:
+        w = csv.writer(f)
+        w.writerow(EPISODE_COLUMNS)
+        for rows in all_rows:
+            for i in range(len(rows["env"])):
+                w.writerow([_cell(rows[c][i]) for c in EPISODE_COLUMNS])
+    return path
+
+
+def _finite_max(v: np.ndarray) -> float:
+    v = v.astype(float)
+    v = v[np.isfinite(v)]
+    return float(v.max()) if v.size else math.nan
+
+
+def _cell(x: object) -> object:
+    if x is None:
+        return ""
+    if isinstance(x, (float, np.floating)):
+        return "" if not math.isfinite(x) else f"{float(x):.6g}"
+    return x

@@ -1,0 +1,85 @@
+"""Checkpoint files: atomic writes, discovery of the newest one, safe loading.
+
+A checkpoint is ``<run>/checkpoints/model_<iteration:06d>.pt``: a dict of tensors, numbers and
+strings only, so it loads with ``torch.load(weights_only=True)``. It is written to a temporary
+file in the same folder, flushed to disk, then renamed over the target (``os.replace``), so a
+crash or ``kill -9`` leaves either the previous file or the complete new one.
+"""
+
+from __future__ import annotations
+
+import os
+import pickle
+import re
+import tempfile
+from pathlib import Path
+
+import torch
+
+from dronerace.errors import DroneraceError
+
+CHECKPOINT_DIR = "checkpoints"
+_NAME = re.compile(r"^model_(\d{6,})\.pt$")
+LOAD_ERRORS = (pickle.UnpicklingError, RuntimeError, EOFError, ValueError, OSError, AttributeError, TypeError)
+"""What ``torch.load`` raises for a truncated, foreign or unsafe file."""
+
+
+def atomic_save(obj: object, path: Path) -> Path:
+    """``torch.save`` to ``path`` via a temporary file + fsync + os.replace."""
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
+    try:
+        with os.fdopen(fd, "wb") as f:
+            torch.save(obj, f)
+            f.flush()
+            os.fsync(f.fileno())
+        os.chmod(tmp, 0o644)  # mkstemp creates 0600; checkpoints are ordinary readable files
+        os.replace(tmp, path)
+    except BaseException:
+        Path(tmp).unlink(missing_ok=True)
+        raise
+    return path
+
+
+def checkpoint_path(run_dir: Path, iteration: int) -> Path:
+    """``run_dir/checkpoints/model_<iteration>.pt`` (iteration = completed iterations)."""
+    return run_dir / CHECKPOINT_DIR / f"model_{iteration:06d}.pt"
+
+
+def list_checkpoints(run_dir: Path) -> list[Path]:
+    """The run's checkpoints, oldest first (temporary files are ignored)."""
+    folder = run_dir / CHECKPOINT_DIR
+    if not folder.is_dir():
+        return []
+    found = [(int(m.group(1)), p) for p in folder.iterdir() if (m := _NAME.match(p.name))]
+    return [p for _, p in sorted(found)]
+
+
+def latest_checkpoint(run_dir: Path) -> Path:
+    """The newest checkpoint of a run; DroneraceError when the run has none."""
+    found = list_checkpoints(run_dir)
+    if not found:
+        raise DroneraceError(f"{run_dir}: no checkpoint in {run_dir / CHECKPOINT_DIR} to resume from")
+    return found[-1]
+
+
+def prune_checkpoints(run_dir: Path, keep: int) -> None:
+    """Delete all but the ``keep`` newest checkpoints."""
+    for path in list_checkpoints(run_dir)[:-keep]:
+        path.unlink(missing_ok=True)
+
+
+def load_checkpoint(path: Path, device: str | torch.device = "cpu") -> dict:
+    """``torch.load(weights_only=True)`` with a DroneraceError for a missing or unreadable file."""
+    path = Path(path)
+    if path.is_dir():
+        path = latest_checkpoint(path)
+    if not path.is_file():
+        raise DroneraceError(f"{path}: checkpoint not found")
+    try:
+        data = torch.load(path, map_location=device, weights_only=True)
+    except LOAD_ERRORS as exc:  # truncated, not a torch file, or unsafe pickle content
+        raise DroneraceError(f"{path}: not a readable checkpoint ({type(exc).__name__}: {exc})") from None
+    if not isinstance(data, dict) or "actor_state_dict" not in data:
+        raise DroneraceError(f"{path}: not a dronerace training checkpoint")
+    return data

@@ -1,0 +1,209 @@
+"""Training configuration: a ``TrainCfg`` tree, presets in ``data/configs/train/*.yaml``, dotted overrides.
+
+A train preset names its env preset (``env_preset``) and may override env fields under ``env:``.
+:func:`load_train_cfg` merges: defaults -> the env preset -> the train preset -> overrides
+(``ppo.learning_rate=3e-4``, ``env.rewards.weights.progress=0.5``).
+"""
+
+from __future__ import annotations
+
+import enum
+from dataclasses import dataclass, field
+from importlib import resources
+from pathlib import Path
+
+from dronerace.cfg import bounded, load_yaml, parse_overrides, update
+from dronerace.env.config import EnvCfg, load_env_cfg
+from dronerace.errors import ConfigError
+
+
+class Schedule(enum.Enum):
+    """Learning-rate schedule."""
+
+    ADAPTIVE = "adaptive"
+    """rl_games' KL rule: lr / 1.5 if KL > 2 * desired_kl, lr * 1.5 if KL < desired_kl / 2, per minibatch."""
+    FIXED = "fixed"
+    """Constant learning rate."""
+
+
+class Activation(enum.Enum):
+    """Activation of the policy trunk."""
+
+    ELU = "elu"
+    RELU = "relu"
+    TANH = "tanh"
+
+
+@dataclass
+class EncoderCfg:
+    """The frozen depth encoder (DCE) in front of the policy; unused when the env has no camera."""
+
+    weights: str = ""
+    """Path to VAE weights: a ``pretrain-encoder`` output or an Aerial Gym state dict (270x480). Empty:
+    a randomly initialized frozen encoder (plumbing tests only; a warning is printed)."""
+    sample_latent: bool = True
+    """Training: feed z ~ N(mean, exp(logvar)) (the paper, "this sampling makes the policy stochastic");
+    False: feed the mean. Evaluation (load_policy) always feeds the mean."""
+    batch_size: int = bounded(512, 1, 1 << 16)
+    """Images per encoder forward pass, 1..65536 (bounds memory at 270x480)."""
+
+
+@dataclass
+class PolicyCfg:
+    """Actor-critic MLP (reference §12.2)."""
+
+    hidden_dims: tuple[int, ...] = bounded((256, 128, 128, 64), 1, 4096)
+    """Trunk layer widths, each 1..4096; an activation follows every layer."""
+    activation: Activation = Activation.ELU
+    """Trunk activation: elu (paper), relu or tanh."""
+    init_log_std: float = bounded(0.0, -5.0, 2.0)
+    """Initial state-independent log-std of every action, -5..2 (0 = std 1, the original)."""
+    separate_critic: bool = False
+    """False: the critic shares the trunk (rl_games ``separate: False``); True: own trunk of the same widths."""
+    privileged_critic: bool = False
+    """Critic reads the env's ``critic`` group instead of the actor input (needs separate_critic)."""
+
+
+@dataclass
+class PPOCfg:
+    """PPO hyperparameters; defaults are the paper's (reference §13)."""
+
+    num_steps_per_env: int = bounded(1024, 1, 1 << 16)
+    """Rollout horizon T [policy steps] per env per iteration, 1..65536."""
+    minibatch_size: int = bounded(32768, 1, 1 << 24)
+    """Samples per minibatch, 1..2^24; must divide num_envs * num_steps_per_env."""
+    num_learning_epochs: int = bounded(8, 1, 100)
+    """Passes over the rollout per iteration, 1..100."""
+    learning_rate: float = bounded(1e-3, 1e-8, 1.0)
+    """Initial Adam learning rate, 1e-8..1."""
+    schedule: Schedule = Schedule.ADAPTIVE
+    """Learning-rate schedule: adaptive (paper) or fixed."""
+    desired_kl: float = bounded(0.016, 1e-6, 10.0)
+    """KL threshold of the adaptive schedule, 1e-6..10."""
+    lr_min: float = bounded(1e-6, 1e-10, 1.0)
+    """Lower bound of the adaptive learning rate (rl_games 1e-6), 1e-10..1."""
+    lr_max: float = bounded(1e-2, 1e-10, 1.0)
+    """Upper bound of the adaptive learning rate (rl_games 1e-2), 1e-10..1."""
+    gamma: float = bounded(0.99, 0.0, 1.0)
+    """Discount per policy step, 0..1."""
+    lam: float = bounded(0.95, 0.0, 1.0)
+    """GAE lambda, 0..1."""
+    clip_param: float = bounded(0.2, 0.0, 10.0)
+    """PPO ratio clip and value clip, 0..10."""
+    value_loss_coef: float = bounded(2.0, 0.0, 100.0)
+    """rl_games critic_coef, 0..100; the loss uses 0.5 * coef * value error^2, as rl_games does."""
+    clip_value_loss: bool = True
+    """Clip the value update to +-clip_param around the rollout values (rl_games clip_value)."""
+    entropy_coef: float = bounded(0.0, 0.0, 1.0)
+    """Entropy bonus weight, 0..1."""
+    bounds_loss_coef: float = bounded(1e-4, 0.0, 1.0)
+    """Weight of sum(relu(|mu| - bounds_soft)^2) (rl_games bounds loss), 0..1."""
+    bounds_soft: float = bounded(1.1, 0.0, 10.0)
+    """Soft bound on the action mean, 0..10."""
+    max_grad_norm: float = bounded(1.0, 1e-6, 1e6)
+    """Global gradient-norm clip over all trainable parameters, 1e-6..1e6."""
+    reward_scale: float = bounded(0.1, 1e-6, 1e6)
+    """Rewards are multiplied by this for learning only (rl_games reward_shaper); logs stay unscaled."""
+    normalize_value: bool = True
+    """Critic predicts returns normalized by running mean/std of the returns (rl_games normalize_value)."""
+    normalize_advantage: bool = True
+    """Normalize advantages over the whole rollout."""
+    bootstrap_time_outs: bool = False
+    """Add gamma * V(s) to the reward of time-out steps. False as in the original: its time-out is
+    penalized (timeout reward -10), i.e. treated as a failure, not as a cut."""
+
+
+@dataclass
+class RunCfg:
+    """The training loop."""
+
+    iterations: int = bounded(1000, 1, 10_000_000)
+    """PPO iterations (one rollout + one update each), 1..1e7."""
+    save_interval: int = bounded(50, 1, 10_000_000)
+    """Checkpoint every this many iterations (and at exit), 1..1e7."""
+    keep_checkpoints: int = bounded(3, 1, 10_000)
+    """Periodic checkpoints kept on disk (the newest), 1..10000."""
+    naive: bool = False
+    """Ablation: draw the random tracks once and keep them for the whole run (no per-rollout randomize)."""
+    seed: int = bounded(0, 0, 2**62)
+    """Seed of the env, policy-noise, latent-noise and minibatch generators, 0..2^62."""
+    progress_bar: bool = True
+    """Show a tqdm bar with the iteration ETA."""
+    torch_threads: int = bounded(0, 0, 1024)
+    """CPU threads of torch for this process, 0..1024 (0 = leave torch's default)."""
+
+
+@dataclass
+class TrainCfg:
+    """One training run."""
+
+    env_preset: str = "paper"
+    """Env preset (data/configs/env/<name>.yaml or a YAML path) that ``env`` starts from."""
+    num_envs: int = bounded(512, 1, 1 << 20)
+    """Parallel envs, 1..2^20."""
+    env: EnvCfg = field(default_factory=EnvCfg)
+    """The env config (the env preset, then this preset's ``env:`` section, then ``env.*`` overrides)."""
+    encoder: EncoderCfg = field(default_factory=EncoderCfg)
+    """Frozen depth encoder."""
+    policy: PolicyCfg = field(default_factory=PolicyCfg)
+    """Actor-critic network."""
+    ppo: PPOCfg = field(default_factory=PPOCfg)
+    """PPO hyperparameters."""
+    run: RunCfg = field(default_factory=RunCfg)
+    """Training loop."""
+
+
+def load_train_cfg(preset: str = "paper", overrides: list[str] | None = None) -> TrainCfg:
+    """Defaults, the env preset, a train preset (shipped name or YAML path), then ``key.sub=value`` overrides.
+
+    Raises:
+        ConfigError: unknown preset, unknown field, out-of-range value or inconsistent settings.
+    """
+    path = preset_path(preset)
+    return train_cfg_from_dict(load_yaml(path), str(path), parse_overrides(list(overrides or [])))
+
+
+def train_cfg_from_dict(data: dict, source: str, overrides: dict | None = None) -> TrainCfg:
+    """Build and validate a TrainCfg from a preset mapping (``source`` names it in errors) and overrides."""
+    overrides = overrides or {}
+    env_preset = overrides.get("env_preset", data.get("env_preset", TrainCfg.env_preset))
+    if not isinstance(env_preset, str):
+        raise ConfigError(f"{source}: env_preset: expected a preset name, got {env_preset!r}")
+    cfg = TrainCfg(env=load_env_cfg(env_preset))
+    cfg = update(update(cfg, data, source), overrides, "command line")
+    check_train_cfg(cfg, source)
+    return cfg
+
+
+def check_train_cfg(cfg: TrainCfg, source: str) -> None:
+    """Cross-field checks that single-field ranges cannot express."""
+    samples = cfg.num_envs * cfg.ppo.num_steps_per_env
+    if samples % cfg.ppo.minibatch_size:
+        raise ConfigError(f"{source}: ppo.minibatch_size: {cfg.ppo.minibatch_size} does not divide num_envs * "
+                          f"ppo.num_steps_per_env = {samples}")
+    if cfg.ppo.lr_min > cfg.ppo.lr_max:
+        raise ConfigError(f"{source}: ppo.lr_min: {cfg.ppo.lr_min:g} is above ppo.lr_max {cfg.ppo.lr_max:g}")
+    if cfg.policy.privileged_critic and not cfg.policy.separate_critic:
+        raise ConfigError(f"{source}: policy.privileged_critic: needs policy.separate_critic=true")
+
+
+def preset_names() -> list[str]:
+    """Names of the shipped train presets."""
+    return sorted(p.stem for p in _preset_dir().glob("*.yaml"))
+
+
+def preset_path(preset: str) -> Path:
+    """The YAML file of a shipped train preset name, or ``preset`` itself when it is a YAML path."""
+    path = Path(preset)
+    if path.suffix in (".yaml", ".yml"):
+        if not path.is_file():
+            raise ConfigError(f"{path}: train config file not found")
+        return path
+    path = _preset_dir() / f"{preset}.yaml"
+    if not path.is_file():
+        raise ConfigError(f"unknown train config {preset!r}; shipped: {', '.join(preset_names())}")
+    return path
+
+
+def _preset_dir() -> Path:
+    return Path(str(resources.files("dronerace") / "data" / "configs" / "train"))

@@ -1,0 +1,228 @@
+"""``dronerace pretrain-encoder``: generate (depth, collision image) pairs and train the DCE VAE.
+
+Data: random track segments of every difficulty level (``world.levels``), one camera per env
+placed along the track -- on a random segment between consecutive waypoints, near the line,
+looking roughly along it -- so the images contain gates, trees and walls. The target is the
+collision image of the same camera (:mod:`dronerace.learn.collision_image`).
+
+Loss (aerial-gym-dce.md §2.3, ntnu-arl/sevae): per image the sum over pixels of the squared error
+between sigmoid(logits) and the target, counted only where the target is > 0, averaged over the
+batch; plus the KL divergence to N(0, I) weighted by beta * 64 / (H * W).
+"""
+
+from __future__ import annotations
+
+import json
+import math
+from pathlib import Path
+
+import torch
+from torch import Tensor
+from tqdm import tqdm
+
+from dronerace.errors import ConfigError
+from dronerace.learn.collision_image import inflate_scene
+from dronerace.learn.encoder import LATENT_DIM, VAE, save_dce
+from dronerace.learn.models import init_parameters
+from dronerace.sensors.camera import render_depth
+from dronerace.sensors.config import CameraCfg
+from dronerace.sim.device import resolve_device
+from dronerace.sim.frames import quat_from_euler
+from dronerace.world.levels import load_level, random_world
+
+LEVELS = (1, 2, 3, 4)
+ROBOT_RADIUS = 0.22
+"""m: bounding-sphere radius of the Kingfisher collision box (0.2869 x 0.3238 x 0.05 m)."""
+
+
+def pretrain_encoder(profile: str, out_dir: Path, num_images: int, epochs: int, beta: float, device: str,
+                     seed: int, *, robot_radius: float = ROBOT_RADIUS, batch_size: int = 64,
+                     learning_rate: float = 3e-4, holdout_fraction: float = 0.1,
+                     scenes_per_batch: int = 64) -> Path:
+    """Train the DCE for the camera of an env preset; returns the path of the weight file.
+
+    Args:
+        profile: env preset whose camera sets the resolution (``cpu``: 36x64, ``paper``: 270x480).
+        out_dir: gets ``encoder.pt`` (load with ``encoder.weights=...``), ``samples.png`` and ``metrics.json``.
+        num_images: training pairs (the held-out pairs come on top).
+        epochs: passes over the training pairs.
+        beta: KL weight (the Aerial Gym file name suggests 3).
+        device: torch device.
+        seed: seeds the scene, pose, init and minibatch generators.
+        robot_radius: inflation of the collision image [m].
+        batch_size: images per optimizer step.
+        learning_rate: Adam learning rate.
+        holdout_fraction: held-out pairs (from separate scenes) as a fraction of num_images.
+        scenes_per_batch: envs per generated world batch.
+    """
+    _check_args(num_images, epochs, beta, robot_radius, batch_size, learning_rate, holdout_fraction,
+                scenes_per_batch)
+    device = str(resolve_device(device))
+    camera = _profile_camera(profile)
+    gen = torch.Generator(device).manual_seed(seed)
+    num_holdout = max(1, math.ceil(holdout_fraction * num_images))
+    train_x, train_y = generate_pairs(num_images, camera, robot_radius, gen, device, scenes_per_batch, "train")
+    test_x, test_y = generate_pairs(num_holdout, camera, robot_radius, gen, device, scenes_per_batch, "held-out")
+    vae = VAE(camera.height, camera.width).to(device)
+    init_parameters(vae, gen)
+    optimizer = torch.optim.Adam(vae.parameters(), lr=learning_rate)
+    kl_weight = beta * LATENT_DIM / (camera.height * camera.width)
+    steps = epochs * math.ceil(num_images / batch_size)
+    bar = tqdm(total=steps, desc="pretrain-encoder", unit="step", dynamic_ncols=True)
+    for _ in range(epochs):
+        vae.train()
+        for idx in torch.randperm(num_images, generator=gen, device=device).split(batch_size):
+            x, y = train_x[idx].float(), train_y[idx].float()
+            logits, mean, logvar = vae(x, gen)
+            recon, kl = dce_loss(logits, y, mean, logvar)
+            loss = recon + kl_weight * kl
+            optimizer.zero_grad()
+            loss.backward()
+            optimizer.step()
+            bar.update(1)
+            bar.set_postfix(loss=f"{loss.item():.3f}", refresh=False)
+    bar.close()
+    metrics = evaluate(vae, test_x, test_y, batch_size, float(train_y.float().mean()))
+    metrics |= {"profile": profile, "resolution": [camera.height, camera.width], "num_images": num_images,
+                "num_holdout": num_holdout, "epochs": epochs, "beta": beta, "kl_weight": kl_weight,
+                "robot_radius": robot_radius, "learning_rate": learning_rate, "seed": seed}
+    out_dir = Path(out_dir)
+    out_dir.mkdir(parents=True, exist_ok=True)
+    path = save_dce(vae.cpu(), out_dir / "encoder.pt", {"beta": beta, "profile": profile})
+    (out_dir / "metrics.json").write_text(json.dumps(metrics, indent=2) + "\n")
+    save_sample_grid(vae, test_x[:6].float().cpu(), test_y[:6].float().cpu(), out_dir / "samples.png")
+    return path
+
+
+def dce_loss(logits: Tensor, target: Tensor, mean: Tensor, logvar: Tensor) -> tuple[Tensor, Tensor]:
+    """Masked reconstruction and KL terms, each a scalar.
+
+    Args:
+        logits: (B, 1, H, W) decoder output. target: (B, 1, H, W) collision image in [0, 1].
+        mean, logvar: (B, 64) latent posterior.
+
+    Returns:
+        recon: batch mean of sum_pixels [target > 0] (sigmoid(logits) - target)^2;
+        kl: batch mean of KL(N(mean, exp(logvar)) || N(0, I)).
+    """
+    mask = (target > 0).float()
+    recon = ((torch.sigmoid(logits) - target).square() * mask).flatten(1).sum(1).mean()
+    kl = (-0.5 * (1.0 + logvar - mean.square() - logvar.exp()).sum(1)).mean()
+    return recon, kl
+
+
+def generate_pairs(num: int, camera: CameraCfg, robot_radius: float, gen: torch.Generator, device: str,
+                   scenes_per_batch: int, label: str) -> tuple[Tensor, Tensor]:
+    """(num, 1, H, W) depth and collision images (float16) from random scenes of every level."""
+    depth = torch.empty(num, 1, camera.height, camera.width, dtype=torch.float16, device=device)
+    collision = torch.empty_like(depth)
+    levels = [load_level(level) for level in LEVELS]
+    done, batch = 0, 0
+    bar = tqdm(total=num, desc=f"rendering {label} pairs", unit="img", dynamic_ncols=True)
+    while done < num:
+        world = random_world(levels[batch % len(levels)], scenes_per_batch, gen, device)
+        pos_w, quat_w = camera_poses(world.waypoints.pos_w, gen)
+        img = render_depth(world.scene, pos_w, quat_w, camera)
+        target = render_depth(inflate_scene(world.scene, robot_radius), pos_w, quat_w, camera)
+        keep = (img.flatten(1).amax(1) > 0).nonzero().squeeze(-1)[:num - done]  # drop cameras inside a solid
+        k = keep.numel()
+        depth[done:done + k], collision[done:done + k] = img[keep].half(), target[keep].half()
+        done, batch = done + k, batch + 1
+        bar.update(k)
+    bar.close()
+    return depth, collision
+
+
+def camera_poses(waypoints_w: Tensor, gen: torch.Generator) -> tuple[Tensor, Tensor]:
+    """One camera per env along its track.
+
+    On a random segment i -> i+1: position = lerp at U(0, 1) + N(0, 0.7 m) per axis; optical axis
+    toward waypoint i+1, then yaw and pitch += U(-0.35, 0.35) rad, roll U(-0.3, 0.3) rad.
+
+    Args:
+        waypoints_w: (N, G, 3) m, world frame.
+
+    Returns:
+        cam_pos_w (N, 3) m and cam_quat_w (N, 4) (w, x, y, z), camera (x = optical axis) -> world.
+    """
+    n, g, _ = waypoints_w.shape
+    dev = waypoints_w.device
+    rows = torch.arange(n, device=dev)
+    seg = torch.randint(0, g - 1, (n,), generator=gen, device=dev)
+    start, end = waypoints_w[rows, seg], waypoints_w[rows, seg + 1]
+    frac = torch.rand(n, 1, generator=gen, device=dev)
+    pos = start + frac * (end - start) + 0.7 * torch.randn(n, 3, generator=gen, device=dev)
+    look = end - pos
+    yaw = torch.atan2(look[:, 1], look[:, 0])
+    pitch = -torch.atan2(look[:, 2], look[:, :2].norm(dim=-1))  # R = Rz Ry Rx: x axis z = -sin(pitch)
+    noise = torch.rand(n, 3, generator=gen, device=dev) * 2.0 - 1.0
+    quat = quat_from_euler(0.3 * noise[:, 0], pitch + 0.35 * noise[:, 1], yaw + 0.35 * noise[:, 2])
+    return pos, quat
+
+
+@torch.no_grad()
+def evaluate(vae: VAE, depth: Tensor, collision: Tensor, batch_size: int, constant: float) -> dict[str, float]:
+    """Held-out per-pixel MSE with the latent mean (masked to target > 0, and unmasked), next to
+    the masked MSE of predicting ``constant`` (the training targets' mean) everywhere."""
+    vae.eval()
+    sq_masked = sq_all = sq_const = n_masked = 0.0
+    for x, y in zip(depth.split(batch_size), collision.split(batch_size)):
+        x, y = x.float(), y.float()
+        mean, _ = vae.encoder(x)
+        err = (torch.sigmoid(vae.img_decoder(mean)) - y).square()
+        mask = (y > 0).float()
+        sq_masked += float((err * mask).sum())
+        sq_const += float(((y - constant).square() * mask).sum())
+        n_masked += float(mask.sum())
+        sq_all += float(err.sum())
+    n_masked = max(n_masked, 1.0)
+    return {"heldout_mse_masked": sq_masked / n_masked, "heldout_mse": sq_all / collision.numel(),
+            "heldout_mse_masked_constant_baseline": sq_const / n_masked}
+
+
+def save_sample_grid(vae: VAE, depth: Tensor, collision: Tensor, path: Path) -> None:
+    """PNG: rows = held-out samples; columns = input depth, collision target, reconstruction (mean z)."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    vae.eval()
+    with torch.no_grad():
+        recon = torch.sigmoid(vae.img_decoder(vae.encoder(depth)[0]))
+    rows = depth.shape[0]
+    fig, axes = plt.subplots(rows, 3, figsize=(7.5, 1.4 * rows + 0.4), squeeze=False)
+    for r in range(rows):
+        for c, (img, title) in enumerate(((depth, "depth"), (collision, "collision target"), (recon, "reconstruction"))):
+            ax = axes[r][c]
+            ax.imshow(img[r, 0].numpy(), cmap="viridis", vmin=0.0, vmax=1.0)
+            ax.set_xticks([])
+            ax.set_yticks([])
+            if r == 0:
+                ax.set_title(title, fontsize=9)
+    fig.tight_layout()
+    fig.savefig(path, dpi=100)
+    plt.close(fig)
+
+
+def _profile_camera(profile: str) -> CameraCfg:
+    from dronerace.env.config import load_env_cfg
+
+    cfg = load_env_cfg(profile)
+    if not cfg.obs.camera:
+        raise ConfigError(f"pretrain-encoder: profile {profile!r} renders no depth (obs.camera is false)")
+    return cfg.camera
+
+
+def _check_args(num_images: int, epochs: int, beta: float, robot_radius: float, batch_size: int,
+                learning_rate: float, holdout_fraction: float, scenes_per_batch: int) -> None:
+    checks = [("num-images", num_images, num_images >= 1 and float(num_images).is_integer(), ">= 1"),
+              ("epochs", epochs, epochs >= 1, ">= 1"), ("beta", beta, 0.0 <= beta < math.inf, "in [0, inf)"),
+              ("robot_radius", robot_radius, 0.0 <= robot_radius <= 5.0, "in [0, 5] m"),
+              ("batch_size", batch_size, batch_size >= 1, ">= 1"),
+              ("learning_rate", learning_rate, 0.0 < learning_rate <= 1.0, "in (0, 1]"),
+              ("holdout_fraction", holdout_fraction, 0.0 < holdout_fraction <= 1.0, "in (0, 1]"),
+              ("scenes_per_batch", scenes_per_batch, scenes_per_batch >= 1, ">= 1")]
+    for name, value, ok, allowed in checks:
+        if not ok:
+            raise ConfigError(f"pretrain-encoder: {name}: {value!r} must be {allowed}")

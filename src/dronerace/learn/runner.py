@@ -1,0 +1,145 @@
+"""The on-policy runner: new random tracks before every rollout, then rollout, returns, PPO update.
+
+:class:`RandomizingRunner` subclasses rsl_rl's ``OnPolicyRunner`` for its construction
+(algorithm from config, multi-GPU setup from ``WORLD_SIZE`` / ``RANK`` / ``LOCAL_RANK``) and
+replaces ``learn`` by :meth:`RandomizingRunner.iterate`, one iteration at a time, so that run
+management (checkpoints, logs, Ctrl-C) lives in :mod:`dronerace.learn.train`. The paper's key
+change to the loop (§III-C "Environment Randomization", reference §13): ``env.randomize()``
+before **every** rollout; ``naive=True`` keeps the first tracks for the whole run (ablation).
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, field
+
+import torch
+from rsl_rl.runners import OnPolicyRunner
+from torch import Tensor
+
+from dronerace.errors import DroneraceError
+from dronerace.learn.config import TrainCfg
+from dronerace.learn.encoded_env import LATENT, EncodedEnv
+from dronerace.learn.ppo import RacingPPO
+
+ACTOR_GROUPS = (LATENT, "state", "waypoints", "last_action")
+"""Policy input groups in the paper's order: latent 64 + state 18 + waypoints 34 + last action 4."""
+
+
+@dataclass
+class IterationStats:
+    """What one iteration measured; every value is a plain float (one host sync per iteration)."""
+
+    collect_time: float
+    """s spent in the rollout (env + policy), including randomize()."""
+    learn_time: float
+    """s spent in returns + PPO update."""
+    samples: int
+    """N * T transitions collected."""
+    losses: dict[str, float]
+    """PPO losses, KL and learning rate."""
+    episodes: dict[str, float] = field(default_factory=dict)
+    """Episode means over the episodes that ended in this rollout, and the env's extras["log"] means."""
+
+
+class RandomizingRunner(OnPolicyRunner):
+    """rsl_rl OnPolicyRunner whose iterations call ``env.randomize()`` first (unless ``naive``)."""
+
+    alg: RacingPPO
+
+    def __init__(self, env: EncodedEnv, cfg: TrainCfg, generator: torch.Generator, device: str) -> None:
+        """Args:
+            env: the encoded racing env.
+            cfg: the training config.
+            generator: policy-init, action-noise and minibatch generator, on ``device``.
+            device: torch device of the models.
+        """
+        obs = env.get_observations()
+        actor = [g for g in ACTOR_GROUPS if g in obs]
+        critic = ["critic"] if cfg.policy.privileged_critic else actor
+        train_cfg = {"num_steps_per_env": cfg.ppo.num_steps_per_env, "save_interval": cfg.run.save_interval,
+                     "obs_groups": {"actor": actor, "critic": critic}, "algorithm": {"class_name": RacingPPO},
+                     "actor": {}, "critic": {}, "policy": cfg.policy, "ppo": cfg.ppo, "generator": generator}
+        super().__init__(env, train_cfg, log_dir=None, device=device)
+        self.naive = cfg.run.naive
+        self._episodes = _EpisodeTracker(env.num_envs, device)
+
+    def iterate(self) -> IterationStats:
+        """One PPO iteration: (randomize), rollout of T steps, GAE, update."""
+        self.alg.train_mode()
+        start = time.perf_counter()
+        with torch.inference_mode():
+            if not self.naive:
+                self.env.randomize()
+                self._episodes.restart()
+            obs = self.env.get_observations().to(self.device)
+            for _ in range(self.cfg["num_steps_per_env"]):
+                actions = self.alg.act(obs)
+                obs, rewards, dones, extras = self.env.step(actions.to(self.env.device))
+                obs, rewards, dones = obs.to(self.device), rewards.to(self.device), dones.to(self.device)
+                self.alg.process_env_step(obs, rewards, dones, extras)
+                self._episodes.add(rewards, dones, extras)
+            _check_finite(self.alg.storage.rewards)
+            _sync(self.device)
+            collect_time = time.perf_counter() - start
+            start = time.perf_counter()
+            self.alg.compute_returns(obs)
+        losses = self.alg.update()
+        _sync(self.device)
+        self.current_learning_iteration += 1
+        return IterationStats(collect_time, time.perf_counter() - start,
+                              self.env.num_envs * self.cfg["num_steps_per_env"], losses, self._episodes.summary())
+
+
+class _EpisodeTracker:
+    """Device-side sums of finished-episode returns / lengths and of the env's ``extras["log"]``."""
+
+    def __init__(self, num_envs: int, device: str) -> None:
+        self.ret = torch.zeros(num_envs, device=device)
+        self.len = torch.zeros(num_envs, device=device)
+        self.sums: dict[str, Tensor] = {}
+        self.counts: dict[str, int] = {}
+        self.finished = torch.zeros(3, device=device)  # episodes, return sum, length sum
+
+    def restart(self) -> None:
+        """randomize() starts new episodes everywhere: drop the partial ones."""
+        self.ret.zero_()
+        self.len.zero_()
+
+    def add(self, rewards: Tensor, dones: Tensor, extras: dict) -> None:
+        """Per step: rewards (N,) unscaled, dones (N,)."""
+        done = dones.float()
+        self.ret += rewards
+        self.len += 1.0
+        self.finished += torch.stack([done.sum(), (self.ret * done).sum(), (self.len * done).sum()])
+        self.ret *= 1.0 - done
+        self.len *= 1.0 - done
+        for key, value in extras.get("log", {}).items():
+            # the env logs one value per ended episode (K,), or a scalar; weight by element
+            value = torch.as_tensor(value, device=self.ret.device, dtype=torch.float32)
+            self.sums[key] = self.sums.get(key, 0.0) + value.sum()
+            self.counts[key] = self.counts.get(key, 0) + value.numel()
+
+    def summary(self) -> dict[str, float]:
+        """Means since the last summary, then reset the sums."""
+        n, ret, length = self.finished.tolist()
+        out = {"Train/episodes": n}
+        if n > 0:
+            out |= {"Train/mean_reward": ret / n, "Train/mean_episode_length": length / n}
+        for key, total in self.sums.items():
+            if self.counts[key]:
+                out[key if "/" in key.strip("/") else f"Episode/{key.strip('/')}"] = float(total) / self.counts[key]
+        self.sums.clear()
+        self.counts.clear()
+        self.finished.zero_()
+        return out
+
+
+def _check_finite(rewards: Tensor) -> None:
+    if not torch.isfinite(rewards).all():
+        raise DroneraceError("the env returned non-finite rewards during the rollout")
+
+
+def _sync(device: str) -> None:
+    if torch.device(device).type == "cuda":
+        torch.cuda.synchronize()

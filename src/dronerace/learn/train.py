@@ -1,0 +1,355 @@
+"""``dronerace train``: a resumable PPO run in a run directory.
+
+Run directory (default ``runs/<config>-<YYYYmmdd-HHMMSS>``)::
+
+    config.yaml          the resolved TrainCfg (env included); a resume reads it back
+    meta.json            seed, device, git commit, package versions, start times (one entry per start)
+    progress.jsonl       one JSON line of scalars per iteration (the TensorBoard scalars, greppable)
+    tb/                  TensorBoard event files
+    checkpoints/model_<it>.pt   every run.save_interval iterations and at exit (atomic writes)
+
+A checkpoint holds the models, the optimizer, the value normalizer, the learning rate, the
+iteration count and the states of every generator (env, latent noise, policy noise /
+minibatches), so ``resume=RUN_DIR`` continues exactly where the checkpoint was taken. Ctrl-C
+(or SIGTERM) saves the last completed iteration and raises KeyboardInterrupt.
+"""
+
+from __future__ import annotations
+
+import copy
+import json
+import os
+import signal
+import subprocess
+import sys
+import threading
+import time
+from collections.abc import Callable
+from importlib import metadata
+from pathlib import Path
+
+import torch
+import yaml
+from rsl_rl.env import VecEnv
+from tensordict import TensorDict
+from tqdm import tqdm
+
+from dronerace.cfg import parse_overrides, to_dict, update
+from dronerace.errors import DroneraceError
+from dronerace.learn.checkpoint import (
+    atomic_save,
+    checkpoint_path,
+    latest_checkpoint,
+    list_checkpoints,
+    load_checkpoint,
+    prune_checkpoints,
+)
+from dronerace.learn.config import (
+    TrainCfg,
+    load_train_cfg,
+    preset_path,
+    train_cfg_from_dict,
+)
+from dronerace.learn.encoded_env import EncodedEnv
+from dronerace.learn.encoder import LATENT_DIM, VAE, load_dce
+from dronerace.learn.models import init_parameters
+from dronerace.learn.runner import IterationStats, RandomizingRunner
+from dronerace.sim.device import resolve_device
+
+EnvFactory = Callable[[TrainCfg, int, str, int], tuple[VecEnv, torch.Generator]]
+"""(cfg, num_envs, device, seed) -> (an rsl_rl VecEnv with ``randomize()``, the env's generator)."""
+
+_STREAM = {"env": 0, "latent": 1, "policy": 2}
+
+
+def train(config: str = "cpu", overrides: list[str] | None = None, resume: Path | None = None,
+          run_dir: Path | None = None, device: str = "cpu", seed: int | None = None, *,
+          env_factory: EnvFactory | None = None) -> Path:
+    """Train (or resume) a policy; returns the run directory.
+
+    Args:
+        config: train preset name (``paper``, ``cpu``, ``state``) or YAML path; ignored on resume.
+        overrides: ``key.sub=value`` items on top of the preset (on resume: on top of the saved
+            config, e.g. ``run.iterations=2000`` to extend a run).
+        resume: a run directory; continues from its newest checkpoint.
+        run_dir: where a new run goes (default ``runs/<config>-<time>``); must not hold checkpoints.
+        device: torch device (``cuda:LOCAL_RANK`` under torchrun).
+        seed: replaces ``run.seed`` of a new run.
+        env_factory: builds the env (default: :func:`make_env`, the racing env); tests pass a fake.
+    """
+    overrides = list(overrides or [])
+    device = str(resolve_device(distributed_device(device)))
+    if resume is not None:
+        if seed is not None:
+            raise DroneraceError("--seed cannot change a resumed run (its generators continue from the checkpoint)")
+        run_dir = Path(resume)
+        cfg = _load_run_cfg(run_dir, overrides)
+        state = load_checkpoint(latest_checkpoint(run_dir), device)
+    else:
+        cfg = load_train_cfg(config, overrides)
+        if seed is not None:
+            cfg = update(cfg, {"run": {"seed": seed}}, "--seed")
+        run_dir = Path(run_dir) if run_dir is not None else _default_run_dir(config)
+        if list_checkpoints(run_dir):
+            raise DroneraceError(f"{run_dir}: already holds checkpoints; continue it with --resume {run_dir}")
+        state = None
+    if cfg.run.torch_threads:
+        torch.set_num_threads(cfg.run.torch_threads)
+    session = _Session(cfg, run_dir, device, env_factory or make_env, state)
+    return session.run()
+
+
+def make_env(cfg: TrainCfg, num_envs: int, device: str, seed: int) -> tuple[VecEnv, torch.Generator]:
+    """The racing env as an rsl_rl VecEnv, and the generator of all its randomness."""
+    from dronerace.env.racing_env import RacingEnv
+    from dronerace.env.vec_env import RslRlVecEnv
+
+    env = RacingEnv(cfg.env, num_envs, device, seed)
+    return RslRlVecEnv(env), env.generator
+
+
+def build_encoder(cfg: TrainCfg, height: int, width: int, generator: torch.Generator) -> VAE:
+    """The frozen DCE: from ``encoder.weights`` or, when empty, randomly initialized (with a warning)."""
+    if cfg.encoder.weights:
+        return load_dce(cfg.encoder.weights)
+    print("dronerace: warning: encoder.weights is empty, using a randomly initialized frozen encoder "
+          "(only useful for plumbing tests; run `dronerace pretrain-encoder`)", file=sys.stderr)
+    with torch.device(generator.device):
+        vae = VAE(height, width)
+    init_parameters(vae, generator)
+    return vae
+
+
+class _Session:
+    """One start of a run: builds everything, restores a checkpoint, loops, saves."""
+
+    def __init__(self, cfg: TrainCfg, run_dir: Path, device: str, env_factory: EnvFactory,
+                 state: dict | None) -> None:
+        self.cfg, self.run_dir, self.device = cfg, run_dir, device
+        rank = _rank()
+        self.main = rank == 0
+        self.env, env_generator = env_factory(cfg, cfg.num_envs, device, _seed(cfg.run.seed, rank, _STREAM["env"]))
+        self.generators = {"env": env_generator} | {
+            name: torch.Generator(device).manual_seed(_seed(cfg.run.seed, rank, _STREAM[name]))
+            for name in ("latent", "policy")}
+        self.track_state = env_generator.get_state()
+        with torch.inference_mode():
+            self.env.randomize()
+        obs = self.env.get_observations()
+        self.obs_dims = {("latent" if k == "depth" else k): (LATENT_DIM if k == "depth" else int(v.shape[-1]))
+                         for k, v in obs.items()}
+        vae = self._encoder(obs, state)
+        self.encoded = EncodedEnv(self.env, vae.encoder.to(device) if vae else None, cfg.encoder.sample_latent,
+                                  self.generators["latent"], cfg.encoder.batch_size)
+        self.vae = vae
+        self.runner = RandomizingRunner(self.encoded, cfg, self.generators["policy"], device)
+        if state is not None:
+            self._restore(state)
+        elif self.runner.is_distributed:
+            self.runner.alg.broadcast_parameters()
+        self.snapshot = self._checkpoint()
+
+    def _encoder(self, obs: TensorDict, state: dict | None) -> VAE | None:
+        if "depth" not in obs:
+            return None
+        if state is not None and "encoder_state_dict" in state:  # a resume needs no weight file
+            vae = VAE(*state["encoder_resolution"])
+            vae.encoder.load_state_dict(state["encoder_state_dict"])
+            return vae
+        height, width = obs["depth"].shape[-2:]
+        return build_encoder(self.cfg, height, width, self.generators["latent"])
+
+    def run(self) -> Path:
+        cfg, runner = self.cfg, self.runner
+        start_it = runner.current_learning_iteration
+        if start_it >= cfg.run.iterations:
+            print(f"dronerace: {self.run_dir} already ran {start_it} of {cfg.run.iterations} iterations "
+                  "(raise run.iterations to continue)", file=sys.stderr)
+            return self.run_dir
+        log = _RunLog(self.run_dir, cfg, self.device, start_it) if self.main else None
+        bar = tqdm(total=cfg.run.iterations, initial=start_it, unit="it", dynamic_ncols=True,
+                   disable=not (cfg.run.progress_bar and self.main), desc=self.run_dir.name)
+        previous_term = _raise_on_sigterm()
+        try:
+            while runner.current_learning_iteration < cfg.run.iterations:
+                stats = runner.iterate()
+                it = runner.current_learning_iteration
+                if log is not None:  # before the snapshot: an interrupt in between re-runs this iteration
+                    log.write(it, stats, runner.alg.get_policy().distribution.std.mean().item())
+                self.snapshot = self._checkpoint()
+                bar.update(1)
+                bar.set_postfix(_postfix(stats), refresh=False)
+                if it % cfg.run.save_interval == 0:
+                    self._save()
+        except KeyboardInterrupt:
+            self._save()
+            print(f"\ndronerace: interrupted; saved iteration {self.snapshot['iter']} to {self.run_dir}; "
+                  f"continue with --resume {self.run_dir}", file=sys.stderr)
+            raise
+        finally:
+            if previous_term is not None:
+                signal.signal(signal.SIGTERM, previous_term)
+            bar.close()
+            if log is not None:
+                log.close()
+        self._save()
+        return self.run_dir
+
+    def _checkpoint(self) -> dict:
+        """A detached copy of the training state at the end of the last completed iteration."""
+        alg = self.runner.alg
+        state = copy.deepcopy(alg.save())
+        state |= {"iter": self.runner.current_learning_iteration, "infos": None,
+                  "generator_states": {k: g.get_state() for k, g in self.generators.items()},
+                  "track_generator_state": self.track_state, "config": to_dict(self.cfg),
+                  "obs_dims": self.obs_dims}
+        if self.vae is not None:
+            state["encoder_state_dict"] = copy.deepcopy(self.vae.encoder.state_dict())
+            state["encoder_resolution"] = list(self.vae.resolution)
+        return state
+
+    def _save(self) -> None:
+        if not self.main:
+            return
+        atomic_save(self.snapshot, checkpoint_path(self.run_dir, self.snapshot["iter"]))
+        prune_checkpoints(self.run_dir, self.cfg.run.keep_checkpoints)
+
+    def _restore(self, state: dict) -> None:
+        runner = self.runner
+        runner.alg.load(state, None, strict=True)
+        runner.current_learning_iteration = int(state["iter"])
+        gens = state["generator_states"]
+        if self.cfg.run.naive:
+            # the fixed tracks of a naive run: regenerate them from the saved pre-track state
+            self.track_state = state["track_generator_state"]
+            self.generators["env"].set_state(self.track_state.cpu())
+            with torch.inference_mode():
+                self.env.randomize()
+        for name, gen in self.generators.items():
+            gen.set_state(gens[name].cpu())  # generator states are CPU byte tensors, even for CUDA
+
+
+class _RunLog:
+    """config.yaml + meta.json once, TensorBoard + progress.jsonl per iteration (rank 0 only)."""
+
+    def __init__(self, run_dir: Path, cfg: TrainCfg, device: str, start_it: int) -> None:
+        from torch.utils.tensorboard import SummaryWriter
+
+        run_dir.mkdir(parents=True, exist_ok=True)
+        (run_dir / "config.yaml").write_text(yaml.safe_dump(to_dict(cfg), sort_keys=False))
+        meta_path = run_dir / "meta.json"
+        meta = json.loads(meta_path.read_text()) if meta_path.is_file() else {"starts": []}
+        meta["starts"].append({"time": time.strftime("%Y-%m-%dT%H:%M:%S%z"), "iteration": start_it,
+                               "seed": cfg.run.seed, "device": device, "git_commit": _git_commit(),
+                               "command": sys.argv, "versions": _versions()})
+        meta_path.write_text(json.dumps(meta, indent=2) + "\n")
+        self.progress = run_dir / "progress.jsonl"
+        _truncate_progress(self.progress, start_it)
+        self.writer = SummaryWriter(log_dir=str(run_dir / "tb"), purge_step=start_it + 1, flush_secs=30)
+        self.t0 = time.perf_counter()
+        self.elapsed0 = _last_elapsed(self.progress)
+
+    def write(self, it: int, stats: IterationStats, mean_std: float) -> None:
+        total = stats.collect_time + stats.learn_time
+        scalars = {f"Loss/{k}": v for k, v in stats.losses.items()} | stats.episodes | {
+            "Policy/mean_std": mean_std, "Perf/samples_per_s": stats.samples / total,
+            "Perf/collection_time": stats.collect_time, "Perf/learning_time": stats.learn_time}
+        for key, value in scalars.items():
+            self.writer.add_scalar(key, value, it)
+        line = {"iteration": it, "wall_s": self.elapsed0 + time.perf_counter() - self.t0} | scalars
+        with self.progress.open("a") as f:
+            f.write(json.dumps(line) + "\n")
+
+    def close(self) -> None:
+        self.writer.close()
+
+
+def _load_run_cfg(run_dir: Path, overrides: list[str]) -> TrainCfg:
+    path = run_dir / "config.yaml"
+    if not path.is_file():
+        raise DroneraceError(f"{run_dir}: not a run directory (no config.yaml)")
+    from dronerace.cfg import load_yaml
+
+    return train_cfg_from_dict(load_yaml(path), str(path), parse_overrides(overrides))
+
+
+def _default_run_dir(config: str) -> Path:
+    name = preset_path(config).stem
+    return Path("runs") / f"{name}-{time.strftime('%Y%m%d-%H%M%S')}"
+
+
+def _seed(seed: int, rank: int, stream: int) -> int:
+    """Distinct generator seeds per stream and per distributed rank."""
+    return (seed * 1_000_003 + rank * 7_919 + stream) % (2**63)
+
+
+def _raise_on_sigterm() -> signal.Handlers | None:
+    """SIGTERM (a scheduler's stop, ``kill``) takes the Ctrl-C path: save, then stop. Returns the old handler."""
+    if threading.current_thread() is not threading.main_thread():
+        return None
+
+    def handler(signum: int, frame: object) -> None:
+        raise KeyboardInterrupt
+
+    return signal.signal(signal.SIGTERM, handler)
+
+
+def distributed_device(device: str) -> str:
+    """Under torchrun (WORLD_SIZE > 1) a bare ``cuda`` means this process's GPU ``cuda:LOCAL_RANK``."""
+    if int(os.getenv("WORLD_SIZE", "1")) > 1 and device == "cuda":
+        return f"cuda:{int(os.getenv('LOCAL_RANK', '0'))}"
+    return device
+
+
+def _rank() -> int:
+    return int(os.getenv("RANK", "0"))
+
+
+def _postfix(stats: IterationStats) -> dict[str, str]:
+    out = {"sps": f"{stats.samples / (stats.collect_time + stats.learn_time):.0f}"}
+    if "Train/mean_reward" in stats.episodes:
+        out["reward"] = f"{stats.episodes['Train/mean_reward']:.2f}"
+    return out
+
+
+def _truncate_progress(path: Path, start_it: int) -> None:
+    """Drop lines of iterations after ``start_it`` (left by a run killed after its last checkpoint)."""
+    if not path.is_file():
+        return
+    lines = [ln for ln in _progress_lines(path) if ln["iteration"] <= start_it]
+    path.write_text("".join(json.dumps(ln) + "\n" for ln in lines))
+
+
+def _last_elapsed(path: Path) -> float:
+    lines = _progress_lines(path) if path.is_file() else []
+    return float(lines[-1]["wall_s"]) if lines else 0.0
+
+
+def _progress_lines(path: Path) -> list[dict]:
+    """Parsed progress lines; a line cut short by a kill is skipped."""
+    out = []
+    for line in path.read_text().splitlines():
+        try:
+            out.append(json.loads(line))
+        except json.JSONDecodeError:
+            continue
+    return out
+
+
+def _git_commit() -> str | None:
+    try:
+        out = subprocess.run(["git", "rev-parse", "HEAD"], cwd=Path(__file__).parent, capture_output=True,
+                             text=True, timeout=5, check=False)
+    except (OSError, subprocess.SubprocessError):
+        return None
+    return out.stdout.strip() or None if out.returncode == 0 else None
+
+
+def _versions() -> dict[str, str]:
+    out = {"python": sys.version.split()[0]}
+    for pkg in ("dronerace", "torch", "rsl-rl-lib", "warp-lang", "tensordict"):
+        try:
+            out[pkg] = metadata.version(pkg)
+        except metadata.PackageNotFoundError:
+            pass
+    return out

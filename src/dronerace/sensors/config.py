@@ -1,0 +1,58 @@
+"""Configuration of the depth camera."""
+
+from __future__ import annotations
+
+import enum
+from dataclasses import dataclass
+
+from dronerace.cfg import bounded
+
+
+class Backend(enum.Enum):
+    """Which renderer computes the depth image."""
+
+    WARP = "warp"
+    """Warp kernel over a grouped BVH of the primitives' AABBs (fast; CPU or CUDA)."""
+    TORCH = "torch"
+    """Pure-PyTorch brute force over all primitives (the test oracle; needs no Warp)."""
+
+
+class BvhUpdate(enum.Enum):
+    """How the Warp BVH follows a scene change."""
+
+    REBUILD = "rebuild"
+    """Rebuild the tree in place (best traversal speed after primitives moved far)."""
+    REFIT = "refit"
+    """Keep the topology, only recompute node bounds (cheaper update, looser tree)."""
+
+
+@dataclass
+class CameraCfg:
+    """Pinhole depth camera fixed to the drone body (defaults: the paper's 480x270 camera)."""
+
+    width: int = bounded(480, 1, 4096)
+    """Image width [px], 1..4096. Paper 480; the cpu preset uses 64 (see docs/camera.md)."""
+    height: int = bounded(270, 1, 4096)
+    """Image height [px], 1..4096. Paper 270; the cpu preset uses 36."""
+    hfov_deg: float = bounded(90.0, 1.0, 179.0)
+    """Horizontal field of view [deg], 1..179; pixels are square, so VFOV follows from the aspect."""
+    max_depth: float = bounded(20.0, 0.1, 1000.0)
+    """Depth normalisation and far clip [m], 0.1..1000: pixel = min(depth / max_depth, 1)."""
+    mount_pos_b: tuple[float, float, float] = bounded((0.08, 0.0, 0.015), -1.0, 1.0)
+    """Nominal camera position [m], body frame (FLU), each in -1..1."""
+    tilt_deg: float = bounded(30.0, -90.0, 90.0)
+    """Nominal up-tilt of the optical axis [deg], -90..90 (positive = nose up)."""
+    mount_pos_range: tuple[float, float, float] = bounded((0.01, 0.0, 0.01), 0.0, 0.5)
+    """Half-width of the uniform per-env mount offset [m], body x, y, z, each 0..0.5."""
+    tilt_range_deg: float = bounded(5.0, 0.0, 45.0)
+    """Half-width of the uniform per-env tilt offset [deg], 0..45."""
+    backend: Backend = Backend.WARP
+    """Renderer: "warp" (default) or "torch" (oracle)."""
+    supersample: int = bounded(1, 1, 8)
+    """Render at k x the resolution and min-pool k x k blocks (1 = off), 1..8."""
+    cpu_threads: int = bounded(2, 1, 64)
+    """Python threads that split the env range of a Warp CPU launch, 1..64 (ignored on CUDA)."""
+    bvh_update: BvhUpdate = BvhUpdate.REBUILD
+    """How the Warp BVH follows a scene change: "rebuild" or "refit"."""
+    torch_chunk: int = bounded(1 << 18, 1 << 10, 1 << 26)
+    """Torch oracle: (env, primitive, ray) triples per chunk, 2^10..2^26 (bounds its memory)."""

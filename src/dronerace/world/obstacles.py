@@ -1,0 +1,362 @@
+"""The obstacle manager (paper §III-C, original §10): gate bars, trees, walls and orbiting obstacles
+anchored to a generated track segment, batched over envs.
+
+Segments j = 0 .. G-3 (the flown ones, 0 -> 1 -> ... -> G-2) carry obstacles. With ρ_k the
+obstacle-free radius of waypoint k and r_j the distance from waypoint j to j+1::
+
+    r_min_j = ρ_j,  r_max_j = max(r_j - ρ_{j+1}, r_min_j),  range_j = r_max_j - r_min_j,
+    mean_j = (r_min_j + r_max_j) / 2
+
+Every slot exists in every env (a fixed P per config); unused or cleared obstacles have
+``active = False``.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import torch
+from torch import Tensor
+
+from dronerace.cfg import bounded
+from dronerace.sim.frames import quat_from_euler, quat_mul, quat_normalize, quat_rotate, rot_x
+from dronerace.world import shapes
+from dronerace.world.sampling import check_range, normal, uniform
+from dronerace.world.scene import Scene, Tag
+from dronerace.world.shapes import Prims, TreeCfg
+from dronerace.world.waypoints import Waypoints
+
+ORBIT_SHAPES = ("box", "capsule", "wireframe", "cylinder", "hollow_cuboid", "sphere")
+"""Orbit pools, in slot order."""
+
+_PRIMS_PER_SHAPE = {"box": 1, "capsule": 1, "wireframe": shapes.PRIMS_PER_WIREFRAME, "cylinder": 1,
+                    "hollow_cuboid": shapes.PRIMS_PER_HOLLOW_CUBOID, "sphere": 1}
+
+
+@dataclass
+class OrbitPoolCfg:
+    """Orbit obstacles per env, per shape (pool sizes, 0..1000 each)."""
+
+    box: int = bounded(0, 0, 1000)
+    capsule: int = bounded(0, 0, 1000)
+    wireframe: int = bounded(0, 0, 1000)
+    cylinder: int = bounded(0, 0, 1000)
+    hollow_cuboid: int = bounded(0, 0, 1000)
+    sphere: int = bounded(0, 0, 1000)
+
+
+@dataclass
+class ShapeSizeCfg:
+    """Size ranges of the random obstacles (original §2.2), full sizes, each drawn uniformly."""
+
+    box: tuple[float, float] = bounded((0.3, 2.0), 0.01, 50.0)
+    """m: edge length, per axis."""
+    capsule_radius: tuple[float, float] = bounded((0.3, 1.0), 0.01, 50.0)
+    """m."""
+    capsule_length: tuple[float, float] = bounded((0.3, 1.0), 0.0, 50.0)
+    """m: distance between the two cap centres."""
+    wireframe: tuple[float, float] = bounded((0.3, 2.0), 0.01, 50.0)
+    """m: outer edge length, per axis."""
+    wireframe_bar: tuple[float, float] = bounded((0.2, 0.4), 0.01, 5.0)
+    """m: bar cross-section edge."""
+    cylinder_radius: tuple[float, float] = bounded((0.1, 1.0), 0.01, 50.0)
+    """m."""
+    cylinder_length: tuple[float, float] = bounded((0.2, 2.0), 0.01, 50.0)
+    """m."""
+    hollow_depth: tuple[float, float] = bounded((0.1, 0.25), 0.01, 5.0)
+    """m: hollow cuboid thickness along its x-axis."""
+    hollow_inner: tuple[float, float] = bounded((0.5, 1.4), 0.01, 50.0)
+    """m: opening, per axis (y, z)."""
+    hollow_extra: tuple[float, float] = bounded((0.2, 0.6), 0.0, 50.0)
+    """m: outer minus inner size, per axis (border = extra / 2 per side)."""
+    sphere_radius: tuple[float, float] = bounded((0.3, 1.0), 0.01, 50.0)
+    """m."""
+    wall_lo: tuple[float, float, float] = bounded((0.2, 1.5, 1.5), 0.01, 50.0)
+    """m: smallest wall (thickness along the path, width, height)."""
+    wall_hi: tuple[float, float, float] = bounded((0.2, 2.5, 2.5), 0.01, 50.0)
+    """m: largest wall."""
+
+
+@dataclass
+class ObstacleCfg:
+    """Obstacle manager settings; defaults = the paper's training run (original §2.4)."""
+
+    num_trees: int = bounded(4, 0, 1000)
+    """Tree slots per env."""
+    num_walls: int = bounded(12, 0, 1000)
+    """Wall slots per env."""
+    num_orbit: OrbitPoolCfg = field(default_factory=OrbitPoolCfg)
+    """Orbit slots per env and shape."""
+    sizes: ShapeSizeCfg = field(default_factory=ShapeSizeCfg)
+    """Size ranges of walls and orbit obstacles."""
+    tree_density: float = bounded(1.0, 0.0, 1000.0)
+    """trees per m of free segment length (count = ceil(Σ range_j · density))."""
+    wall_density: float = bounded(1.0, 0.0, 1000.0)
+    """walls per m² (count = ceil(Σ r_j² · density))."""
+    orbit_density: float = bounded(0.0, 0.0, 1000.0)
+    """orbit obstacles per m² (count = ceil(4π ‖mean‖² · density), the original's norm over segments)."""
+    extra_clearance: float = bounded(1.4, 0.0, 20.0)
+    """m: ρ_k = sqrt(w_k² + h_k²) + extra_clearance (the original's full diagonal)."""
+    wall_dist_scale: float = bounded(0.67, 0.0, 10.0)
+    """lateral and vertical wall offsets are U(±r_j/2) times this."""
+    std_dev_scale: float = bounded(1.0, 0.0, 10.0)
+    """orbit radius std = range_j / 6 times this."""
+    ground: bool = True
+    """place the ground below the track (False: no ground)."""
+    ground_dist: tuple[float, float] = bounded((2.0, 5.0), 0.0, 100.0)
+    """m: ground top = min_k(z_k - ρ_k) - U(ground_dist)."""
+    ground_z_min: float = bounded(-20.0, -1000.0, 1000.0)
+    """m, world frame: the ground top never goes below this."""
+    gate_depth: float = bounded(0.15, 0.01, 2.0)
+    """m: gate bar extent along the waypoint normal."""
+    gate_bar_width: float = bounded(0.225, 0.01, 2.0)
+    """m: gate bar width in the waypoint plane."""
+    gate_bar_length: float = bounded(2.0, 0.1, 20.0)
+    """m: gate bar length (fixed; openings near it leave the corners open)."""
+    fixed_blueprints: bool = False
+    """True: slot k always holds the same shape and size (original: shapes fixed per run); False: re-sampled
+    at every call."""
+    blueprint_seed: int = bounded(0, 0, 2**31 - 1)
+    """seed of the fixed blueprints."""
+    tree: TreeCfg = field(default_factory=TreeCfg)
+    """procedural tree statistics."""
+
+
+def validate_obstacle_cfg(cfg: ObstacleCfg, source: str = "ObstacleCfg") -> None:
+    """Cross-field checks that ``bounded`` cannot express (every (lo, hi) range ordered)."""
+    for name in ShapeSizeCfg.__dataclass_fields__:
+        if name not in ("wall_lo", "wall_hi"):
+            check_range(f"sizes.{name}", getattr(cfg.sizes, name), source)
+    for axis, lo_hi in enumerate(zip(cfg.sizes.wall_lo, cfg.sizes.wall_hi)):
+        check_range(f"sizes.wall_lo[{axis}] / wall_hi[{axis}]", lo_hi, source)
+    check_range("ground_dist", cfg.ground_dist, source)
+    for name in TreeCfg.__dataclass_fields__:
+        check_range(f"tree.{name}", getattr(cfg.tree, name), source)
+
+
+def orbit_pools(cfg: ObstacleCfg) -> dict[str, int]:
+    """Orbit slots per shape, in slot order."""
+    return {name: getattr(cfg.num_orbit, name) for name in ORBIT_SHAPES}
+
+
+def num_prims(cfg: ObstacleCfg, num_waypoints: int) -> int:
+    """P of the scenes that :func:`place_obstacles` returns for this config."""
+    orbit = sum(n * _PRIMS_PER_SHAPE[s] for s, n in orbit_pools(cfg).items())
+    return (shapes.PRIMS_PER_GATE * (num_waypoints - 2) + shapes.PRIMS_PER_TREE * cfg.num_trees
+            + cfg.num_walls + orbit)
+
+
+def free_radius(waypoints: Waypoints, extra_clearance: float) -> Tensor:
+    """ρ = full diagonal + extra clearance, per waypoint (original §10.3). Returns (N, G) m."""
+    return torch.sqrt(waypoints.width**2 + waypoints.height**2) + extra_clearance
+
+
+def segment_ranges(rho: Tensor, r: Tensor) -> tuple[Tensor, Tensor]:
+    """Distance band from waypoint j where segment j's obstacles go.
+
+    rho: (N, S+1) m, free radii of waypoints 0..S; r: (N, S) m, segment lengths.
+    Returns r_min, r_max: (N, S) m.
+    """
+    r_min = rho[:, :-1]
+    return r_min, torch.maximum(r - rho[:, 1:], r_min)
+
+
+def obstacle_counts(cfg: ObstacleCfg, r_min: Tensor, r_max: Tensor, r: Tensor) -> dict[str, Tensor]:
+    """Active obstacles per category (original §10.5): ceil, then clamped to the pool. Returns (N,) long each."""
+    rng, mean = r_max - r_min, 0.5 * (r_max + r_min)
+    raw = {
+        "tree": rng.sum(-1) * cfg.tree_density,
+        "wall": r.square().sum(-1) * cfg.wall_density,
+        "orbit": 4.0 * math.pi * mean.square().sum(-1) * cfg.orbit_density,
+    }
+    pools = {"tree": cfg.num_trees, "wall": cfg.num_walls, "orbit": sum(orbit_pools(cfg).values())}
+    return {k: torch.ceil(v - 1e-6).long().clamp(0, pools[k]) for k, v in raw.items()}
+
+
+def _segments_of(rank: Tensor, total: Tensor, weight: Tensor) -> Tensor:
+    """Segment of each used slot: ranks 0..total-1 are split in proportion to ``weight``.
+
+    rank: (N, M) long, order in which slots are used; total: (N,) long; weight: (N, S) >= 0.
+    Returns (N, M) long in 0..S-1 (meaningless for ranks >= total).
+    """
+    frac = weight.cumsum(-1) / weight.sum(-1, keepdim=True).clamp_min(1e-9)
+    bounds = torch.round(frac[:, :-1] * total.unsqueeze(-1).float())  # (N, S-1) first rank of segment j+1
+    return (rank.unsqueeze(-1).float() >= bounds.unsqueeze(1)).sum(-1)
+
+
+def _gather(x: Tensor, seg: Tensor) -> Tensor:
+    """x: (N, S, ...) per segment -> (N, M, ...) per slot, by seg (N, M)."""
+    idx = seg.reshape(seg.shape + (1,) * (x.dim() - 2)).expand(seg.shape + x.shape[2:])
+    return torch.gather(x, 1, idx)
+
+
+def _orbit_prims(name: str, s: ShapeSizeCfg, lead: tuple[int, ...], gen: torch.Generator,
+                 device: torch.device | str) -> Prims:
+    def u(rng: tuple[float, float], *extra: int) -> Tensor:
+        return uniform(gen, lead + extra, rng[0], rng[1], device)
+
+    match name:
+        case "box":
+            return shapes.box(u(s.box, 3))
+        case "capsule":
+            return shapes.capsule(u(s.capsule_radius), u(s.capsule_length))
+        case "wireframe":
+            return shapes.wireframe(u(s.wireframe, 3), u(s.wireframe_bar))
+        case "cylinder":
+            return shapes.cylinder(u(s.cylinder_radius), u(s.cylinder_length))
+        case "hollow_cuboid":
+            inner = u(s.hollow_inner, 2)
+            return shapes.hollow_cuboid(u(s.hollow_depth), inner, inner + u(s.hollow_extra, 2))
+        case "sphere":
+            return shapes.sphere(u(s.sphere_radius))
+    raise ValueError(f"unknown orbit shape {name!r}")
+
+
+def _wall_prims(s: ShapeSizeCfg, lead: tuple[int, ...], gen: torch.Generator, device: torch.device | str) -> Prims:
+    lo, hi = torch.tensor(s.wall_lo, device=device), torch.tensor(s.wall_hi, device=device)
+    return shapes.box(uniform(gen, lead + (3,), lo, hi, device))
+
+
+@dataclass
+class _Segments:
+    """The flown segments j = 0..S-1 of every env, shared by the placement functions."""
+
+    pos_w: Tensor
+    """(N, S, 3) m: waypoint j, the segment origin."""
+    quat_w: Tensor
+    """(N, S, 4): segment frame Q_j, x toward waypoint j+1."""
+    x_w: Tensor
+    """(N, S, 3): its x-axis."""
+    r: Tensor
+    """(N, S) m: segment length."""
+    r_min: Tensor
+    """(N, S) m."""
+    r_max: Tensor
+    """(N, S) m."""
+
+
+def place_obstacles(cfg: ObstacleCfg, waypoints: Waypoints, rel_params: dict[str, Tensor],
+                    generator: torch.Generator) -> tuple[Scene, Tensor]:
+    """Gate bars and obstacles around generated waypoints, and the ground.
+
+    Args:
+        cfg: pools, densities and ranges.
+        waypoints: (N, G >= 3) from :func:`~dronerace.world.generator.generate_waypoints`.
+        rel_params: its ``r``, ``psi``, ``theta``: (N, G-1) m / rad.
+        generator: all random draws (the fixed blueprints use their own seed).
+
+    Returns:
+        The scene (P = :func:`num_prims` slots, order: gate bars of waypoints 1..G-2, trees, walls,
+        orbit obstacles by :data:`ORBIT_SHAPES`), and the obstacle-free radius (N, G) m.
+    """
+    validate_obstacle_cfg(cfg)
+    wp, dev = waypoints, waypoints.device
+    n, g = wp.num_envs, wp.num_waypoints
+    if g < 3:
+        raise ValueError(f"place_obstacles needs at least 3 waypoints, got {g}")
+    n_seg = g - 2
+    rho = free_radius(wp, cfg.extra_clearance)
+    r = rel_params["r"][:, :n_seg].to(dev)
+    r_min, r_max = segment_ranges(rho[:, : n_seg + 1], r)
+    q_seg = quat_mul(wp.quat_w[:, :n_seg], quat_from_euler(
+        torch.zeros_like(r), -rel_params["theta"][:, :n_seg].to(dev), rel_params["psi"][:, :n_seg].to(dev)))
+    x_seg = quat_rotate(q_seg, wp.pos_w.new_tensor((1.0, 0.0, 0.0)).expand(n, n_seg, 3))
+    seg = _Segments(pos_w=wp.pos_w[:, :n_seg], quat_w=q_seg, x_w=x_seg, r=r, r_min=r_min, r_max=r_max)
+    counts = obstacle_counts(cfg, r_min, r_max, r)
+    # sizes: from the blueprint seed (the same in every env and call) or fresh per env
+    blueprints = torch.Generator(device=generator.device).manual_seed(cfg.blueprint_seed)
+    shape_lead, shape_gen = ((1,), blueprints) if cfg.fixed_blueprints else ((n,), generator)
+
+    gate_ids = slice(1, g - 1)
+    bars = shapes.gate_bars(wp.width[:, gate_ids], wp.height[:, gate_ids], cfg.gate_depth,
+                            cfg.gate_bar_width, cfg.gate_bar_length)
+    parts = [_scene(bars.transform(wp.pos_w[:, gate_ids], wp.quat_w[:, gate_ids]), wp.gate[:, gate_ids], Tag.GATE)]
+    free = (wp.pos_w[:, : g - 1], rho[:, : g - 1])  # spheres of the waypoints 0..G-2
+    if cfg.num_trees:
+        origin, quat, active = _place_trees(cfg.num_trees, counts["tree"], seg, generator)
+        local = shapes.tree(cfg.tree, shape_lead + (cfg.num_trees,), shape_gen, dev)
+        parts.append(_scene(local.transform(origin, quat), _outside(origin, active, *free), Tag.TREE))
+    if cfg.num_walls:
+        origin, quat, active = _place_walls(cfg.num_walls, counts["wall"], seg, cfg.wall_dist_scale, generator)
+        local = _wall_prims(cfg.sizes, shape_lead + (cfg.num_walls,), shape_gen, dev)
+        parts.append(_scene(local.transform(origin, quat), _outside(origin, active, *free), Tag.WALL))
+    pools = {k: v for k, v in orbit_pools(cfg).items() if v}
+    if pools:
+        origin, quat, active = _place_orbit(sum(pools.values()), counts["orbit"], seg, cfg.std_dev_scale, generator)
+        active = _outside(origin, active, *free)
+        start = 0
+        for name, k in pools.items():  # a loop over shape pools, not envs
+            local = _orbit_prims(name, cfg.sizes, shape_lead + (k,), shape_gen, dev)
+            cols = slice(start, start + k)
+            parts.append(_scene(local.transform(origin[:, cols], quat[:, cols]), active[:, cols], Tag.ORBIT))
+            start += k
+
+    scene = Scene.cat(parts)
+    if cfg.ground:
+        top = (wp.pos_w[..., 2] - rho).min(-1).values - uniform(generator, (n,), *cfg.ground_dist, dev)
+        scene.ground_z = top.clamp_min(cfg.ground_z_min)
+    return scene, rho
+
+
+def _outside(origin: Tensor, active: Tensor, centres: Tensor, radii: Tensor) -> Tensor:
+    """Clear the obstacles whose origin lies in an obstacle-free sphere.
+
+    origin: (N, M, 3) m; active: (N, M); centres: (N, K, 3) m; radii: (N, K) m. Returns (N, M) bool.
+    """
+    # closed balls: with range_j = 0 a tree or orbit obstacle lands exactly on a sphere, and float
+    # noise must not decide whether it stays
+    inside = ((origin.unsqueeze(2) - centres.unsqueeze(1)).norm(dim=-1) <= radii.unsqueeze(1)).any(-1)
+    return active & ~inside
+
+
+def _place_trees(m: int, count: Tensor, seg: _Segments, gen: torch.Generator) -> tuple[Tensor, Tensor, Tensor]:
+    """Tree bases on the centre lines, trunks across the path. Returns origin (N,M,3), quat (N,M,4), active (N,M)."""
+    n, dev = seg.r.shape[0], seg.r.device
+    rank = torch.arange(m, device=dev).expand(n, m)
+    j = _segments_of(rank, count, seg.r_max - seg.r_min)
+    # dist ~ U(r_min_j, r_max_j) from waypoint j; spin ~ U(0, 2 pi) about the path
+    dist = uniform(gen, (n, m), _gather(seg.r_min, j), _gather(seg.r_max, j), dev)
+    origin = _gather(seg.pos_w, j) + dist.unsqueeze(-1) * _gather(seg.x_w, j)
+    quat = quat_mul(_gather(seg.quat_w, j), rot_x(uniform(gen, (n, m), 0.0, 2 * math.pi, dev)))
+    return origin, quat, rank < count.unsqueeze(-1)
+
+
+def _place_walls(m: int, count: Tensor, seg: _Segments, dist_scale: float,
+                 gen: torch.Generator) -> tuple[Tensor, Tensor, Tensor]:
+    """Walls across the segments, facing along them. Returns origin (N,M,3), quat (N,M,4), active (N,M)."""
+    n, dev = seg.r.shape[0], seg.r.device
+    rank = torch.arange(m, device=dev).expand(n, m)
+    j = _segments_of(rank, count, seg.r.square())
+    r = _gather(seg.r, j)
+    # in the segment frame: x ~ N(r/2, (r/6)^2), y, z ~ U(-r/2, r/2) * dist_scale
+    local = torch.stack((normal(gen, (n, m), 0.5 * r, r / 6.0, dev),
+                         uniform(gen, (n, m), -0.5 * r, 0.5 * r, dev) * dist_scale,
+                         uniform(gen, (n, m), -0.5 * r, 0.5 * r, dev) * dist_scale), -1)
+    quat = _gather(seg.quat_w, j)
+    return _gather(seg.pos_w, j) + quat_rotate(quat, local), quat, rank < count.unsqueeze(-1)
+
+
+def _place_orbit(m: int, count: Tensor, seg: _Segments, std_scale: float,
+                 gen: torch.Generator) -> tuple[Tensor, Tensor, Tensor]:
+    """Obstacles on spheres around the segment starts. Returns origin (N,M,3), quat (N,M,4), active (N,M)."""
+    n, dev = seg.r.shape[0], seg.r.device
+    # the slots are used in a random order, so the shapes in use are a random mix
+    order = torch.argsort(torch.rand((n, m), generator=gen, device=gen.device).to(dev), -1)
+    rank = torch.argsort(order, -1)
+    rng, mean = seg.r_max - seg.r_min, 0.5 * (seg.r_max + seg.r_min)
+    j = _segments_of(rank, count, mean.square())
+    # radius ~ N(mean_j, (range_j / 6 * std_scale)^2); direction uniform on the sphere
+    radius = normal(gen, (n, m), _gather(mean, j), _gather(rng, j) / 6.0 * std_scale, dev).clamp_min(0.0)
+    az = uniform(gen, (n, m), 0.0, 2 * math.pi, dev)
+    el = torch.asin(uniform(gen, (n, m), -1.0, 1.0, dev))
+    direction = torch.stack((el.cos() * az.cos(), el.cos() * az.sin(), el.sin()), -1)
+    origin = _gather(seg.pos_w, j) + radius.unsqueeze(-1) * direction
+    quat = quat_normalize(torch.randn((n, m, 4), generator=gen, device=gen.device).to(dev))  # uniform on SO(3)
+    return origin, quat, rank < count.unsqueeze(-1)
+
+
+def _scene(prims: Prims, active: Tensor, tag: Tag) -> Scene:
+    n = active.shape[0]
+    return shapes.scene_from_prims(prims, active, torch.full_like(active, int(tag), dtype=torch.long),
+                                   torch.full((n,), float("-inf"), device=active.device))

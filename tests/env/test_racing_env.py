@@ -1,0 +1,267 @@
+"""RacingEnv end to end with tiny batches: layout, partial resets, randomize, determinism, events."""
+
+import math
+
+import pytest
+import torch
+
+from dronerace.env.config import load_env_cfg
+from dronerace.env.observations import POLICY_DIM
+from dronerace.env.racing_env import RacingEnv
+from dronerace.env.rewards import TERMS
+from dronerace.errors import DroneraceError
+from dronerace.world.scene import Tag
+
+N = 4
+HOVER = -0.45  # throttle stick near hover
+
+
+def make_env(preset: str = "state", *overrides: str, n: int = N, seed: int = 0) -> RacingEnv:
+    return RacingEnv(load_env_cfg(preset, list(overrides)), n, "cpu", seed)
+
+
+def hover_actions(n: int = N) -> torch.Tensor:
+    a = torch.zeros(n, 4)
+    a[:, 2] = HOVER
+    return a
+
+
+def place(env: RacingEnv, i: int, pos, vel, target: int) -> None:
+    """Put env i's drone at pos with world velocity vel, level, flying toward waypoint ``target``."""
+    ids = torch.tensor([i])
+    quat = torch.tensor([[1.0, 0.0, 0.0, 0.0]])
+    env.quad.reset(ids, torch.tensor([pos]), quat, torch.tensor([vel]), torch.zeros(1, 3))
+    env.target[i] = target
+    env.target_dist[i] = (env.world.waypoints.pos_w[i, target] - torch.tensor(pos)).norm()
+
+
+def facing_gate(env: RacingEnv, i: int, k: int, back: float, speed: float):
+    """A position ``back`` m before waypoint k on its axis, and a velocity along its normal."""
+    normal = env.world.waypoints.normal_w()[i, k]
+    return (env.world.waypoints.pos_w[i, k] - back * normal).tolist(), (speed * normal).tolist()
+
+
+def test_observation_groups_layout_and_bounds():
+    env = make_env("cpu", "camera.width=16", "camera.height=9", "camera.backend=torch")
+    for _ in range(3):
+        obs, reward, done, extras = env.step(hover_actions())
+    assert obs.batch_size == torch.Size([N])
+    shapes = {k: tuple(v.shape) for k, v in obs.items()}
+    assert shapes == {"policy": (N, POLICY_DIM), "state": (N, 18), "waypoints": (N, 34),
+                      "last_action": (N, 4), "depth": (N, 1, 9, 16)}
+    assert torch.equal(obs["policy"], torch.cat((obs["state"], obs["waypoints"], obs["last_action"]), -1))
+    for key in ("state", "waypoints", "last_action"):
+        assert torch.isfinite(obs[key]).all() and (obs[key].abs() <= 1.0).all()
+    assert ((obs["depth"] >= 0) & (obs["depth"] <= 1)).all()
+    assert reward.shape == (N,) and done.dtype == torch.bool and extras["time_outs"].shape == (N,)
+
+
+def test_last_action_is_the_applied_action_and_clamped():
+    env = make_env()
+    a = hover_actions()
+    a[:, 0] = 3.0
+    obs, *_ = env.step(a)
+    alive = ~env.last_terminations.done
+    assert torch.equal(obs["last_action"][alive], a.clamp(-1, 1)[alive])
+
+
+def test_partial_reset_leaves_other_envs_bit_identical():
+    env = make_env("default", "obs.camera=false")
+    for _ in range(3):
+        env.step(hover_actions())
+    before_obs = env.get_observations().clone()
+    before = {k: v.clone() for k, v in vars(env.quad.state).items()}
+    buffers = {k: getattr(env, k).clone() for k in ("target", "target_dist", "last_action", "spawn_pos_w",
+                                                    "episode_length_buf")}
+    env.reset(torch.tensor([1, 3]))
+    keep = torch.tensor([0, 2])
+    for k, v in vars(env.quad.state).items():
+        assert torch.equal(v[keep], before[k][keep]), k
+    for k, v in buffers.items():
+        assert torch.equal(getattr(env, k)[keep], v[keep]), k
+    for k in before_obs.keys():
+        assert torch.equal(env.get_observations()[k][keep], before_obs[k][keep]), k
+    assert (env.episode_length_buf[torch.tensor([1, 3])] == 0).all()
+
+
+def test_randomize_changes_tracks_and_keeps_obstacle_origins_out_of_free_spheres():
+    env = make_env("default", "obs.camera=false", n=6)
+    old = env.world.waypoints.pos_w.clone()
+    old_scene = env.world.scene.pos_w.clone()
+    old_state = {k: v.clone() for k, v in vars(env.quad.state).items()}
+    old_mount = env.mount_tilt.clone()
+    env.randomize(torch.tensor([0, 1, 2]))
+    wps = env.world.waypoints
+    assert not torch.equal(wps.pos_w[:3], old[:3]) and not torch.equal(env.mount_tilt[:3], old_mount[:3])
+    assert torch.equal(wps.pos_w[3:], old[3:]) and torch.equal(env.world.scene.pos_w[3:], old_scene[3:])
+    assert torch.equal(env.mount_tilt[3:], old_mount[3:])
+    for k, v in vars(env.quad.state).items():
+        assert torch.equal(v[3:], old_state[k][3:]), k
+    env.randomize()
+    scene = env.world.scene
+    obstacle = scene.active & (scene.tag != int(Tag.GATE))
+    assert obstacle.any()
+    dist = (scene.pos_w.unsqueeze(2) - wps.pos_w[:, :3].unsqueeze(1)).norm(dim=-1)  # (N, P, 3)
+    inside = dist < env.world.obstacle_free_radius[:, :3].unsqueeze(1)
+    assert not (inside & obstacle.unsqueeze(-1)).any()
+
+
+def test_same_seed_same_episode_other_seed_differs():
+    runs = []
+    for seed in (3, 3, 4):
+        env = make_env("default", "obs.camera=false", seed=seed)
+        g = torch.Generator().manual_seed(0)
+        rewards = []
+        for _ in range(4):
+            a = torch.rand(N, 4, generator=g) * 2 - 1
+            obs, r, *_ = env.step(a)
+            rewards.append(r)
+        runs.append((obs["policy"], torch.stack(rewards)))
+    assert torch.equal(runs[0][0], runs[1][0]) and torch.equal(runs[0][1], runs[1][1])
+    assert not torch.equal(runs[0][0], runs[2][0])
+
+
+def test_passing_a_waypoint_pays_and_advances_the_target():
+    env = make_env()
+    pos, vel = facing_gate(env, 0, 1, back=0.2, speed=10.0)
+    place(env, 0, pos, vel, target=1)
+    obs, reward, done, extras = env.step(hover_actions())
+    assert env.last_passed.tolist()[0] == 1 and int(env.target[0]) == 2 and not bool(done[0])
+    assert env.episode_sums["waypoint"][0] == pytest.approx(5.0)
+    assert env.episode_sums["progress"][0] == 0.0  # zero on the passing step
+
+
+def test_finishing_ends_the_episode_and_logs_it():
+    env = make_env()
+    pos, vel = facing_gate(env, 1, 2, back=0.2, speed=10.0)
+    place(env, 1, pos, vel, target=2)
+    _, reward, done, extras = env.step(hover_actions())
+    assert bool(done[1]) and not bool(extras["time_outs"][1])
+    log = extras["log"]
+    assert set(log) >= {f"Episode_Reward/{t}" for t in TERMS}
+    assert log["Episode_Termination/finish"].tolist() == [1.0]
+    assert log["Episode_Termination/collision"].tolist() == [0.0]
+    assert log["Episode_Reward/waypoint"].tolist() == [5.0]  # the episode's sum, logged before the reset
+    assert log["Episode/length_steps"].tolist() == [1.0]
+    assert int(env.target[1]) == 1 and int(env.episode_length_buf[1]) == 0  # re-spawned
+
+
+def test_ground_contact_is_a_collision():
+    env = make_env("default", "obs.camera=false")
+    ground = float(env.world.scene.ground_z[2])
+    place(env, 2, [0.0, 0.0, ground + 0.05], [0.0, 0.0, -3.0], target=1)
+    _, reward, done, extras = env.step(hover_actions())
+    assert bool(done[2]) and extras["log"]["Episode_Termination/collision"].sum() >= 1
+    assert bool(env.last_terminations.collision[2])
+    assert reward[2] < -9.0
+
+
+def test_timeout_is_a_truncation():
+    env = make_env("state", "episode.max_steps=2")
+    env.step(hover_actions())
+    _, _, done, extras = env.step(hover_actions())
+    alive = ~(env.last_terminations.crashed | env.last_terminations.finish)
+    assert torch.equal(extras["time_outs"], alive) and torch.equal(done, torch.ones(N, dtype=torch.bool))
+
+
+def test_nan_action_ends_only_that_env():
+    ref, env = make_env(), make_env()
+    a = hover_actions()
+    ref.step(a)
+    bad = a.clone()
+    bad[0, 1] = math.nan
+    _, _, done, extras = env.step(bad)
+    assert bool(env.last_terminations.invalid_action[0]) and bool(done[0])
+    assert not env.last_terminations.invalid_action[1:].any()
+    for k, v in vars(env.quad.state).items():
+        if k != "bad_action_count":
+            assert torch.equal(v[1:], vars(ref.quad.state)[k][1:]), k
+
+
+@pytest.mark.parametrize(("bad", "message"), [
+    (torch.zeros(N, 3), "shape (4, 4)"),
+    (torch.zeros(N, 4, dtype=torch.long), "float tensor"),
+    ([[0.0] * 4] * N, "torch tensor"),
+])
+def test_bad_actions_are_rejected(bad, message):
+    with pytest.raises(DroneraceError, match=None) as err:
+        make_env().step(bad)
+    assert message in str(err.value)
+
+
+@pytest.mark.parametrize(("args", "message"), [
+    (dict(num_envs=0), "num_envs must be a positive integer"),
+    (dict(device="tpu"), "device"),
+    (dict(seed=1.5), "seed must be an integer"),
+    (dict(cfg={"obs": {}}), "cfg must be an EnvCfg"),
+])
+def test_bad_construction_is_rejected(args, message):
+    kwargs = dict(cfg=load_env_cfg("state"), num_envs=2, device="cpu", seed=0) | args
+    with pytest.raises(DroneraceError) as err:
+        RacingEnv(**kwargs)
+    assert message in str(err.value)
+
+
+def test_bad_env_ids_are_rejected():
+    env = make_env()
+    for ids, message in ((torch.tensor([N]), "must lie in"), (torch.tensor([0.5]), "integer"),
+                         (torch.tensor([1, 1]), "must not repeat")):
+        with pytest.raises(DroneraceError) as err:
+            env.reset(ids)
+        assert message in str(err.value)
+
+
+def test_critic_group_adds_the_exact_clearance():
+    # obstacle-free world with a ground: the clearance is the box's height above the ground
+    env = make_env("state", "obs.critic=true", "world.obstacles.ground=true")
+    ground = env.world.scene.ground_z
+    pos = env.world.waypoints.pos_w[:, 0].clone()
+    pos[0] = torch.tensor([0.0, 0.0, float(ground[0]) + 1.01])  # box bottom 0.01 m below the body origin
+    env.quad.reset(torch.arange(N), pos, torch.tensor([[1.0, 0.0, 0.0, 0.0]]).repeat(N, 1),
+                   torch.zeros(N, 3), torch.zeros(N, 3))
+    critic = env.reset(torch.tensor([], dtype=torch.long))["critic"]
+    assert critic.shape == (N, 57)
+    assert torch.equal(critic[:, :56], env.get_observations()["policy"])
+    assert critic[0, 56].item() == pytest.approx(1.0 / 5.0, abs=1e-4)  # 1.0 m / clearance_max 5 m
+    assert ((critic[:, 56] > 0) & (critic[:, 56] <= 1)).all()
+
+
+def test_randomize_draws_dynamics_only_when_enabled():
+    on = make_env("state", "randomize_dynamics=true", "sim.randomization.mass_scale=[0.5, 1.5]")
+    off = make_env("state", "sim.randomization.mass_scale=[0.5, 1.5]")
+    nominal = on.quad.params.mass.clone()
+    on.randomize(torch.tensor([0, 1]))
+    off.randomize()
+    assert not torch.equal(on.quad.params.mass[:2], nominal[:2])
+    assert torch.equal(on.quad.params.mass[2:], nominal[2:])
+    assert torch.equal(off.quad.params.mass, nominal)
+
+
+def test_diverged_pose_ends_the_episode_in_an_empty_world():
+    # the state task has no solids, so collision tests are skipped; a NaN pose must still end the env
+    env = make_env()
+    assert not env._solid and make_env("default", "obs.camera=false", n=1)._solid
+    nan = torch.full((1, 3), math.nan)
+    env.quad.reset(torch.tensor([0]), nan, torch.tensor([[1.0, 0.0, 0.0, 0.0]]), torch.zeros(1, 3),
+                   torch.zeros(1, 3), check=False)
+    _, _, done, _ = env.step(hover_actions())
+    assert bool(env.last_terminations.collision[0]) and bool(done[0])
+    assert not env.last_terminations.collision[1:].any()
+    assert torch.isfinite(env.get_observations()["policy"]).all()  # env 0 was re-spawned
+
+
+def test_track_mode_flies_a_track_with_the_dummy_waypoint_and_rejects_unknown_tracks():
+    env = make_env("state", "episode.mode=track", "episode.track=circle", n=2)
+    assert env.world.waypoints.num_waypoints == 10 and env.num_tracked == 9  # 9 track waypoints + dummy
+    assert not env.world.waypoints.gate[:, -1].any()
+    with pytest.raises(DroneraceError) as err:
+        make_env("state", "episode.mode=track", "episode.track=nosuch")
+    assert "unknown track 'nosuch'" in str(err.value)
+
+
+def test_track_obstacles_can_be_hidden_keeping_the_gate_frames():
+    with_obs = make_env("state", "episode.mode=track", "episode.track=kebab_obstacles", n=1)
+    without = make_env("state", "episode.mode=track", "episode.track=kebab_obstacles", "episode.obstacles=false", n=1)
+    tags = [env.world.scene.tag[env.world.scene.active] for env in (with_obs, without)]
+    assert (tags[0] == int(Tag.TRACK)).any() and not (tags[1] == int(Tag.TRACK)).any()
+    assert (tags[0] == int(Tag.GATE)).sum() == (tags[1] == int(Tag.GATE)).sum() > 0

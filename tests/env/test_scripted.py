@@ -1,0 +1,49 @@
+"""The scripted pursuit pilot flies obstacle-free tracks end to end; fly_track's summary and errors."""
+
+import pytest
+import torch
+
+from dronerace.env.fly import fly_scripted, fly_track, track_cfg
+from dronerace.env.scripted import PursuitCfg, PursuitPilot
+from dronerace.errors import DroneraceError
+from dronerace.sim.config import SimCfg
+from dronerace.sim.controller import hover_throttle
+
+
+@pytest.mark.slow
+def test_scripted_pilot_finishes_the_circle():
+    # kebab is flown by test_fly_track_summary_and_plot
+    flight = fly_scripted(track_cfg("circle", obstacles=False))
+    assert flight.reason == ["finish"]
+    assert flight.gates_passed.tolist() == [8] and flight.num_gates == 8
+    assert 0.0 < float(flight.duration_s[0]) < 60.0
+    assert 3.0 < float(flight.max_speed[0]) < 15.0
+
+
+def test_pilot_holds_hover_at_the_aim_point():
+    sim = SimCfg()
+    pilot = PursuitPilot(sim, PursuitCfg(), "cpu")
+    quat = torch.tensor([[1.0, 0.0, 0.0, 0.0]])
+    act = pilot.actions(torch.zeros(1, 3), torch.tensor([[0.0, 0.0, 6.0]]), quat, torch.tensor([[0.0, 0.0, 5.0]]))
+    # level, climbing at the cruise speed toward an aim straight above: no rates, hover thrust
+    assert act[0, [0, 1, 3]].abs().max() < 0.02
+    assert act[0, 2].item() == pytest.approx(hover_throttle(sim), abs=0.05)
+
+
+@pytest.mark.slow
+def test_fly_track_summary_and_plot(tmp_path):
+    # the shipped "kebab" has no obstacles (kebab_obstacles has them)
+    out = tmp_path / "kebab.png"
+    text = fly_track("kebab", "scripted", out, "cpu", 0)
+    assert "finished (finish)" in text and "gates passed: 4 of 4" in text and "lap time:" in text
+    assert out.stat().st_size > 1000
+
+
+@pytest.mark.parametrize(("track", "policy", "message"), [
+    ("nosuch", "scripted", "unknown track 'nosuch'"),
+    ("kebab", "neural", "unknown policy 'neural'; available: scripted"),
+])
+def test_fly_track_rejects_unknown_names(track, policy, message):
+    with pytest.raises(DroneraceError) as err:
+        fly_track(track, policy, None, "cpu", 0)
+    assert message in str(err.value)

@@ -1,0 +1,68 @@
+"""Trained checkpoints and exported policies in the evaluation, and their observation checks."""
+
+from pathlib import Path
+
+import pytest
+import torch
+
+from dronerace.errors import DroneraceError
+from dronerace.evaluate.run import evaluate
+from dronerace.learn.checkpoint import list_checkpoints
+from dronerace.learn.train import train
+
+TINY_TRAIN = ["num_envs=2", "ppo.num_steps_per_env=4", "ppo.minibatch_size=8", "ppo.num_learning_epochs=1",
+              "run.progress_bar=false", "run.iterations=1"]
+
+
+@pytest.fixture(scope="module")
+def camera_checkpoint(tmp_path_factory) -> Path:
+    """One PPO iteration of the cpu recipe (36x64 depth, random frozen encoder)."""
+    run = train("cpu", TINY_TRAIN, run_dir=tmp_path_factory.mktemp("train") / "run")
+    return list_checkpoints(run)[-1]
+
+
+def test_checkpoint_flies_with_its_training_env(camera_checkpoint: Path, tiny_track: Path, tmp_path: Path) -> None:
+    run = evaluate(policy=str(camera_checkpoint), out_dir=tmp_path, quick=True, episodes=1, track=str(tiny_track),
+                   progress=False)
+    text = (run / "summary.json").read_text()
+    assert '"policy": "model_000001.pt"' in text
+    # the training curves come from the run's TensorBoard events
+    assert sorted(p.name for p in run.glob("*.png")) == ["custom-tiny.png", "tracks-success.png", "training.png"]
+
+
+def test_checkpoint_in_a_different_camera_is_refused(camera_checkpoint: Path, tiny_track: Path,
+                                                      tmp_path: Path) -> None:
+    with pytest.raises(DroneraceError, match=r"policy expects observation 'depth' of size \(1, 36, 64\), "
+                                             r"the env gives \(1, 18, 32\)"):
+        evaluate(policy=str(camera_checkpoint), out_dir=tmp_path, quick=True, episodes=1, track=str(tiny_track),
+                 overrides=["camera.width=32", "camera.height=18"], progress=False)
+    with pytest.raises(DroneraceError, match="needs observation group 'depth'"):
+        evaluate(policy=str(camera_checkpoint), out_dir=tmp_path, quick=True, episodes=1, track=str(tiny_track),
+                 preset="state", progress=False)
+
+
+class _Flat(torch.nn.Module):
+    def __init__(self, size: int) -> None:
+        super().__init__()
+        self.w = torch.nn.Parameter(torch.zeros(4, size))
+
+    def forward(self, x: torch.Tensor) -> torch.Tensor:
+        return torch.tanh(x @ self.w.T) - 1.0  # throttle -1: a drone that stays on the ground
+
+
+def test_exported_torchscript_policy(tiny_track: Path, tmp_path: Path) -> None:
+    torch.jit.script(_Flat(56)).save(str(tmp_path / "flat.pt"))
+    run = evaluate(policy=str(tmp_path / "flat.pt"), out_dir=tmp_path / "run", quick=True, episodes=1,
+                   track=str(tiny_track), progress=False)
+    assert (run / "report.html").is_file()
+    torch.jit.script(_Flat(120)).save(str(tmp_path / "wide.pt"))
+    with pytest.raises(DroneraceError, match=r"policy failed on the env's observation \(policy \(56,\)"):
+        evaluate(policy=str(tmp_path / "wide.pt"), out_dir=tmp_path / "run2", quick=True, episodes=1,
+                 track=str(tiny_track), progress=False)
+
+
+def test_unreadable_policy_file(tmp_path: Path) -> None:
+    (tmp_path / "junk.pt").write_bytes(b"not a model")
+    with pytest.raises(DroneraceError, match="neither a dronerace training checkpoint nor a TorchScript"):
+        evaluate(policy=str(tmp_path / "junk.pt"), out_dir=tmp_path / "run", quick=True, episodes=1,
+                 track="kebab", progress=False)

@@ -1,0 +1,110 @@
+"""End to end: a tiny evaluation with the scripted baseline, its outputs, determinism, bad input."""
+
+import csv
+import json
+from html.parser import HTMLParser
+from pathlib import Path
+
+import pytest
+import torch
+
+from dronerace.errors import DroneraceError
+from dronerace.evaluate.run import evaluate
+
+@pytest.fixture(scope="module")
+def tiny_run(tiny_track, tmp_path_factory) -> Path:
+    out = tmp_path_factory.mktemp("run")
+    return evaluate(policy="scripted", out_dir=out, quick=True, seed=3, episodes=2, track=str(tiny_track),
+                    progress=False)
+
+
+def test_outputs(tiny_run: Path) -> None:
+    summary = json.loads((tiny_run / "summary.json").read_text())
+    (case,) = summary["cases"]
+    assert case["case"] == "tiny" and case["episodes"] == 2 and case["suite"] == "custom"
+    assert sum(case["terminations"].values()) == 2
+    assert case["success"]["trials"] == 2
+    with (tiny_run / "episodes.csv").open() as f:
+        rows = list(csv.DictReader(f))
+    assert len(rows) == 2 and {r["env"] for r in rows} == {"0", "1"}
+    for r in rows:
+        assert r["termination"] in {"finished", "crashed", "timeout", "out_of_bounds", "invalid_action"}
+        speed_max, speed_mean = float(r["speed_max"]), float(r["speed_mean"])
+        assert 0 < speed_mean <= speed_max < 30
+        assert 0.05 <= float(r["motor_cmd_mean"]) <= float(r["motor_cmd_max"]) <= 1.0
+        # the box edge is 3.5 m off the path and the gate frames are closer: a margin in (0, 3.5]
+        margin, body = float(r["safety_margin"]), float(r["safety_margin_body"])
+        assert body <= margin <= 3.5
+        assert (r["crash_with"] != "none") == (r["termination"] == "crashed")
+        if r["termination"] == "finished":
+            assert float(r["lap_time"]) == pytest.approx(int(r["steps"]) * 0.04)
+            assert int(r["gates_passed"]) == 2
+
+
+def test_report_lists_every_png(tiny_run: Path) -> None:
+    class Imgs(HTMLParser):
+        count = 0
+
+        def handle_starttag(self, tag, attrs):
+            self.count += tag == "img"
+
+    parser = Imgs()
+    parser.feed((tiny_run / "report.html").read_text())
+    pngs = sorted(p.name for p in tiny_run.glob("*.png"))
+    assert pngs == ["custom-tiny.png", "tracks-success.png"]
+    assert parser.count == len(pngs)
+
+
+def test_same_seed_same_summary(tiny_run: Path, tiny_track: Path, tmp_path: Path) -> None:
+    again = evaluate(policy="scripted", out_dir=tmp_path, quick=True, seed=3, episodes=2, track=str(tiny_track),
+                     progress=False)
+    assert (again / "summary.json").read_bytes() == (tiny_run / "summary.json").read_bytes()
+
+
+def wrong_size_policy(obs):
+    """A policy built for the 120-d camera observation."""
+    return torch.nn.functional.linear(obs["policy"], torch.zeros(4, 120))
+
+
+def sized_policy(obs):
+    return torch.zeros(obs.batch_size[0], 4)
+
+
+sized_policy.obs_dims = {"state": (18,), "depth": (1, 36, 64)}
+
+
+def three_actions(obs):
+    return torch.zeros(obs.batch_size[0], 3)
+
+
+@pytest.mark.parametrize("kwargs, match", [
+    ({"track": "no_such_track"}, "unknown track 'no_such_track'"),
+    ({"suite": "nope"}, "unknown suite 'nope'"),
+    ({"level": 7}, "unknown difficulty level 7"),
+    ({"level": 1, "track": "kebab"}, "either --level or --track"),
+    ({"episodes": 0, "track": "kebab"}, "episodes must be at least 1"),
+    ({"policy": "missing/model.pt", "track": "kebab"}, "policy checkpoint missing/model.pt not found"),
+    ({"policy": "nowhere", "track": "kebab"}, "unknown policy 'nowhere'"),
+    ({"policy": "no_such_module_xyz:f", "track": "kebab"}, "cannot import module"),
+    ({"policy": f"{__name__}:nothing", "track": "kebab"}, "has no attribute 'nothing'"),
+    ({"policy": f"{__name__}:wrong_size_policy", "track": "kebab"},
+     r"policy failed on the env's observation \(policy \(56,\)"),
+    ({"policy": f"{__name__}:sized_policy", "track": "kebab"}, "needs observation group 'depth'"),
+    ({"policy": f"{__name__}:three_actions", "track": "kebab"}, r"must return a \(1, 4\) AETR tensor, got \(1, 3\)"),
+])
+def test_bad_arguments(kwargs: dict, match: str, tmp_path: Path) -> None:
+    args = {"policy": "scripted", "out_dir": tmp_path, "quick": True, "episodes": 1, "progress": False} | kwargs
+    with pytest.raises(DroneraceError, match=match):
+        evaluate(**args)
+
+
+def test_cli_eval(tiny_track: Path, tmp_path: Path, capsys) -> None:
+    from dronerace.cli import main
+
+    assert main(["eval", "--quick", "--policy", "scripted", "--track", str(tiny_track), "--episodes", "1",
+                 "--out", str(tmp_path)]) == 0
+    out = capsys.readouterr().out
+    assert "policy scripted" in out and "| custom | tiny | 1 |" in out and str(tmp_path) in out
+    assert main(["eval", "--suite", "nope", "--out", str(tmp_path)]) == 2
+    err = capsys.readouterr().err
+    assert "unknown suite 'nope'" in err and "Traceback" not in err

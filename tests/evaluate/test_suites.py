@@ -1,0 +1,42 @@
+"""Suite definitions: cases, sizes, seeds, naming."""
+
+import pytest
+
+from dronerace.errors import DroneraceError
+from dronerace.evaluate.suites import FULL, QUICK, build_cases
+
+
+def test_levels_full_size_is_the_papers() -> None:
+    cases = build_cases("levels", FULL, seed=2)
+    assert [c.name for c in cases] == ["level-1", "level-2", "level-3", "level-4"]
+    assert all(c.num_envs == 100 and c.episodes_per_env == 10 and c.episodes == 1000 for c in cases)
+    assert [c.seed for c in cases] == [201, 202, 203, 204]
+
+
+def test_tracks_and_hard_follow_the_track_tags() -> None:
+    tracks = {c.name: c for c in build_cases("tracks", FULL, seed=0)}
+    assert set(tracks) == {"kebab", "circle", "turns", "wavy_eight", "simple_stick", "kebab_obstacles",
+                           "circle_obstacles", "wavy_eight_obstacles", "simple_stick_obstacles"}
+    assert not tracks["kebab"].obstacles and tracks["kebab_obstacles"].obstacles
+    assert all(c.episodes == 100 and c.episodes_per_env == 1 for c in tracks.values())
+    hard = build_cases("hard", FULL, seed=0)
+    assert {c.name for c in hard} == {"multistory", "rmua", "walls", "wavy_eight_obstacles"}
+    assert len(build_cases("all", QUICK, seed=0)) == 4 + len(tracks) + len(hard)
+
+
+def test_overrides_and_single_cases() -> None:
+    (lv,) = build_cases("all", QUICK, seed=9, level=3, tracks_per_level=7, episodes=5)
+    assert (lv.name, lv.suite, lv.seed, lv.num_envs, lv.episodes_per_env) == ("level-3", "custom", 9, 7, 5)
+    (tr,) = build_cases("all", QUICK, seed=0, track="some/dir/my_track.yaml", episodes=3)
+    assert (tr.name, tr.track, tr.episodes, tr.obstacles) == ("my_track", "some/dir/my_track.yaml", 3, True)
+    assert all(c.episodes == 2 * 4 for c in build_cases("levels", QUICK, seed=0))
+
+
+@pytest.mark.parametrize("kwargs, match", [
+    ({"suite": "bogus"}, "unknown suite 'bogus'"),
+    ({"suite": "all", "level": 0}, "unknown difficulty level 0"),
+    ({"suite": "all", "tracks_per_level": 0}, "tracks_per_level must be at least 1"),
+])
+def test_bad_suite_arguments(kwargs: dict, match: str) -> None:
+    with pytest.raises(DroneraceError, match=match):
+        build_cases(size=QUICK, seed=0, **kwargs)

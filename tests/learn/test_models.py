@@ -1,0 +1,62 @@
+"""Actor-critic models: the paper's 120-d shared-trunk network in rsl_rl's model protocol."""
+
+from __future__ import annotations
+
+import torch
+from tensordict import TensorDict
+
+from dronerace.learn.config import PolicyCfg
+from dronerace.learn.models import SharedValueModel, TrunkModel, build_actor_critic
+
+GROUPS = {"actor": ["latent", "state", "waypoints", "last_action"],
+          "critic": ["latent", "state", "waypoints", "last_action"]}
+
+
+def _obs(n: int = 5, seed: int = 0) -> TensorDict:
+    g = torch.Generator().manual_seed(seed)
+    dims = {"latent": 64, "state": 18, "waypoints": 34, "last_action": 4}
+    return TensorDict({k: torch.randn(n, d, generator=g) for k, d in dims.items()}, batch_size=[n])
+
+
+def test_shared_trunk_matches_reference_shapes() -> None:
+    actor, critic = build_actor_critic(_obs(), GROUPS, 4, PolicyCfg(), torch.Generator().manual_seed(0))
+    assert actor.obs_dim == 120
+    widths = [m.out_features for m in actor.trunk if isinstance(m, torch.nn.Linear)]
+    assert widths == [256, 128, 128, 64]
+    assert all(isinstance(m, torch.nn.ELU) for m in list(actor.trunk)[1::2])
+    # trunk 30976 + 32896 + 16512 + 8256, mu 260, value 65, log-std 4
+    assert sum(p.numel() for p in actor.parameters()) == 88_969
+    assert isinstance(critic, SharedValueModel)
+    assert list(critic.parameters()) == []
+    torch.testing.assert_close(actor.distribution.log_std_param.detach(), torch.zeros(4))
+
+
+def test_actor_and_critic_outputs() -> None:
+    obs = _obs(7)
+    actor, critic = build_actor_critic(obs, GROUPS, 4, PolicyCfg(), torch.Generator().manual_seed(0))
+    mean = actor(obs)
+    assert mean.shape == (7, 4)
+    value = critic(obs)
+    assert value.shape == (7, 1)
+    latent = torch.cat([obs[k] for k in GROUPS["actor"]], -1)
+    torch.testing.assert_close(value, actor.value_head(actor.trunk(latent)))
+    torch.testing.assert_close(mean, actor.mlp(latent))
+
+
+def test_action_noise_comes_from_the_generator() -> None:
+    obs = _obs(3)
+    samples = []
+    for _ in range(2):
+        actor, _ = build_actor_critic(obs, GROUPS, 4, PolicyCfg(), torch.Generator().manual_seed(11))
+        samples.append(actor(obs, stochastic_output=True))
+    torch.manual_seed(999)  # the global RNG must not matter
+    assert torch.equal(samples[0], samples[1])
+
+
+def test_separate_critic_has_its_own_trunk() -> None:
+    actor, critic = build_actor_critic(_obs(), GROUPS, 4, PolicyCfg(separate_critic=True),
+                                       torch.Generator().manual_seed(0))
+    assert isinstance(critic, TrunkModel) and actor.value_head is None
+    actor_ids = {id(p) for p in actor.parameters()}
+    assert not actor_ids & {id(p) for p in critic.parameters()}
+    assert critic(_obs()).shape == (5, 1)

@@ -1,0 +1,95 @@
+"""DCE pretraining: inflation, collision images, loss by hand, a tiny end-to-end run."""
+
+from __future__ import annotations
+
+import json
+import math
+
+import pytest
+import torch
+
+from dronerace.errors import ConfigError
+from dronerace.learn.collision_image import inflate_scene
+from dronerace.learn.encoder import load_dce
+from dronerace.learn.pretrain import camera_poses, dce_loss, pretrain_encoder
+from dronerace.sensors.camera import render_depth
+from dronerace.sensors.config import Backend, CameraCfg
+from dronerace.world.scene import Kind, Scene
+
+
+def _scene() -> Scene:
+    scene = Scene.empty(1, 4)
+    scene.kind[0] = torch.tensor([Kind.SPHERE, Kind.BOX, Kind.CYLINDER, Kind.CAPSULE])
+    scene.size[0] = torch.tensor([[1.0, 0.0, 0.0], [0.5, 0.6, 0.7], [0.3, 2.0, 0.0], [0.2, 1.0, 0.0]])
+    scene.active[0] = torch.tensor([True, True, True, False])
+    scene.ground_z[0] = -3.0
+    return scene
+
+
+def test_inflation_by_hand() -> None:
+    scene = _scene()
+    grown = inflate_scene(scene, 0.25)
+    expected = torch.tensor([[1.25, 0.0, 0.0], [0.75, 0.85, 0.95], [0.55, 2.25, 0.0], [0.2, 1.0, 0.0]])
+    torch.testing.assert_close(grown.size[0], expected)  # the inactive capsule is untouched
+    assert float(grown.ground_z[0]) == -2.75
+    assert torch.equal(scene.size[0, 0], torch.tensor([1.0, 0.0, 0.0]))  # input unchanged
+    no_ground = Scene.empty(1, 1)
+    assert math.isinf(float(inflate_scene(no_ground, 0.3).ground_z[0]))
+
+
+def test_collision_image_of_a_sphere_is_its_depth_minus_the_radius() -> None:
+    scene = Scene.empty(1, 1)
+    scene.kind[0, 0], scene.active[0, 0] = Kind.SPHERE, True
+    scene.pos_w[0, 0] = torch.tensor([5.0, 0.0, 0.0])
+    scene.size[0, 0, 0] = 1.0
+    cam = CameraCfg(width=9, height=5, backend=Backend.TORCH)
+    pos, quat = torch.zeros(1, 3), torch.tensor([[1.0, 0.0, 0.0, 0.0]])
+    depth = render_depth(scene, pos, quat, cam)[0, 0, 2, 4]
+    collision = render_depth(inflate_scene(scene, 0.22), pos, quat, cam)[0, 0, 2, 4]
+    torch.testing.assert_close(depth, torch.tensor(4.0 / 20.0))
+    torch.testing.assert_close(collision, torch.tensor(3.78 / 20.0))
+
+
+def test_dce_loss_by_hand() -> None:
+    logits = torch.zeros(1, 1, 1, 3)  # sigmoid = 0.5 everywhere
+    target = torch.tensor([[[[0.0, 1.0, 0.25]]]])
+    mean, logvar = torch.tensor([[1.0, 0.0]]), torch.zeros(1, 2)
+    recon, kl = dce_loss(logits, target, mean, logvar)
+    torch.testing.assert_close(recon, torch.tensor(0.25 + 0.0625))  # the 0 pixel is masked out
+    torch.testing.assert_close(kl, torch.tensor(0.5))  # 0.5 * mean^2
+
+
+def test_cameras_look_along_the_track() -> None:
+    gen = torch.Generator().manual_seed(0)
+    wps = torch.tensor([[[0.0, 0.0, 0.0], [10.0, 0.0, 0.0], [10.0, 10.0, 0.0], [0.0, 10.0, 5.0]]]).repeat(200, 1, 1)
+    pos, quat = camera_poses(wps, gen)
+    from dronerace.sim.frames import quat_rotate
+
+    axis = quat_rotate(quat, torch.tensor([1.0, 0.0, 0.0]).expand(200, 3))
+    # toward the end of the chosen segment: the direction to one of waypoints 1..3 within the noise
+    to_wps = torch.nn.functional.normalize(wps[:, 1:] - pos.unsqueeze(1), dim=-1)
+    best = (to_wps * axis.unsqueeze(1)).sum(-1).amax(1)
+    assert bool((best > math.cos(0.55)).all())
+
+
+def test_tiny_pretraining_run(tmp_path) -> None:
+    out = pretrain_encoder("cpu", tmp_path / "enc", num_images=12, epochs=1, beta=3.0, device="cpu", seed=0,
+                           batch_size=6, scenes_per_batch=8)
+    vae = load_dce(out)
+    assert vae.resolution == (36, 64)
+    metrics = json.loads((tmp_path / "enc" / "metrics.json").read_text())
+    assert metrics["num_images"] == 12 and metrics["num_holdout"] == 2
+    assert 0.0 <= metrics["heldout_mse_masked"] <= 1.0
+    assert metrics["kl_weight"] == pytest.approx(3.0 * 64 / (36 * 64))
+    assert (tmp_path / "enc" / "samples.png").stat().st_size > 1000
+
+
+def test_bad_arguments(tmp_path) -> None:
+    with pytest.raises(ConfigError, match="num-images: 0 must be >= 1"):
+        pretrain_encoder("cpu", tmp_path, num_images=0, epochs=1, beta=3.0, device="cpu", seed=0)
+    with pytest.raises(ConfigError, match="beta: -1.0 must be in"):
+        pretrain_encoder("cpu", tmp_path, num_images=4, epochs=1, beta=-1.0, device="cpu", seed=0)
+    with pytest.raises(ConfigError, match="renders no depth"):
+        pretrain_encoder("state", tmp_path, num_images=4, epochs=1, beta=3.0, device="cpu", seed=0)
+    with pytest.raises(ConfigError, match="unknown env preset 'nope'"):
+        pretrain_encoder("nope", tmp_path, num_images=4, epochs=1, beta=3.0, device="cpu", seed=0)

@@ -1,0 +1,233 @@
+"""Training runs: smoke test, exact resume, resume after kill -9 and Ctrl-C, run directory."""
+
+from __future__ import annotations
+
+import json
+import os
+import shutil
+import signal
+import subprocess
+import sys
+import textwrap
+import time
+from pathlib import Path
+
+import pytest
+import torch
+import yaml
+from fake_env import PointMassEnv, fake_factory
+
+from dronerace.errors import ConfigError, DroneraceError
+from dronerace.learn.checkpoint import list_checkpoints, load_checkpoint
+from dronerace.learn.train import train
+
+HERE = Path(__file__).parent
+
+
+DEPTH_HW = (36, 64)
+"""The toy env renders a depth group of this size, so the resume tests cover the latent noise too."""
+
+
+def _run(tmp: Path, name: str, overrides: list[str], depth: bool = False, **kw) -> Path:
+    return train("state", overrides, run_dir=tmp / name, env_factory=fake_factory(DEPTH_HW if depth else None),
+                 **kw)
+
+
+def _assert_same_training_state(a: dict, b: dict) -> None:
+    assert a["iter"] == b["iter"]
+    for key in ("actor_state_dict", "value_normalizer_state_dict"):
+        for name, value in a[key].items():
+            assert torch.equal(value, b[key][name]), f"{key}.{name}"
+    opt_a, opt_b = a["optimizer_state_dict"]["state"], b["optimizer_state_dict"]["state"]
+    for idx in opt_a:
+        for name in ("exp_avg", "exp_avg_sq"):
+            assert torch.equal(opt_a[idx][name], opt_b[idx][name])
+    assert a["learning_rate"] == b["learning_rate"]
+    for name, state in a["generator_states"].items():
+        assert torch.equal(state, b["generator_states"][name]), name
+
+
+def test_smoke_real_state_env(tmp_path: Path, tiny: list[str]) -> None:
+    run = train("state", tiny + ["run.iterations=2", "run.save_interval=1"], run_dir=tmp_path / "run", seed=3)
+    ckpts = list_checkpoints(run)
+    assert [p.name for p in ckpts] == ["model_000001.pt", "model_000002.pt"]
+    state = load_checkpoint(ckpts[-1])
+    assert state["iter"] == 2 and state["obs_dims"] == {"policy": 56, "state": 18, "waypoints": 34,
+                                                        "last_action": 4}
+    lines = [json.loads(ln) for ln in (run / "progress.jsonl").read_text().splitlines()]
+    assert [ln["iteration"] for ln in lines] == [1, 2]
+    assert lines[-1]["Perf/samples_per_s"] > 0 and "Loss/kl" in lines[-1]
+    cfg = yaml.safe_load((run / "config.yaml").read_text())
+    assert cfg["env_preset"] == "state" and cfg["run"]["seed"] == 3 and cfg["env"]["obs"]["camera"] is False
+    meta = json.loads((run / "meta.json").read_text())
+    assert meta["starts"][0]["seed"] == 3 and "torch" in meta["starts"][0]["versions"]
+    assert any((run / "tb").iterdir())
+
+
+def test_resume_continues_bit_for_bit(tmp_path: Path, tiny: list[str]) -> None:
+    full = _run(tmp_path, "full", tiny + ["run.iterations=3", "run.save_interval=1"], depth=True)
+    part = tmp_path / "part"
+    shutil.copytree(full, part)
+    (part / "checkpoints" / "model_000003.pt").unlink()
+    train("state", [], resume=part, env_factory=fake_factory(DEPTH_HW))
+    _assert_same_training_state(load_checkpoint(full / "checkpoints" / "model_000003.pt"),
+                                load_checkpoint(part / "checkpoints" / "model_000003.pt"))
+    lines = [json.loads(ln)["iteration"] for ln in (part / "progress.jsonl").read_text().splitlines()]
+    assert lines == [1, 2, 3]
+    assert len(json.loads((part / "meta.json").read_text())["starts"]) == 2
+
+
+class _InterruptingEnv(PointMassEnv):
+    def __init__(self, *args, interrupt_at: int, **kw) -> None:
+        super().__init__(*args, **kw)
+        self.steps, self.interrupt_at = 0, interrupt_at
+
+    def step(self, actions):
+        self.steps += 1
+        if self.steps == self.interrupt_at:
+            raise KeyboardInterrupt
+        return super().step(actions)
+
+
+def test_ctrl_c_saves_last_iteration_and_resumes_exactly(tmp_path: Path, tiny: list[str]) -> None:
+    overrides = tiny + ["run.iterations=3", "run.save_interval=100"]
+    full = _run(tmp_path, "full", overrides)
+
+    def interrupting(cfg, num_envs, device, seed):
+        env = _InterruptingEnv(num_envs, device, seed, interrupt_at=12)  # inside iteration 2
+        return env, env.generator
+
+    with pytest.raises(KeyboardInterrupt):
+        train("state", overrides, run_dir=tmp_path / "cut", env_factory=interrupting)
+    assert [p.name for p in list_checkpoints(tmp_path / "cut")] == ["model_000001.pt"]
+    train("state", [], resume=tmp_path / "cut", env_factory=fake_factory())
+    _assert_same_training_state(load_checkpoint(full / "checkpoints" / "model_000003.pt"),
+                                load_checkpoint(tmp_path / "cut" / "checkpoints" / "model_000003.pt"))
+
+
+_KILLED_SCRIPT = textwrap.dedent("""
+    import sys
+    sys.path.insert(0, {here!r})
+    from fake_env import PointMassEnv
+    from dronerace.learn.train import train
+
+    class Slow(PointMassEnv):
+        def step(self, actions):
+            import time
+            time.sleep(0.01)
+            return super().step(actions)
+
+    def factory(cfg, n, device, seed):
+        env = Slow(n, device, seed)
+        return env, env.generator
+
+    train("state", {overrides!r}, run_dir={run!r}, env_factory=factory)
+""")
+
+
+def test_killed_run_resumes_from_last_checkpoint(tmp_path: Path, tiny: list[str]) -> None:
+    run = tmp_path / "killed"
+    script = _KILLED_SCRIPT.format(here=str(HERE), run=str(run),
+                                   overrides=tiny + ["run.iterations=1000", "run.save_interval=1", "run.torch_threads=1"])
+    proc = subprocess.Popen([sys.executable, "-c", script], stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
+    try:
+        deadline = time.monotonic() + 60
+        while len(list_checkpoints(run)) < 2 and time.monotonic() < deadline and proc.poll() is None:
+            time.sleep(0.05)
+    finally:
+        os.kill(proc.pid, signal.SIGKILL)
+        _, err = proc.communicate()
+    assert len(list_checkpoints(run)) >= 2, err.decode()[-2000:]
+    last = load_checkpoint(list_checkpoints(run)[-1])  # complete and readable, whatever was being written
+    with (run / "progress.jsonl").open("a") as f:
+        f.write('{"iteration": 99, "wall')  # a line cut short by the kill
+    resumed_from = last["iter"]
+
+    def factory(cfg, n, device, seed):
+        env = PointMassEnv(n, device, seed)
+        return env, env.generator
+
+    train("state", [f"run.iterations={resumed_from + 1}"], resume=run, env_factory=factory)
+    final = load_checkpoint(list_checkpoints(run)[-1])
+    assert final["iter"] == resumed_from + 1
+    lines = [json.loads(ln)["iteration"] for ln in (run / "progress.jsonl").read_text().splitlines()]
+    assert lines == list(range(1, resumed_from + 2))
+
+
+def test_naive_keeps_one_set_of_tracks(tmp_path: Path, tiny: list[str]) -> None:
+    envs = []
+
+    def factory(cfg, n, device, seed):
+        envs.append(PointMassEnv(n, device, seed))
+        return envs[-1], envs[-1].generator
+
+    train("state", tiny + ["run.iterations=3"], run_dir=tmp_path / "dr", env_factory=factory)
+    train("state", tiny + ["run.iterations=3", "run.naive=true"], run_dir=tmp_path / "naive", env_factory=factory)
+    assert [e.randomize_calls for e in envs] == [1 + 3, 1]
+
+
+def test_bad_inputs_give_clear_errors(tmp_path: Path, tiny: list[str]) -> None:
+    with pytest.raises(ConfigError, match="ppo.lerning_rate: unknown field; did you mean 'learning_rate'"):
+        _run(tmp_path, "a", tiny + ["ppo.lerning_rate=1e-3"])
+    with pytest.raises(ConfigError, match=r"env.camera.widht: unknown field; did you mean 'width'"):
+        _run(tmp_path, "b", tiny + ["env.camera.widht=10"])
+    with pytest.raises(ConfigError, match=r"ppo.gamma: 1.5 is out of range \[0, 1\]"):
+        _run(tmp_path, "c", tiny + ["ppo.gamma=1.5"])
+    with pytest.raises(ConfigError, match="does not divide num_envs"):
+        _run(tmp_path, "d", tiny + ["ppo.minibatch_size=7"])
+    with pytest.raises(ConfigError, match="unknown train config 'nope'"):
+        train("nope", [], run_dir=tmp_path / "e")
+    with pytest.raises(DroneraceError, match="not a run directory"):
+        train("state", [], resume=tmp_path / "missing")
+    _run(tmp_path, "f", tiny + ["run.iterations=1"])
+    with pytest.raises(DroneraceError, match="already holds checkpoints; continue it with --resume"):
+        _run(tmp_path, "f", tiny)
+    with pytest.raises(DroneraceError, match="--seed cannot change a resumed run"):
+        train("state", [], resume=tmp_path / "f", seed=1)
+    with pytest.raises(ConfigError, match=r"--seed: run.seed: -1 is out of range"):
+        _run(tmp_path, "g", tiny, seed=-1)
+
+
+def test_torchrun_environment(monkeypatch: pytest.MonkeyPatch) -> None:
+    from dronerace.learn.train import _rank, _seed, distributed_device
+
+    assert distributed_device("cuda") == "cuda" and _rank() == 0
+    monkeypatch.setenv("WORLD_SIZE", "4")
+    monkeypatch.setenv("LOCAL_RANK", "2")
+    monkeypatch.setenv("RANK", "6")
+    assert distributed_device("cuda") == "cuda:2"
+    assert distributed_device("cuda:1") == "cuda:1"  # an explicit device is kept (rsl_rl then checks it)
+    assert _rank() == 6
+    seeds = {_seed(0, rank, stream) for rank in range(4) for stream in range(3)}
+    assert len(seeds) == 12  # every rank and stream gets its own generator seed
+
+
+@pytest.mark.slow
+def test_ppo_learns_the_toy_task(tmp_path: Path) -> None:
+    """Not only plumbing: 8 iterations take the toy drone from wandering (~40 steps) to reaching its goal."""
+    overrides = ["num_envs=64", "ppo.num_steps_per_env=40", "ppo.minibatch_size=640", "ppo.num_learning_epochs=5",
+                 "run.iterations=8", "run.progress_bar=false"]
+    run = _run(tmp_path, "learn", overrides)
+    lines = [json.loads(ln) for ln in (run / "progress.jsonl").read_text().splitlines()]
+    assert lines[0]["Train/mean_episode_length"] > 35.0
+    assert lines[-1]["Train/mean_episode_length"] < 28.0
+    assert lines[-1]["Train/mean_reward"] > lines[0]["Train/mean_reward"] + 4.0
+
+
+def test_sigterm_saves_the_last_iteration(tmp_path: Path, tiny: list[str]) -> None:
+    run = tmp_path / "term"
+    script = _KILLED_SCRIPT.format(here=str(HERE), run=str(run),
+                                   overrides=tiny + ["run.iterations=1000", "run.save_interval=1000",
+                                                     "run.torch_threads=1"])
+    proc = subprocess.Popen([sys.executable, "-c", script], stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
+    progress = run / "progress.jsonl"
+    deadline = time.monotonic() + 60
+    while (not progress.is_file() or len(progress.read_text().splitlines()) < 2) and time.monotonic() < deadline:
+        time.sleep(0.05)
+    proc.send_signal(signal.SIGTERM)
+    _, err = proc.communicate(timeout=60)
+    assert b"interrupted; saved iteration" in err, err.decode()[-2000:]
+    saved = load_checkpoint(list_checkpoints(run)[-1])["iter"]
+    assert saved >= 1  # no periodic save was due (save_interval 1000): this is the interrupt's checkpoint
+    last_logged = json.loads(progress.read_text().splitlines()[-1])["iteration"]
+    assert saved in (last_logged - 1, last_logged)  # a resume drops a logged-but-unsaved iteration

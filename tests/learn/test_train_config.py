@@ -1,0 +1,50 @@
+"""Train presets and the TrainCfg loader."""
+
+from __future__ import annotations
+
+import pytest
+
+from dronerace.errors import ConfigError
+from dronerace.learn.config import Schedule, load_train_cfg, preset_names
+
+
+def test_paper_preset_is_the_paper() -> None:
+    cfg = load_train_cfg("paper")
+    assert cfg.env_preset == "paper" and cfg.num_envs == 512
+    ppo = cfg.ppo
+    assert (ppo.num_steps_per_env, ppo.minibatch_size, ppo.num_learning_epochs) == (1024, 32768, 8)
+    assert (ppo.learning_rate, ppo.schedule, ppo.desired_kl) == (1e-3, Schedule.ADAPTIVE, 0.016)
+    assert (ppo.gamma, ppo.lam, ppo.clip_param, ppo.value_loss_coef) == (0.99, 0.95, 0.2, 2.0)
+    assert (ppo.entropy_coef, ppo.max_grad_norm, ppo.reward_scale, ppo.bounds_loss_coef) == (0.0, 1.0, 0.1, 1e-4)
+    assert cfg.policy.hidden_dims == (256, 128, 128, 64) and not cfg.policy.separate_critic
+    assert cfg.run.iterations == 1000 and not cfg.run.naive
+    assert (cfg.env.camera.width, cfg.env.camera.height) == (480, 270)
+
+
+def test_every_preset_loads() -> None:
+    assert set(preset_names()) >= {"paper", "cpu", "state"}
+    assert (load_train_cfg("cpu").env.camera.height, load_train_cfg("cpu").env.camera.width) == (36, 64)
+    assert load_train_cfg("state").env.obs.camera is False
+
+
+def test_overrides_reach_env_and_ppo() -> None:
+    cfg = load_train_cfg("state", ["env.episode.max_steps=99", "ppo.learning_rate=3.0e-4", "run.naive=true"])
+    assert cfg.env.episode.max_steps == 99 and cfg.ppo.learning_rate == 3e-4 and cfg.run.naive
+    assert load_train_cfg("state", ["env_preset=cpu"]).env.camera.width == 64
+
+
+def test_preset_file_errors(tmp_path) -> None:
+    bad = tmp_path / "bad.yaml"
+    bad.write_text("env_preset: state\nppo:\n  horizon: 3\n")
+    with pytest.raises(ConfigError, match=r"bad.yaml: ppo.horizon: unknown field"):
+        load_train_cfg(str(bad))
+    with pytest.raises(ConfigError, match="train config file not found"):
+        load_train_cfg(str(tmp_path / "missing.yaml"))
+    with pytest.raises(ConfigError, match="unknown env preset 'nope'"):
+        load_train_cfg("state", ["env_preset=nope"])
+    with pytest.raises(ConfigError, match="privileged_critic: needs policy.separate_critic=true"):
+        load_train_cfg("state", ["policy.privileged_critic=true"])
+    with pytest.raises(ConfigError, match="lr_min: 0.1 is above ppo.lr_max 0.01"):
+        load_train_cfg("state", ["ppo.lr_min=0.1"])
+    with pytest.raises(ConfigError, match="policy.activation: 'gelu' is not one of elu, relu, tanh"):
+        load_train_cfg("state", ["policy.activation=gelu"])

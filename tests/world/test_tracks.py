@@ -1,0 +1,156 @@
+"""Track files: the shipped tracks build worlds; every bad field is rejected with a clear message."""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+
+import pytest
+import torch
+import yaml
+from torch.testing import assert_close
+
+from dronerace.errors import ConfigError, DroneraceError
+from dronerace.world.scene import Kind, Tag
+from dronerace.world.tracks import load_track, list_tracks
+
+PAPER_TRACKS = {"kebab", "kebab_obstacles", "circle", "circle_obstacles", "turns", "wavy_eight",
+                "wavy_eight_obstacles", "simple_stick", "simple_stick_obstacles", "walls", "multistory", "rmua"}
+
+
+def test_paper_tracks_are_shipped():
+    assert PAPER_TRACKS <= set(list_tracks())
+    hard = {n for n in list_tracks() if "hard" in load_track(n).suite}
+    assert hard == {"wavy_eight_obstacles", "walls", "multistory", "rmua"}
+
+
+@pytest.mark.parametrize("name", sorted(PAPER_TRACKS))
+def test_shipped_track_builds_a_world(name):
+    spec = load_track(name)
+    world = spec.to_world(2)
+    g = len(spec.waypoints)
+    assert world.waypoints.pos_w.shape == (2, g, 3) and world.obstacle_free_radius.shape == (2, g)
+    assert torch.equal(world.scene.pos_w[0], world.scene.pos_w[1])
+    gates = int(world.waypoints.gate[0].sum())
+    assert int((world.scene.tag[0] == Tag.GATE).sum()) == 4 * gates
+    assert world.scene.active.all()
+    assert ((world.scene.tag[0] == Tag.TRACK).sum() > 0) == bool(spec.obstacles)
+    assert torch.isfinite(world.scene.pos_w).all() and (world.scene.size >= 0).all()
+    assert (world.waypoints.pos_w.abs() <= 20.0 + 1e-6).all()  # inside the training box, as in the paper
+
+
+def test_kebab_values_and_degrees():
+    spec = load_track("kebab_obstacles")
+    world = spec.to_world(1)
+    assert_close(world.waypoints.pos_w[0, 1], torch.tensor([-10.0, 1.0, 1.6]))
+    # waypoint 1: rpy (45, 0, 10) deg -> normal = (cos 10, sin 10, 0)
+    assert_close(world.waypoints.normal_w()[0, 1], torch.tensor([math.cos(math.radians(10)),
+                                                               math.sin(math.radians(10)), 0.0]), atol=1e-6, rtol=0)
+    # the horizontal cylinder (roll 90 deg, yaw 20 deg) lies in the x-y plane, not at a radian-ish angle
+    cyl = world.scene.kind[0] == Kind.CYLINDER
+    axis = world.scene.quat_w[0, cyl]
+    from dronerace.sim.frames import quat_rotate
+    z_axes = quat_rotate(axis, torch.tensor([0.0, 0, 1]).expand(len(axis), 3))
+    assert_close(z_axes[1, 2], torch.tensor(0.0), atol=1e-6, rtol=0)
+    assert_close(world.waypoints.width[0], torch.tensor([1.8, 1.6, 1.8, 2.0, 2.0]))
+    assert torch.isinf(world.scene.ground_z).all()
+
+
+def test_gate_frames_are_hollow_cuboids():
+    world = load_track("kebab").to_world(1)
+    gate = world.scene.tag[0] == Tag.GATE
+    frame = world.scene.size[0, gate][:4]  # waypoint 1: 1.6 m opening, 0.15 m deep, 0.15 m border
+    assert_close(frame, torch.tensor([[0.075, 0.95, 0.075], [0.075, 0.95, 0.075],
+                                      [0.075, 0.075, 0.8], [0.075, 0.075, 0.8]]))
+
+
+def test_unknown_track_lists_options():
+    with pytest.raises(DroneraceError, match="unknown track 'nope'; shipped tracks: .*kebab"):
+        load_track("nope")
+    with pytest.raises(DroneraceError, match="track file not found"):
+        load_track("/nonexistent/track.yaml")
+
+
+GOOD = {
+    "waypoints": [{"position": [0, 0, 1], "size": 1.5, "gate": False},
+                  {"position": [5, 0, 1], "rpy_deg": [0, 0, 10], "size": [1.5, 2.0]}],
+    "obstacles": [{"shape": "box", "position": [2, 0, 1], "size": [1, 1, 1]}],
+}
+
+
+def _write(tmp_path: Path, data) -> Path:
+    path = tmp_path / "t.yaml"
+    path.write_text(data if isinstance(data, str) else yaml.safe_dump(data))
+    return path
+
+
+def _with(path: str, value):
+    """GOOD with one field (dotted, list indices as numbers) replaced or, for value=KeyError, removed."""
+    import copy
+
+    data = copy.deepcopy(GOOD)
+    *parents, last = path.split(".")
+    node = data
+    for p in parents:
+        node = node[int(p)] if p.isdigit() else node[p]
+    if value is KeyError:
+        del node[int(last) if last.isdigit() else last]
+    else:
+        node[int(last) if last.isdigit() else last] = value
+    return data
+
+
+def test_good_file_loads(tmp_path):
+    spec = load_track(_write(tmp_path, GOOD))
+    assert spec.name == "t" and len(spec.waypoints) == 2 and spec.waypoints[1].height == 2.0
+    assert spec.to_world(1).scene.num_prims == 4 + 1
+
+
+@pytest.mark.parametrize("data, message", [
+    (_with("colour", "red"), r"colour: unknown field; allowed: name, "),
+    (_with("waypoints.1.speed", 3), r"waypoints\[1\]\.speed: unknown field"),
+    (_with("waypoints.0.position", KeyError), r"waypoints\[0\]: missing field 'position'"),
+    (_with("waypoints.1.size", KeyError), r"waypoints\[1\]: missing field 'size'"),
+    (_with("waypoints.1.size", "big"), r"waypoints\[1\]\.size: expected a number, got 'big'"),
+    (_with("waypoints.0.gate", "yes"), r"waypoints\[0\]\.gate: expected true or false"),
+    (_with("waypoints.0.position", [0, 0]), r"waypoints\[0\]\.position: expected a list of 3 numbers"),
+    (_with("waypoints.1.position", [0, float("nan"), 1]), r"waypoints\[1\]\.position\[1\]: expected a finite number"),
+    (_with("waypoints.1.size", -1.0), r"waypoints\[1\]\.size: -1 is out of range \[0\.1, 20\]"),
+    (_with("obstacles.0.size", [1, -2, 1]), r"obstacles\[0\]\.size\[1\]: -2 is out of range \[0\.001, 200\]"),
+    (_with("waypoints.1.rpy_deg", [0, 0, 400]), r"waypoints\[1\]\.rpy_deg\[2\]: 400 is out of range \[-360, 360\]"),
+    (_with("obstacles.0.shape", "pyramid"), r"obstacles\[0\]\.shape: 'pyramid' is not one of box, capsule"),
+    (_with("obstacles.0.radius", 1.0), r"obstacles\[0\]\.radius: unknown field"),
+    (_with("waypoints.1", KeyError), r"waypoints: a track needs at least 2 waypoints, got 1"),
+    (_with("waypoints", KeyError), r"file: missing field 'waypoints'"),
+    (_with("waypoints", {"a": 1}), r"waypoints: expected a list of waypoints"),
+    (_with("obstacles.0", 5), r"obstacles\[0\]: expected a mapping, got 5"),
+    (_with("suite", ["easy"]), r"suite\[0\]: 'easy' is not one of no_obstacles, obstacles, hard"),
+    (_with("ground", True), r"ground: expected a number, got True"),
+    (_with("bounds", {"lo": [0, 0, 0], "hi": [1, 1, 0]}), r"bounds\.lo\[2\]: 0 must be below"),
+    (_with("obstacles.0", {"shape": "tree", "position": [0, 0, 0], "seed": 1.5}),
+     r"obstacles\[0\]\.seed: expected a non-negative integer"),
+    (_with("obstacles.0", {"shape": "hollow_cuboid", "position": [0, 0, 0], "depth": 0.1, "inner": [2, 2],
+                           "outer": [1, 3]}), r"obstacles\[0\]\.outer\[0\]: 1 is smaller than inner\[0\]"),
+    ("- just\n- a list\n", r"top level must be a mapping"),
+    ("waypoints: [\n", r"not valid YAML"),
+])
+def test_bad_track_file(tmp_path, data, message):
+    path = _write(tmp_path, data)
+    with pytest.raises(ConfigError, match=message) as info:
+        load_track(path)
+    assert str(path) in str(info.value)
+
+
+def test_start_region_defaults_to_first_waypoint(tmp_path):
+    spec = load_track(_write(tmp_path, GOOD))
+    assert spec.start.pos == (0.0, 0.0, 1.0) and spec.start.spread == 0.0
+    spec = load_track(_write(tmp_path, _with("start", {"position": [1, 2, 3], "spread": 0.5})))
+    assert spec.start.pos == (1.0, 2.0, 3.0) and spec.start.spread == 0.5
+
+
+def test_docs_example_loads(tmp_path):
+    doc = (Path(__file__).parents[2] / "docs" / "tracks.md").read_text()
+    block = doc.split("```yaml\n", 1)[1].split("```", 1)[0]
+    spec = load_track(_write(tmp_path, block))
+    assert spec.name == "my_track" and len(spec.waypoints) == 3 and spec.ground == 0.0
+    assert spec.to_world(1).scene.num_prims == 2 * 4 + 1 + 13
