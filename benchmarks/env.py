@@ -88,8 +88,8 @@ def markdown(results: list[dict], info: dict) -> str:
         parts = " | ".join(f"{r['ms_per_step'][k]:.1f}" for k in TIMED_SECTIONS)
         row = (r["preset"], r["n"], f"{r['env_steps_per_s']:,.0f}", f"{1e3 * r['s_per_step']:.1f}", parts)
         lines.append("| " + " | ".join(map(str, row)) + " |")
-    lines += ["", "Section columns: ms per step measured in a second pass with per-section timers "
-              "(synchronized on CUDA), so they sum to slightly more than the unprofiled ms/step."]
+    lines += ["", "Section columns: ms per step from a second pass with per-section timers (CUDA-synchronized); "
+              "their sum differs from the unprofiled ms/step, most on a shared machine."]
     return "\n".join(lines)
 
 

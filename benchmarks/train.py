@@ -10,7 +10,7 @@ initialized encoder is used, which costs the same time.
 ``--curve RUN_DIR`` instead evaluates every checkpoint of a training run: the deterministic policy
 (``load_policy``) flies one episode on each of ``--episodes`` fresh random segments of the run's
 env config (a seed the run never used); success = the episode finished (passed waypoint 2).
-It writes results/train_curve.json, results/train_curve.png and the "train_curve" section.
+It writes results/NAME.json, results/NAME.png and the NAME section (``--name``, default train_curve).
 """
 
 from __future__ import annotations
@@ -74,7 +74,7 @@ def success_rate(checkpoint: Path, env_cfg, episodes: int, seed: int) -> dict:
             "timeout": float((outcome == 2).float().mean())}
 
 
-def curve(run_dir: Path, episodes: int) -> None:
+def curve(run_dir: Path, episodes: int, name: str) -> None:
     import matplotlib
 
     matplotlib.use("Agg")
@@ -105,18 +105,19 @@ def curve(run_dir: Path, episodes: int) -> None:
     ax.legend(fontsize=8)
     fig.tight_layout()
     RESULTS.mkdir(parents=True, exist_ok=True)
-    fig.savefig(RESULTS / "train_curve.png", dpi=110)
+    fig.savefig(RESULTS / f"{name}.png", dpi=110)
     payload = {"machine": machine_info("cpu"), "run": str(run_dir), "episodes": episodes, "points": points}
     best = max(points, key=lambda p: p["success"])
-    md = (f"## train_curve\n\nSuccess of the deterministic policy of each checkpoint of `{run_dir.name}` "
-          f"({cfg.env_preset} env, {cfg.num_envs} envs x {cfg.ppo.num_steps_per_env} steps per iteration) on "
+    md = (f"## {name}\n\nSuccess of the deterministic policy of each checkpoint of `{run_dir.name}` "
+          f"({cfg.env_preset} env, {cfg.num_envs} envs x {cfg.ppo.num_steps_per_env} steps per iteration, "
+          f"initial log-std {cfg.policy.init_log_std:g}) on "
           f"{episodes} fresh random segments; wall time = the run's own training time. Best: "
           f"{100 * best['success']:.0f} % at iteration {best['iteration']} ({best['wall_s'] / 60:.1f} min). "
-          f"Plot: results/train_curve.png.\n\n| iteration | wall min | success % | crash % | timeout % |\n"
+          f"Plot: results/{name}.png.\n\n| iteration | wall min | success % | crash % | timeout % |\n"
           f"|---|---|---|---|---|\n" + "\n".join(
               f"| {p['iteration']} | {p['wall_s'] / 60:.1f} | {100 * p['success']:.0f} | {100 * p['crash']:.0f} | "
               f"{100 * p['timeout']:.0f} |" for p in points) + "\n")
-    print(write_results("train_curve", payload, md))
+    print(write_results(name, payload, md))
 
 
 def main() -> None:
@@ -129,10 +130,11 @@ def main() -> None:
     parser.add_argument("--curve", type=Path, default=None, metavar="RUN_DIR",
                         help="evaluate the checkpoints of a run instead (success vs wall time)")
     parser.add_argument("--episodes", type=int, default=256, help="segments per checkpoint for --curve")
+    parser.add_argument("--name", default="train_curve", help="result name for --curve (json, png, section)")
     args = parser.parse_args()
     torch.set_num_threads(args.threads)
     if args.curve is not None:
-        curve(args.curve, args.episodes)
+        curve(args.curve, args.episodes, args.name)
         return
     load = os.getloadavg()[0]
     rows = [measure(p, 1 if args.quick else args.iterations, args.device, args.quick, args.encoder)

@@ -60,6 +60,8 @@ def test_overrides_parse_dotted_keys_and_yaml_values():
     assert data == {"inner": {"width": 32}, "gains": [1, 2, 3], "enabled": True}
     c = cfgmod.update(OuterCfg(), data, "command line")
     assert c.inner.width == 32 and c.enabled is True
+    assert cfgmod.parse_overrides(["inner.tilt_deg=3e-4"]) == {"inner": {"tilt_deg": 3e-4}}
+    assert cfgmod.parse_overrides(["name=paper"]) == {"name": "paper"}
     with pytest.raises(ConfigError, match="must look like key.sub=value"):
         cfgmod.parse_overrides(["inner.width"])
 

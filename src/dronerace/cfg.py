@@ -12,6 +12,7 @@ from __future__ import annotations
 import dataclasses
 import difflib
 import enum
+import re
 import types
 import typing
 from pathlib import Path
@@ -24,6 +25,7 @@ from dronerace.errors import ConfigError
 T = TypeVar("T")
 
 _RANGE = "dronerace_range"
+_EXP_NUMBER = re.compile(r"[+-]?(\d+\.?\d*|\.\d+)[eE][+-]?\d+")
 _CHOICES = "dronerace_choices"
 
 
@@ -66,6 +68,7 @@ def parse_overrides(items: list[str], source: str = "command line") -> dict:
             value = yaml.safe_load(raw) if raw.strip() else ""
         except yaml.YAMLError:
             value = raw
+        value = _number_or_self(value)
         node = out
         parts = key.strip().split(".")
         for part in parts[:-1]:
@@ -74,6 +77,13 @@ def parse_overrides(items: list[str], source: str = "command line") -> dict:
                 raise ConfigError(f"{source}: override {item!r} conflicts with another override")
         node[parts[-1]] = value
     return out
+
+
+def _number_or_self(value: Any) -> Any:
+    """YAML 1.1 reads ``3e-4`` (no dot) as a string; a user typing it means the number."""
+    if isinstance(value, str) and _EXP_NUMBER.fullmatch(value.strip()):
+        return float(value)
+    return value
 
 
 def update(cfg: T, data: dict, source: str, prefix: str = "") -> T:

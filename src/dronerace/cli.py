@@ -57,7 +57,8 @@ def _cmd_eval(args: argparse.Namespace) -> None:
 
     run_dir = evaluate(suite=args.suite, policy=args.policy, out_dir=args.out, quick=args.quick,
                        device=args.device, seed=args.seed, episodes=args.episodes,
-                       tracks_per_level=args.tracks_per_level, level=args.level, track=args.track)
+                       tracks_per_level=args.tracks_per_level, level=args.level, track=args.track,
+                       preset=args.preset, overrides=args.overrides)
     print(f"report: {run_dir / 'report.html'}")
 
 
@@ -114,7 +115,11 @@ def build_parser() -> argparse.ArgumentParser:
     ev.add_argument("--policy", default=None,
                     help="checkpoint, 'scripted', or module:function (default: the shipped policy)")
     ev.add_argument("--quick", action="store_true", help="fewer tracks and episodes (minutes on a CPU)")
-    ev.add_argument("--out", type=Path, default=None, help="run directory (default runs/eval-<time>)")
+    ev.add_argument("--out", type=Path, default=None,
+                    help="run directory (default runs/eval-<suite>[-quick]-<policy>-seed<seed>)")
+    ev.add_argument("--preset", default=None,
+                    help="env preset (default: a checkpoint's own env config, else state)")
+    ev.add_argument("overrides", nargs="*", metavar="key.sub=value", help="env config overrides")
     ev.add_argument("--track", default=None, help="evaluate one track file or shipped track name")
     ev.add_argument("--level", type=int, default=None, help="evaluate random tracks of one level (1-4)")
     ev.add_argument("--episodes", type=int, default=None, help="episodes per track")

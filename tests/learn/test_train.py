@@ -206,7 +206,7 @@ def test_torchrun_environment(monkeypatch: pytest.MonkeyPatch) -> None:
 def test_ppo_learns_the_toy_task(tmp_path: Path) -> None:
     """Not only plumbing: 8 iterations take the toy drone from wandering (~40 steps) to reaching its goal."""
     overrides = ["num_envs=64", "ppo.num_steps_per_env=40", "ppo.minibatch_size=640", "ppo.num_learning_epochs=5",
-                 "run.iterations=8", "run.progress_bar=false"]
+                 "run.iterations=8", "run.progress_bar=false", "policy.init_log_std=0.0"]
     run = _run(tmp_path, "learn", overrides)
     lines = [json.loads(ln) for ln in (run / "progress.jsonl").read_text().splitlines()]
     assert lines[0]["Train/mean_episode_length"] > 35.0

@@ -1,6 +1,8 @@
 # Obstacle-free, camera-less racing (env preset state, 56-d observations), sized for 2 CPU cores.
 env_preset: state
 num_envs: 256
+policy:
+  init_log_std: -1.0   # std 0.37 at start (paper: 0, std 1); measured: passes gates where std 1 only hovers
 ppo:
   num_steps_per_env: 160
   minibatch_size: 10240
