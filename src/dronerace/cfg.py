@@ -12,9 +12,11 @@ from __future__ import annotations
 import dataclasses
 import difflib
 import enum
+import math
 import re
 import types
 import typing
+from importlib import resources
 from pathlib import Path
 from typing import Any, TypeVar
 
@@ -55,6 +57,29 @@ def load_yaml(path: str | Path) -> dict:
     if not isinstance(data, dict):
         raise ConfigError(f"{path}: top level must be a mapping, got {type(data).__name__}")
     return data
+
+
+def shipped_presets(kind: str) -> list[str]:
+    """Names of the presets shipped in ``dronerace/data/configs/<kind>/`` (e.g. ``env``, ``train``)."""
+    return sorted(p.stem for p in _preset_dir(kind).glob("*.yaml"))
+
+
+def find_preset(kind: str, preset: str, what: str, also: tuple[str, ...] = ()) -> Path:
+    """``preset`` itself when it is a YAML path, else the shipped ``<kind>/<preset>.yaml``.
+
+    ``what`` names the preset family in the error; ``also`` lists extra valid names (e.g. ``default``).
+    """
+    path = Path(preset)
+    if path.suffix in (".yaml", ".yml"):
+        return path
+    path = _preset_dir(kind) / f"{preset}.yaml"
+    if not path.is_file():
+        raise ConfigError(f"unknown {what} {preset!r}; shipped: {', '.join([*also, *shipped_presets(kind)])}")
+    return path
+
+
+def _preset_dir(kind: str) -> Path:
+    return Path(str(resources.files("dronerace") / "data" / "configs" / kind))
 
 
 def parse_overrides(items: list[str], source: str = "command line") -> dict:
@@ -163,7 +188,7 @@ def _check_scalar(value: Any, hint: Any, field: dataclasses.Field, source: str, 
         if isinstance(value, bool) or not isinstance(value, (int, float)):
             raise ConfigError(f"{source}: {name}: expected a number, got {value!r}")
         value = float(value)
-        if value != value or value in (float("inf"), float("-inf")):
+        if not math.isfinite(value):
             raise ConfigError(f"{source}: {name}: expected a finite number, got {value!r}")
     elif hint is str:
         if not isinstance(value, str):

@@ -9,11 +9,16 @@ from __future__ import annotations
 
 import enum
 from dataclasses import dataclass, field
-from importlib import resources
 from pathlib import Path
 
-from dronerace.cfg import bounded, load_yaml, parse_overrides, update
-from dronerace.errors import ConfigError
+from dronerace.cfg import (
+    bounded,
+    find_preset,
+    load_yaml,
+    parse_overrides,
+    shipped_presets,
+    update,
+)
 from dronerace.sensors.config import CameraCfg
 from dronerace.sim.config import SimCfg
 from dronerace.world.levels import WorldCfg
@@ -181,18 +186,8 @@ def load_env_cfg(preset: str = "default", overrides: list[str] | None = None) ->
 
 def preset_names() -> list[str]:
     """Names of the shipped env presets."""
-    return sorted(p.stem for p in _preset_dir().glob("*.yaml"))
-
-
-def _preset_dir() -> Path:
-    return Path(str(resources.files("dronerace") / "data" / "configs" / "env"))
+    return shipped_presets("env")
 
 
 def _preset_path(preset: str) -> Path:
-    path = Path(preset)
-    if path.suffix in (".yaml", ".yml"):
-        return path
-    path = _preset_dir() / f"{preset}.yaml"
-    if not path.is_file():
-        raise ConfigError(f"unknown env preset {preset!r}; shipped: default, {', '.join(preset_names())}")
-    return path
+    return find_preset("env", preset, "env preset", also=("default",))

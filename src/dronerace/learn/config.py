@@ -9,10 +9,16 @@ from __future__ import annotations
 
 import enum
 from dataclasses import dataclass, field
-from importlib import resources
 from pathlib import Path
 
-from dronerace.cfg import bounded, load_yaml, parse_overrides, update
+from dronerace.cfg import (
+    bounded,
+    find_preset,
+    load_yaml,
+    parse_overrides,
+    shipped_presets,
+    update,
+)
 from dronerace.env.config import EnvCfg, load_env_cfg
 from dronerace.errors import ConfigError
 
@@ -189,21 +195,12 @@ def check_train_cfg(cfg: TrainCfg, source: str) -> None:
 
 def preset_names() -> list[str]:
     """Names of the shipped train presets."""
-    return sorted(p.stem for p in _preset_dir().glob("*.yaml"))
+    return shipped_presets("train")
 
 
 def preset_path(preset: str) -> Path:
     """The YAML file of a shipped train preset name, or ``preset`` itself when it is a YAML path."""
-    path = Path(preset)
-    if path.suffix in (".yaml", ".yml"):
-        if not path.is_file():
-            raise ConfigError(f"{path}: train config file not found")
-        return path
-    path = _preset_dir() / f"{preset}.yaml"
+    path = find_preset("train", preset, "train config")
     if not path.is_file():
-        raise ConfigError(f"unknown train config {preset!r}; shipped: {', '.join(preset_names())}")
+        raise ConfigError(f"{path}: train config file not found")
     return path
-
-
-def _preset_dir() -> Path:
-    return Path(str(resources.files("dronerace") / "data" / "configs" / "train"))
