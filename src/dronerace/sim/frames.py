@@ -43,7 +43,7 @@ def quat_mul(a: Tensor, b: Tensor) -> Tensor:
 
 def quat_conj(q: Tensor) -> Tensor:
     """Conjugate (inverse of a unit quaternion). q: (..., 4). Returns (..., 4)."""
-    return q * q.new_tensor((1.0, -1.0, -1.0, -1.0))
+    return torch.cat((q[..., :1], -q[..., 1:]), dim=-1)  # no per-call constant (a host copy on CUDA)
 
 
 def quat_normalize(q: Tensor) -> Tensor:
