@@ -2,8 +2,7 @@
 
 Runs ``dronerace.learn.train.train`` for a few iterations per preset (the first is warm-up and
 not counted) on the real racing env and reads the per-iteration times from progress.jsonl.
-The ``cpu`` preset needs DCE weights of its resolution; without ``--encoder`` a randomly
-initialized encoder is used, which costs the same time.
+The ``cpu`` preset uses its shipped DCE (``--encoder`` picks other weights of its resolution).
 
     .venv/bin/python benchmarks/train.py [--quick] [--device cpu] [--threads 1]
 
@@ -74,7 +73,7 @@ def success_rate(checkpoint: Path, env_cfg, episodes: int, seed: int) -> dict:
             "timeout": float((outcome == 2).float().mean())}
 
 
-def curve(run_dir: Path, episodes: int, name: str) -> None:
+def curve(run_dir: Path, episodes: int, name: str, every: int) -> None:
     import matplotlib
 
     matplotlib.use("Agg")
@@ -85,10 +84,13 @@ def curve(run_dir: Path, episodes: int, name: str) -> None:
     from dronerace.learn.config import train_cfg_from_dict
 
     cfg = train_cfg_from_dict(yaml.safe_load((run_dir / "config.yaml").read_text()), str(run_dir))
+    compiled = cfg.env.sim.compile
+    cfg.env.sim.compile = False  # bit-identical physics; avoids a recompile per checkpoint
     wall = {json.loads(ln)["iteration"]: json.loads(ln)["wall_s"]
             for ln in (run_dir / "progress.jsonl").read_text().splitlines()}
     points = []
-    for path in list_checkpoints(run_dir):
+    checkpoints = list_checkpoints(run_dir)
+    for path in checkpoints[every - 1::every] + ([] if len(checkpoints) % every == 0 else checkpoints[-1:]):
         state = torch.load(path, map_location="cpu", weights_only=True)
         it = int(state["iter"])
         points.append({"iteration": it, "wall_s": wall.get(it), "samples": it * cfg.num_envs * cfg.ppo.num_steps_per_env,
@@ -110,7 +112,8 @@ def curve(run_dir: Path, episodes: int, name: str) -> None:
     best = max(points, key=lambda p: p["success"])
     md = (f"## {name}\n\nSuccess of the deterministic policy of each checkpoint of `{run_dir.name}` "
           f"({cfg.env_preset} env, {cfg.num_envs} envs x {cfg.ppo.num_steps_per_env} steps per iteration, "
-          f"initial log-std {cfg.policy.init_log_std:g}) on "
+          f"initial log-std {cfg.policy.init_log_std:g}, simulator {'compiled' if compiled else 'eager'} in training, "
+          f"{cfg.run.torch_threads or 'default'} torch thread(s)) on "
           f"{episodes} fresh random segments; wall time = the run's own training time. Best: "
           f"{100 * best['success']:.0f} % at iteration {best['iteration']} ({best['wall_s'] / 60:.1f} min). "
           f"Plot: results/{name}.png.\n\n| iteration | wall min | success % | crash % | timeout % |\n"
@@ -130,11 +133,12 @@ def main() -> None:
     parser.add_argument("--curve", type=Path, default=None, metavar="RUN_DIR",
                         help="evaluate the checkpoints of a run instead (success vs wall time)")
     parser.add_argument("--episodes", type=int, default=256, help="segments per checkpoint for --curve")
+    parser.add_argument("--every", type=int, default=1, help="--curve: every K-th checkpoint (and the last)")
     parser.add_argument("--name", default="train_curve", help="result name for --curve (json, png, section)")
     args = parser.parse_args()
     torch.set_num_threads(args.threads)
     if args.curve is not None:
-        curve(args.curve, args.episodes, args.name)
+        curve(args.curve, args.episodes, args.name, max(1, args.every))
         return
     load = os.getloadavg()[0]
     rows = [measure(p, 1 if args.quick else args.iterations, args.device, args.quick, args.encoder)

@@ -61,7 +61,7 @@ env:
     - 0.0
     - -1.0
     - 0.0
-    compile: false
+    compile: true
     body:
       mass: 0.76
       inertia:
@@ -362,7 +362,7 @@ ppo:
   normalize_advantage: true
   bootstrap_time_outs: false
 run:
-  iterations: 400
+  iterations: 1000
   save_interval: 5
   keep_checkpoints: 1000
   naive: false

@@ -6,17 +6,17 @@ import pytest
 import torch
 
 from dronerace.errors import DroneraceError
-from dronerace.evaluate.run import evaluate
+from dronerace.evaluate.run import _base_cfg, evaluate
 from dronerace.learn.checkpoint import list_checkpoints
 from dronerace.learn.train import train
 
 TINY_TRAIN = ["num_envs=2", "ppo.num_steps_per_env=4", "ppo.minibatch_size=8", "ppo.num_learning_epochs=1",
-              "run.progress_bar=false", "run.iterations=1"]
+              "run.progress_bar=false", "run.iterations=1", "env.sim.compile=false"]
 
 
 @pytest.fixture(scope="module")
 def camera_checkpoint(tmp_path_factory) -> Path:
-    """One PPO iteration of the cpu recipe (36x64 depth, random frozen encoder)."""
+    """One PPO iteration of the cpu recipe (36x64 depth, the shipped encoder)."""
     run = train("cpu", TINY_TRAIN, run_dir=tmp_path_factory.mktemp("train") / "run")
     return list_checkpoints(run)[-1]
 
@@ -48,6 +48,16 @@ class _Flat(torch.nn.Module):
 
     def forward(self, x: torch.Tensor) -> torch.Tensor:
         return torch.tanh(x @ self.w.T) - 1.0  # throttle -1: a drone that stays on the ground
+
+
+def test_training_env_runs_eager_unless_asked(camera_checkpoint: Path, tmp_path: Path) -> None:
+    state = torch.load(camera_checkpoint, weights_only=True)
+    state["config"]["env"]["sim"]["compile"] = True  # as the shipped train presets
+    path = tmp_path / "compiled.pt"
+    torch.save(state, path)
+    assert _base_cfg(str(path), None, []).sim.compile is False
+    assert _base_cfg(str(path), None, ["sim.compile=true"]).sim.compile is True
+    assert _base_cfg(str(path), None, []).camera.width == 64  # the rest is the training env
 
 
 def test_exported_torchscript_policy(tiny_track: Path, tmp_path: Path) -> None:

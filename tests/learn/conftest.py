@@ -8,8 +8,9 @@ import pytest
 import torch
 
 TINY = ["num_envs=4", "ppo.num_steps_per_env=8", "ppo.minibatch_size=16", "ppo.num_learning_epochs=2",
-        "run.progress_bar=false"]
-"""Overrides that make one PPO iteration take milliseconds on the toy env."""
+        "run.progress_bar=false", "env.sim.compile=false"]
+"""Overrides that make one PPO iteration take milliseconds on the toy env (and skip the presets'
+torch.compile of the simulator, a minute or two per process on a cold cache)."""
 
 
 @pytest.fixture

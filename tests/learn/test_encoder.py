@@ -11,7 +11,9 @@ from dronerace.learn.encoder import (
     dce_layout,
     load_aerial_gym_weights,
     load_dce,
+    resolve_encoder,
     save_dce,
+    shipped_encoders,
 )
 
 
@@ -119,6 +121,22 @@ def test_save_and_load_dce_round_trip(tmp_path) -> None:
     assert loaded.resolution == (36, 64)
     for key, value in vae.state_dict().items():
         assert torch.equal(loaded.state_dict()[key], value)
+
+
+def test_shipped_encoder_loads_by_name() -> None:
+    assert "dce_cpu_36x64" in shipped_encoders()
+    vae = load_dce("dce_cpu_36x64")
+    assert vae.resolution == (36, 64) and not vae.training
+
+
+def test_encoder_names_and_paths(tmp_path) -> None:
+    with pytest.raises(DroneraceError, match="unknown shipped encoder 'nope'.*shipped: .*dce_cpu_36x64"):
+        load_dce("nope")
+    assert resolve_encoder(tmp_path / "enc.pt") == tmp_path / "enc.pt"  # paths pass through unchecked
+    with pytest.raises(DroneraceError, match="not found"):
+        load_dce(tmp_path / "enc.pt")
+    with pytest.raises(DroneraceError, match="not found"):
+        load_dce("sub/enc")  # a directory part makes it a path, never a shipped name
 
 
 def test_latent_sampling_uses_generator() -> None:

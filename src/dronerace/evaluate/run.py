@@ -104,10 +104,16 @@ def evaluate(suite: str = "all", policy: str | None = None, out_dir: Path | None
 
 
 def _base_cfg(spec: str, preset: str | None, overrides: list[str] | None) -> EnvCfg:
-    """The env a policy flies in: a preset, else a checkpoint's own training env, else ``state``."""
+    """The env a policy flies in: a preset, else a checkpoint's own training env, else ``state``.
+
+    A training env's ``sim.compile`` is reset to false: compiling is a training-speed setting
+    (bit-identical physics) that would recompile for every case size here; ``sim.compile=true``
+    on the command line turns it back on.
+    """
     trained = checkpoint_env_cfg(spec) if preset is None else None
     if trained is None:
         return load_env_cfg(preset or "state", overrides)
+    trained.sim.compile = False
     return update(trained, parse_overrides(list(overrides or [])), "command line")
 
 

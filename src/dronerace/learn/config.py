@@ -45,8 +45,9 @@ class EncoderCfg:
     """The frozen depth encoder (DCE) in front of the policy; unused when the env has no camera."""
 
     weights: str = ""
-    """Path to VAE weights: a ``pretrain-encoder`` output or an Aerial Gym state dict (270x480). Empty:
-    a randomly initialized frozen encoder (plumbing tests only; a warning is printed)."""
+    """VAE weights: a path to a ``pretrain-encoder`` output or an Aerial Gym state dict (270x480), or
+    the bare name of a shipped encoder (``dce_cpu_36x64``). Empty: a randomly initialized frozen
+    encoder (plumbing tests only; a warning is printed)."""
     sample_latent: bool = True
     """Training: feed z ~ N(mean, exp(logvar)) (the paper, "this sampling makes the policy stochastic");
     False: feed the mean. Evaluation (load_policy) always feeds the mean."""

@@ -14,6 +14,7 @@ follow from the resolution.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from importlib import resources
 from pathlib import Path
 
 import torch
@@ -173,6 +174,23 @@ def load_aerial_gym_weights(path: str | Path) -> VAE:
     return _from_aerial_gym(_read(Path(path)), str(path))
 
 
+def shipped_encoders() -> list[str]:
+    """Names of the encoders shipped in ``data/encoders`` (pretrained by ``dronerace pretrain-encoder``)."""
+    return sorted(p.stem for p in _ENCODER_DIR.glob("*.pt"))
+
+
+def resolve_encoder(path: str | Path) -> Path:
+    """``path`` itself, or the shipped file when ``path`` is a bare name (no directory, no suffix)."""
+    path = Path(path)
+    if path.parent != Path(".") or path.suffix:
+        return path
+    shipped = _ENCODER_DIR / f"{path}.pt"
+    if not shipped.is_file():
+        raise DroneraceError(f"unknown shipped encoder {str(path)!r} (a file path needs a suffix such as .pt); "
+                             f"shipped: {', '.join(shipped_encoders()) or 'none'}")
+    return shipped
+
+
 def _read(path: Path) -> object:
     if not path.is_file():
         raise DroneraceError(f"{path}: DCE weight file not found")
@@ -262,6 +280,9 @@ def _deconv_pads(bottleneck: int, full: int) -> tuple[list[int], list[int]] | No
     return pads, out_pads
 
 
+_ENCODER_DIR = Path(str(resources.files("dronerace") / "data" / "encoders"))
+"""Shipped pretrained encoders (``<name>.pt``, :func:`save_dce` format)."""
+
 DCE_FORMAT = "dronerace-dce-1"
 """Marker of the weight files written by :func:`save_dce`."""
 
@@ -274,8 +295,13 @@ def save_dce(vae: VAE, path: Path, extra: dict | None = None) -> Path:
 
 
 def load_dce(path: str | Path) -> VAE:
-    """A VAE from a :func:`save_dce` file, or from an Aerial Gym state dict (then 270x480)."""
-    data = _read(Path(path))
+    """A VAE from a :func:`save_dce` file, or from an Aerial Gym state dict (then 270x480).
+
+    ``path`` may also be the bare name of a shipped encoder (``data/encoders/<name>.pt``, see
+    :func:`shipped_encoders`), e.g. ``dce_cpu_36x64``.
+    """
+    path = resolve_encoder(path)
+    data = _read(path)
     if not (isinstance(data, dict) and data.get("format") == DCE_FORMAT):
         return _from_aerial_gym(data, str(path))
     height, width = (int(x) for x in data["resolution"])

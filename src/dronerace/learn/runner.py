@@ -10,6 +10,7 @@ before **every** rollout; ``naive=True`` keeps the first tracks for the whole ru
 
 from __future__ import annotations
 
+import os
 import time
 from dataclasses import dataclass, field
 
@@ -63,6 +64,23 @@ class RandomizingRunner(OnPolicyRunner):
         super().__init__(env, train_cfg, log_dir=None, device=device)
         self.naive = cfg.run.naive
         self._episodes = _EpisodeTracker(env.num_envs, device)
+
+    def _configure_multi_gpu(self) -> None:
+        """rsl_rl's setup (NCCL, ``cuda:LOCAL_RANK``) on GPUs; CPU processes use the gloo backend.
+
+        rsl_rl only knows NCCL; gloo lets torchrun spread a run over CPU processes or nodes, and
+        lets the tests run the distributed path (gradient, KL and normalizer all-reduces) here.
+        """
+        world = int(os.getenv("WORLD_SIZE", "1"))
+        if world <= 1 or torch.device(self.device).type != "cpu":
+            super()._configure_multi_gpu()
+            return
+        self.gpu_world_size, self.is_distributed = world, True
+        self.gpu_local_rank, self.gpu_global_rank = int(os.getenv("LOCAL_RANK", "0")), int(os.getenv("RANK", "0"))
+        self.cfg["multi_gpu"] = {"global_rank": self.gpu_global_rank, "local_rank": self.gpu_local_rank,
+                                 "world_size": world}
+        if not torch.distributed.is_initialized():
+            torch.distributed.init_process_group(backend="gloo", rank=self.gpu_global_rank, world_size=world)
 
     def iterate(self) -> IterationStats:
         """One PPO iteration: (randomize), rollout of T steps, GAE, update."""

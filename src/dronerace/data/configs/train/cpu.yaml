@@ -2,8 +2,13 @@
 # 64 envs x 160 steps (one 150-step episode fits a rollout), 4 minibatches.
 env_preset: cpu
 num_envs: 64
+env:
+  sim:
+    compile: true      # first step compiles (~2 min cold); bit-identical to eager
 encoder:
-  weights: ""          # set to `dronerace pretrain-encoder --profile cpu` output (36x64)
+  weights: dce_cpu_36x64   # shipped, pretrained with `dronerace pretrain-encoder --profile cpu` (docs/learning.md)
+policy:
+  init_log_std: -1.0   # as the state preset: std 1 (the paper) only learned to hover there
 ppo:
   num_steps_per_env: 160
   minibatch_size: 2560

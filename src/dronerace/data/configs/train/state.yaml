@@ -1,6 +1,9 @@
 # Obstacle-free, camera-less racing (env preset state, 56-d observations), sized for 2 CPU cores.
 env_preset: state
 num_envs: 256
+env:
+  sim:
+    compile: true      # 3x env-steps/s at N=256 (bit-identical to eager); first step compiles (~2 min cold)
 policy:
   init_log_std: -1.0   # std 0.37 at start (paper: 0, std 1); measured: passes gates where std 1 only hovers
 ppo:
@@ -8,5 +11,5 @@ ppo:
   minibatch_size: 10240
   num_learning_epochs: 5
 run:
-  iterations: 400
+  iterations: 320      # about 30 min on one CPU thread (measured: 93 % success at 310)
   save_interval: 10
