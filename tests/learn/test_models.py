@@ -43,6 +43,27 @@ def test_actor_and_critic_outputs() -> None:
     torch.testing.assert_close(mean, actor.mlp(latent))
 
 
+def test_one_trunk_pass_gives_the_two_pass_losses_and_gradients() -> None:
+    obs, actions = _obs(6), torch.randn(6, 4, generator=torch.Generator().manual_seed(1))
+    actor, critic = build_actor_critic(obs, GROUPS, 4, PolicyCfg(), torch.Generator().manual_seed(0))
+
+    def loss_and_grads(fused: bool) -> tuple[torch.Tensor, list[torch.Tensor]]:
+        actor.zero_grad()
+        if fused:
+            value = actor.update_distribution_and_value(obs)
+        else:
+            actor.update_distribution(obs)
+            value = critic(obs)
+        loss = actor.get_output_log_prob(actions).sum() + value.square().sum()
+        loss.backward()
+        return loss.detach(), [p.grad.clone() for p in actor.parameters()]
+
+    (a, grads_a), (b, grads_b) = loss_and_grads(True), loss_and_grads(False)
+    assert torch.equal(a, b)  # same forward arithmetic
+    for ga, gb in zip(grads_a, grads_b, strict=True):
+        torch.testing.assert_close(ga, gb)  # trunk gradients are summed in another order
+
+
 def test_action_noise_comes_from_the_generator() -> None:
     obs = _obs(3)
     samples = []

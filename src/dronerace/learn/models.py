@@ -73,6 +73,16 @@ class TrunkModel(MLPModel):
         """(B, 1) value from the shared trunk; only when built with ``value_head``."""
         return self.value_head(self.trunk(self.get_latent(obs)))
 
+    def update_distribution_and_value(self, obs: TensorDict) -> Tensor:
+        """:meth:`update_distribution` and :meth:`value` from one trunk pass; returns the (B, 1) value.
+
+        PPO's update needs both for every minibatch; one pass halves the trunk's forward and
+        backward work (the trunk gradient is the sum of both heads' contributions either way).
+        """
+        features = self.trunk(self.get_latent(obs))
+        self.distribution.update(self.mlp[1](features))
+        return self.value_head(features)
+
 
 class SharedValueModel(nn.Module):
     """The critic of a shared-trunk actor: calls ``actor.value``; owns no parameters."""

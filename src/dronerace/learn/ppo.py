@@ -29,7 +29,7 @@ from torch import Tensor, nn
 
 from dronerace.errors import DroneraceError
 from dronerace.learn.config import PolicyCfg, PPOCfg, Schedule
-from dronerace.learn.models import build_actor_critic
+from dronerace.learn.models import SharedValueModel, build_actor_critic
 
 _VALUE_EPS = 1e-5
 """Added to the running std of the returns (rl_games RunningMeanStd uses 1e-5)."""
@@ -123,11 +123,10 @@ class RacingPPO(PPO):
         sums = torch.zeros(5, device=self.device)  # surrogate, value, bounds, entropy, kl
         num_updates = 0
         for mb in self._minibatch_indices():
-            self.actor.update_distribution(b_obs[mb])
+            values = self._distribution_and_value(b_obs[mb])
             logp = self.actor.get_output_log_prob(b_actions[mb])
             mu = self.actor.output_mean
             entropy = self.actor.output_entropy.mean()
-            values = self.critic(b_obs[mb])
             with torch.no_grad():
                 kl = self.actor.get_kl_divergence(tuple(p[mb] for p in b_dist),
                                                   self.actor.output_distribution_params).mean()
@@ -160,6 +159,13 @@ class RacingPPO(PPO):
         means = (sums / num_updates).tolist()  # one host sync per iteration
         return {"surrogate": means[0], "value": means[1], "bounds": means[2], "entropy": means[3],
                 "kl": means[4], "learning_rate": self.learning_rate}
+
+    def _distribution_and_value(self, obs: TensorDict) -> Tensor:
+        """Set the actor's distribution for ``obs`` and return the critic's (B, 1) value."""
+        if isinstance(self.critic, SharedValueModel):  # shared trunk: one pass for both heads
+            return self.actor.update_distribution_and_value(obs)
+        self.actor.update_distribution(obs)
+        return self.critic(obs)
 
     def _minibatch_indices(self) -> Iterator[Tensor]:
         total = self.storage.num_envs * self.storage.num_transitions_per_env
