@@ -362,8 +362,8 @@ ppo:
   normalize_advantage: true
   bootstrap_time_outs: false
 run:
-  iterations: 1000
-  save_interval: 5
+  iterations: 400
+  save_interval: 10
   keep_checkpoints: 1000
   naive: false
   seed: 0

@@ -11,5 +11,5 @@ ppo:
   minibatch_size: 10240
   num_learning_epochs: 5
 run:
-  iterations: 320      # about 30 min on one CPU thread (measured: 93 % success at 310)
+  iterations: 400      # 26 min on one CPU thread (measured, seed 0)
   save_interval: 10
