@@ -79,7 +79,12 @@ def find_preset(kind: str, preset: str, what: str, also: tuple[str, ...] = ()) -
 
 
 def _preset_dir(kind: str) -> Path:
-    return Path(str(resources.files("dronerace") / "data" / "configs" / kind))
+    return data_path("configs", kind)
+
+
+def data_path(*parts: str) -> Path:
+    """A path inside the package's shipped data (``src/dronerace/data/<parts...>``)."""
+    return Path(str(resources.files("dronerace").joinpath("data", *parts)))
 
 
 def parse_overrides(items: list[str], source: str = "command line") -> dict:

@@ -14,12 +14,12 @@ follow from the resolution.
 from __future__ import annotations
 
 from dataclasses import dataclass
-from importlib import resources
 from pathlib import Path
 
 import torch
 from torch import Tensor, nn
 
+from dronerace.cfg import data_path
 from dronerace.errors import ConfigError, DroneraceError
 from dronerace.learn.checkpoint import LOAD_ERRORS, atomic_save
 
@@ -280,7 +280,7 @@ def _deconv_pads(bottleneck: int, full: int) -> tuple[list[int], list[int]] | No
     return pads, out_pads
 
 
-_ENCODER_DIR = Path(str(resources.files("dronerace") / "data" / "encoders"))
+_ENCODER_DIR = data_path("encoders")
 """Shipped pretrained encoders (``<name>.pt``, :func:`save_dce` format)."""
 
 DCE_FORMAT = "dronerace-dce-1"

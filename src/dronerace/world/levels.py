@@ -9,12 +9,11 @@ cannot silently change a benchmark.
 from __future__ import annotations
 
 from dataclasses import dataclass, field
-from importlib import resources
 from pathlib import Path
 
 import torch
 
-from dronerace.cfg import bounded, load_yaml, update
+from dronerace.cfg import bounded, data_path, load_yaml, update
 from dronerace.errors import ConfigError, DroneraceError
 from dronerace.world.generator import WaypointGenCfg, generate_waypoints
 from dronerace.world.obstacles import ObstacleCfg, place_obstacles
@@ -46,7 +45,7 @@ def level_path(level: int) -> Path:
     """The shipped preset of a level (1-4)."""
     if level not in LEVELS:
         raise DroneraceError(f"unknown difficulty level {level!r}; choose one of {', '.join(map(str, LEVELS))}")
-    return Path(str(resources.files("dronerace") / "data" / "levels" / f"level{level}.yaml"))
+    return data_path("levels", f"level{level}.yaml")
 
 
 def load_level(level: int) -> WorldCfg:

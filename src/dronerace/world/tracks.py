@@ -9,12 +9,11 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from importlib import resources
 from pathlib import Path
 
 import torch
 
-from dronerace.cfg import load_yaml
+from dronerace.cfg import data_path, load_yaml
 from dronerace.errors import DroneraceError
 from dronerace.sim.frames import quat_from_euler
 from dronerace.world import shapes
@@ -34,7 +33,7 @@ DEFAULT_BOUNDS = ((-20.0, -20.0, -40.0), (20.0, 20.0, 40.0))
 
 
 def _tracks_dir() -> Path:
-    return Path(str(resources.files("dronerace") / "data" / "tracks"))
+    return data_path("tracks")
 
 
 def list_tracks() -> list[str]:
