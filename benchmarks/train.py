@@ -8,7 +8,8 @@ The ``cpu`` preset uses its shipped DCE (``--encoder`` picks other weights of it
 
 ``--curve RUN_DIR`` instead evaluates every checkpoint of a training run: the deterministic policy
 (``load_policy``) flies one episode on each of ``--episodes`` fresh random segments of the run's
-env config (a seed the run never used); success = the episode finished (passed waypoint 2).
+env config, or with ``--level L`` of evaluation level L (its worlds and stress spawns, the run's
+episode length), a seed the run never used; success = the episode finished (passed waypoint 2).
 It writes results/NAME.json, results/NAME.png and the NAME section (``--name``, default train_curve).
 """
 
@@ -73,7 +74,22 @@ def success_rate(checkpoint: Path, env_cfg, episodes: int, seed: int) -> dict:
             "timeout": float((outcome == 2).float().mean())}
 
 
-def curve(run_dir: Path, episodes: int, name: str, every: int) -> None:
+def curve_env_cfg(env_cfg, level: int | None):
+    """The run's own env, or random tracks of an evaluation level (its worlds and stress spawns),
+    with the run's episode length."""
+    if level is None:
+        return env_cfg
+    from dataclasses import replace
+
+    from dronerace.evaluate.rollout import case_env_cfg
+    from dronerace.evaluate.suites import FULL, build_cases
+
+    case = build_cases("levels", FULL, seed=0, level=level)[0]
+    cfg = case_env_cfg(env_cfg, case)
+    return replace(cfg, episode=replace(cfg.episode, max_steps=env_cfg.episode.max_steps))
+
+
+def curve(run_dir: Path, episodes: int, name: str, every: int, level: int | None = None) -> None:
     import matplotlib
 
     matplotlib.use("Agg")
@@ -86,6 +102,8 @@ def curve(run_dir: Path, episodes: int, name: str, every: int) -> None:
     cfg = train_cfg_from_dict(yaml.safe_load((run_dir / "config.yaml").read_text()), str(run_dir))
     compiled = cfg.env.sim.compile
     cfg.env.sim.compile = False  # bit-identical physics; avoids a recompile per checkpoint
+    env_cfg = curve_env_cfg(cfg.env, level)
+    where = f"level-{level} random tracks (stress spawns)" if level else f"{cfg.env_preset} env"
     wall = {json.loads(ln)["iteration"]: json.loads(ln)["wall_s"]
             for ln in (run_dir / "progress.jsonl").read_text().splitlines()}
     points = []
@@ -94,7 +112,7 @@ def curve(run_dir: Path, episodes: int, name: str, every: int) -> None:
         state = torch.load(path, map_location="cpu", weights_only=True)
         it = int(state["iter"])
         points.append({"iteration": it, "wall_s": wall.get(it), "samples": it * cfg.num_envs * cfg.ppo.num_steps_per_env,
-                       **success_rate(path, cfg.env, episodes, seed=987_654_321)})
+                       **success_rate(path, env_cfg, episodes, seed=987_654_321)})
         print(points[-1])
     fig, ax = plt.subplots(figsize=(6, 3.5))
     minutes = [p["wall_s"] / 60 for p in points]
@@ -103,18 +121,18 @@ def curve(run_dir: Path, episodes: int, name: str, every: int) -> None:
     ax.axhline(90, color="grey", lw=0.8, ls="--")
     ax.set_xlabel("training wall time [min]")
     ax.set_ylabel(f"% of {episodes} random segments")
-    ax.set_title(f"{run_dir.name}: deterministic policy, {cfg.env_preset} env", fontsize=9)
+    ax.set_title(f"{run_dir.name}: deterministic policy, {where}", fontsize=9)
     ax.legend(fontsize=8)
     fig.tight_layout()
     RESULTS.mkdir(parents=True, exist_ok=True)
     fig.savefig(RESULTS / f"{name}.png", dpi=110)
-    payload = {"machine": machine_info("cpu"), "run": str(run_dir), "episodes": episodes, "points": points}
+    payload = {"machine": machine_info("cpu"), "run": str(run_dir), "episodes": episodes, "level": level, "max_steps": env_cfg.episode.max_steps, "points": points}
     best = max(points, key=lambda p: p["success"])
     md = (f"## {name}\n\nSuccess of the deterministic policy of each checkpoint of `{run_dir.name}` "
           f"({cfg.env_preset} env, {cfg.num_envs} envs x {cfg.ppo.num_steps_per_env} steps per iteration, "
           f"initial log-std {cfg.policy.init_log_std:g}, simulator {'compiled' if compiled else 'eager'} in training, "
           f"{cfg.run.torch_threads or 'default'} torch thread(s)) on "
-          f"{episodes} fresh random segments; wall time = the run's own training time. Best: "
+          f"{episodes} fresh random segments of the {where}, {env_cfg.episode.max_steps}-step episodes; wall time = the run's own training time. Best: "
           f"{100 * best['success']:.0f} % at iteration {best['iteration']} ({best['wall_s'] / 60:.1f} min). "
           f"Plot: results/{name}.png.\n\n| iteration | wall min | success % | crash % | timeout % |\n"
           f"|---|---|---|---|---|\n" + "\n".join(
@@ -135,10 +153,12 @@ def main() -> None:
     parser.add_argument("--episodes", type=int, default=256, help="segments per checkpoint for --curve")
     parser.add_argument("--every", type=int, default=1, help="--curve: every K-th checkpoint (and the last)")
     parser.add_argument("--name", default="train_curve", help="result name for --curve (json, png, section)")
+    parser.add_argument("--level", type=int, default=None, choices=(1, 2, 3, 4),
+                        help="--curve on random tracks of this evaluation level (default: the run's env)")
     args = parser.parse_args()
     torch.set_num_threads(args.threads)
     if args.curve is not None:
-        curve(args.curve, args.episodes, args.name, max(1, args.every))
+        curve(args.curve, args.episodes, args.name, max(1, args.every), args.level)
         return
     load = os.getloadavg()[0]
     rows = [measure(p, 1 if args.quick else args.iterations, args.device, args.quick, args.encoder)

@@ -23,8 +23,20 @@ def _cmd_fly(args: argparse.Namespace) -> None:
     else:
         from dronerace.env.fly import fly_track
 
+        act, base = None, None
+        if args.policy != "scripted":
+            from dronerace.evaluate.policies import checkpoint_env_cfg, resolve_policy
+
+            base = checkpoint_env_cfg(args.policy)
+            if base is None:
+                raise DroneraceError(f"--policy {args.policy}: fly needs a dronerace training checkpoint "
+                                     "(its env config sets the camera) or 'scripted'")
+            policy = resolve_policy(args.policy, None, args.device)
+
+            def act(env, obs):
+                return policy(obs)
         print(fly_track(track=args.track, policy=args.policy, plot_path=args.plot,
-                        device=args.device, seed=args.seed))
+                        device=args.device, seed=args.seed, act=act, base=base))
 
 
 def _cmd_track_show(args: argparse.Namespace) -> None:
@@ -74,7 +86,7 @@ def build_parser() -> argparse.ArgumentParser:
     fly.add_argument("--track", default=None,
                      help="a shipped track name or a track YAML file; without it, fly the built-in "
                           "take-off/hover/roll/yaw manoeuvre")
-    fly.add_argument("--policy", default="scripted", help="policy for --track (default: scripted)")
+    fly.add_argument("--policy", default="scripted", help="policy for --track: scripted or a training checkpoint .pt (default: scripted)")
     fly.add_argument("--duration", type=float, default=6.0, help="manoeuvre length in s (default 6)")
     fly.add_argument("--plot", type=Path, default=None, help="save a PNG plot of the flight here")
     fly.add_argument("--device", default="cpu", help="torch device (default cpu)")

@@ -47,3 +47,30 @@ def test_fly_track_rejects_unknown_names(track, policy, message):
     with pytest.raises(DroneraceError) as err:
         fly_track(track, policy, None, "cpu", 0)
     assert message in str(err.value)
+
+
+def test_fly_track_with_a_policy_callable_sees_its_camera():
+    """A callable policy flies with the env config it was trained with (here: a 9x16 camera)."""
+    import torch
+
+    from dronerace.env.config import load_env_cfg
+
+    seen = []
+
+    def act(env, obs):
+        seen.append(tuple(obs["depth"].shape))
+        return torch.tensor([[0.0, 0.0, -1.0, 0.0]])  # throttle off: falls to the ground
+
+    base = load_env_cfg("depth", ["sim.compile=false"])
+    text = fly_track("kebab", "falling", None, "cpu", 0, act=act, base=base)
+    assert "did not finish" in text and "gates passed: 0 of 4" in text
+    assert seen and seen[0] == (1, 1, 9, 16)
+
+
+def test_cli_fly_rejects_a_policy_that_is_not_a_checkpoint(tmp_path, capsys):
+    from dronerace.cli import main
+
+    bad = tmp_path / "not_a_checkpoint.pt"
+    bad.write_bytes(b"junk")
+    assert main(["fly", "--track", "kebab", "--policy", str(bad)]) == 2
+    assert "training checkpoint" in capsys.readouterr().err

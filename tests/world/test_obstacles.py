@@ -178,3 +178,33 @@ def test_bad_ranges_are_config_errors():
     bad = ObstacleCfg(sizes=ShapeSizeCfg(wall_lo=(0.2, 3.0, 1.5)))
     with pytest.raises(ConfigError, match=r"sizes\.wall_lo\[1\] / wall_hi\[1\]: lower bound 3 exceeds"):
         place_obstacles(bad, wp, params, torch.Generator())
+
+
+def test_density_scale_spreads_clutter_per_env():
+    """(0, 0) leaves only the gate bars; (1, 1) is the unscaled default, draw for draw; a spread
+    gives the envs different counts, about half the unscaled ones on average."""
+    n = 64
+    wp, params = _line_track(n)
+    cfg = ObstacleCfg(num_trees=10, num_walls=12, num_orbit=OrbitPoolCfg(box=10), orbit_density=0.01)
+
+    def scene_of(c: ObstacleCfg):
+        return place_obstacles(c, wp, params, torch.Generator().manual_seed(5))[0]
+
+    empty = scene_of(dataclasses.replace(cfg, density_scale=(0.0, 0.0)))
+    assert not (empty.active & (empty.tag != int(Tag.GATE))).any()
+    assert (empty.active & (empty.tag == int(Tag.GATE))).any()
+    default, unit = scene_of(cfg), scene_of(dataclasses.replace(cfg, density_scale=(1.0, 1.0)))
+    assert torch.equal(default.active, unit.active) and torch.equal(default.pos_w, unit.pos_w)
+    spread = scene_of(dataclasses.replace(cfg, density_scale=(0.0, 1.0)))
+    per_env = (spread.active & (spread.tag != int(Tag.GATE))).sum(-1)
+    assert per_env.unique().numel() > 3
+    full = (default.active & (default.tag != int(Tag.GATE))).sum(-1)
+    assert per_env.float().mean() < 0.75 * full.float().mean()  # E[u] = 0.5
+
+
+def test_density_scale_range_must_be_ordered():
+    from dronerace.errors import ConfigError
+
+    wp, params = _line_track(1)
+    with pytest.raises(ConfigError, match="density_scale"):
+        place_obstacles(ObstacleCfg(density_scale=(0.8, 0.2)), wp, params, torch.Generator().manual_seed(0))

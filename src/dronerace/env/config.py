@@ -92,6 +92,9 @@ class RewardWeights:
     """per episode that hits the time limit."""
     lin_vel: float = bounded(1.0, -1e3, 1e3)
     """scales the linear-velocity term (its own coefficients are in RewardCfg)."""
+    proximity: float = bounded(0.0, -1e3, 1e3)
+    """per step, scales the obstacle-proximity term (term in [0, 1]); not in the paper: a training-only
+    shaping from the exact (privileged) clearance, 0 = off (the paper) and then not computed."""
 
 
 @dataclass
@@ -118,6 +121,8 @@ class RewardCfg:
     """s^2/m^2, k3 <= 0: coefficient of the body lateral velocity squared."""
     k_vel_backward: float = bounded(-5e-3, -1.0, 0.0)
     """s^2/m^2, k4 <= 0: coefficient of the body backward velocity squared."""
+    proximity_dist: float = bounded(1.0, 1e-3, 100.0)
+    """m, > 0: the proximity term grows from 0 at this clearance to 1 at contact."""
 
 
 @dataclass

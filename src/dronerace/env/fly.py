@@ -1,7 +1,12 @@
-"""``dronerace fly --track NAME --policy scripted``: fly a track in the env and summarize the flight."""
+"""``dronerace fly --track NAME --policy P``: fly a track in the env and summarize the flight.
+
+This layer knows only the scripted pilot; the command line resolves other policy strings
+(checkpoints) in the evaluation layer and hands a callable and its env config down.
+"""
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass, replace
 from pathlib import Path
 
@@ -16,7 +21,9 @@ from dronerace.errors import DroneraceError
 from dronerace.world.tracks import load_track
 
 POLICIES = ("scripted",)
-"""Policies ``fly_track`` knows."""
+"""Policies ``fly_track`` knows by name; others come as a callable (``act``)."""
+Act = Callable[[RacingEnv, object], Tensor]
+"""(env, observation TensorDict) -> (N, 4) AETR actions."""
 MAX_FLIGHT_S = 120.0
 """s: a flight that neither finishes nor crashes ends after this long (timeout)."""
 
@@ -43,19 +50,36 @@ class Flight:
     """(1, T, 3) m, world frame: env 0's position after each physics substep of its episode."""
 
 
-def track_cfg(track: str, obstacles: bool = True, camera: bool = False) -> EnvCfg:
-    """An env config for flying ``track`` once from a calm start (no time limit to speak of)."""
-    cfg = load_env_cfg("state")
+def track_cfg(track: str, obstacles: bool = True, camera: bool = False, base: EnvCfg | None = None) -> EnvCfg:
+    """An env config for flying ``track`` once from a calm start (no time limit to speak of).
+
+    ``base``: the env config a policy was trained with (its camera is kept); default the state preset
+    with the camera set by ``camera``.
+    """
+    cfg = base if base is not None else load_env_cfg("state")
     steps = int(MAX_FLIGHT_S / (cfg.sim.dt * cfg.sim.substeps))
     episode = replace(cfg.episode, mode=Mode.TRACK, track=track, obstacles=obstacles, max_steps=steps)
-    return replace(cfg, episode=episode, init=CALM_INIT, obs=replace(cfg.obs, camera=camera))
+    cfg = replace(cfg, episode=episode, init=CALM_INIT, randomize_dynamics=False,
+                  sim=replace(cfg.sim, compile=False))
+    return cfg if base is not None else replace(cfg, obs=replace(cfg.obs, camera=camera))
 
 
 def fly_scripted(cfg: EnvCfg, num_envs: int = 1, device: str = "cpu", seed: int = 0,
                  pilot_cfg: PursuitCfg | None = None) -> Flight:
     """Fly one episode per env with the scripted pursuit pilot (an env stops counting once it ends)."""
+    def act(env: RacingEnv, obs: object) -> Tensor:
+        s = env.quad.state
+        aim = gather_waypoint(env.world.waypoints.pos_w, env.target.clamp(max=env.num_tracked))
+        return pilot.actions(s.pos_w, s.vel_w, s.quat_w, aim)
+
+    pilot = PursuitPilot(cfg.sim, pilot_cfg or PursuitCfg(), torch.device(device))
+    return fly(cfg, act, num_envs, device, seed)
+
+
+def fly(cfg: EnvCfg, act: Act, num_envs: int = 1, device: str = "cpu", seed: int = 0) -> Flight:
+    """Fly one episode per env with ``act`` (an env stops counting once it ends)."""
     env = RacingEnv(cfg, num_envs, device, seed)
-    pilot = PursuitPilot(cfg.sim, pilot_cfg or PursuitCfg(), env.device)
+    obs = env.get_observations()
     active = torch.ones(num_envs, dtype=torch.bool, device=env.device)
     passed = torch.zeros(num_envs, dtype=torch.long, device=env.device)
     steps = torch.zeros(num_envs, dtype=torch.long, device=env.device)
@@ -63,9 +87,8 @@ def fly_scripted(cfg: EnvCfg, num_envs: int = 1, device: str = "cpu", seed: int 
     reason = torch.zeros(num_envs, dtype=torch.long, device=env.device)
     path = []
     for _ in range(cfg.episode.max_steps):
-        s = env.quad.state
-        aim = gather_waypoint(env.world.waypoints.pos_w, env.target.clamp(max=env.num_tracked))
-        _, _, done, _ = env.step(pilot.actions(s.pos_w, s.vel_w, s.quat_w, aim))
+        with torch.inference_mode():
+            obs, _, done, _ = env.step(act(env, obs))
         trace, flags = env.last_trace, env.last_terminations.as_dict()
         path.append(trace.pos_w[0])
         max_speed = torch.where(active, torch.maximum(max_speed, trace.vel_w.norm(dim=-1).amax(dim=1)), max_speed)
@@ -83,13 +106,20 @@ def fly_scripted(cfg: EnvCfg, num_envs: int = 1, device: str = "cpu", seed: int 
                   path_w=torch.stack(path, 0).reshape(1, -1, 3)[:, : int(steps[0]) * cfg.sim.substeps])
 
 
-def fly_track(track: str, policy: str, plot_path: Path | None, device: str, seed: int) -> str:
-    """Fly ``track`` (a shipped name or a track YAML) with ``policy`` and return a printable summary."""
-    if policy not in POLICIES:
+def fly_track(track: str, policy: str, plot_path: Path | None, device: str, seed: int,
+              act: Act | None = None, base: EnvCfg | None = None) -> str:
+    """Fly ``track`` (a shipped name or a track YAML) with ``policy`` and return a printable summary.
+
+    Args:
+        policy: ``scripted``, or the label of ``act``.
+        act: the policy as a callable (the command line builds it from a checkpoint); None for scripted.
+        base: the env config ``act`` was trained with (camera, observation settings).
+    """
+    if act is None and policy not in POLICIES:
         raise DroneraceError(f"unknown policy {policy!r}; available: {', '.join(POLICIES)}")
     load_track(track)  # a clear DroneraceError for an unknown track before any work
-    cfg = track_cfg(track)
-    flight = fly_scripted(cfg, 1, device, seed)
+    cfg = track_cfg(track, base=base)
+    flight = fly_scripted(cfg, 1, device, seed) if act is None else fly(cfg, act, 1, device, seed)
     if plot_path is not None:
         _plot(cfg, flight, Path(plot_path), device)
     finished = flight.reason[0] == "finish"

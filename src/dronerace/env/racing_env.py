@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import time
 from contextlib import contextmanager
+from dataclasses import replace
 import torch
 from tensordict import TensorDict
 from torch import Tensor
@@ -170,6 +171,14 @@ class RacingEnv:
             self.quad.randomize_params(ids)
         return self.reset(ids)
 
+    def set_obstacle_density(self, density_scale: tuple[float, float]) -> None:
+        """Scale the obstacle densities of the worlds drawn by later ``randomize()`` calls by U(lo, hi) per env.
+
+        The env keeps its own copy of the config, so the caller's ``EnvCfg`` is not changed.
+        """
+        obstacles = replace(self.cfg.world.obstacles, density_scale=tuple(density_scale))
+        self.cfg = replace(self.cfg, world=replace(self.cfg.world, obstacles=obstacles))
+
     def seed(self, seed: int) -> None:
         """Restart the env's random stream (tracks, spawns, mounts, dynamics)."""
         self.generator.manual_seed(seed)
@@ -208,8 +217,14 @@ class RacingEnv:
             target_pos_g=quat_rotate_inv(tgt_quat, pos_w - tgt_pos),
             target_width=obs.gather_waypoint(wps.width, idx), target_height=obs.gather_waypoint(wps.height, idx),
             action=act, prev_action=self.last_action, vel_b=quat_rotate_inv(quat_w, vel_w),
-            crashed=terms.crashed, timed_out=terms.timeout,
+            crashed=terms.crashed, timed_out=terms.timeout, clearance=self._clearance(pos_w, quat_w),
         )
+
+    def _clearance(self, pos_w: Tensor, quat_w: Tensor) -> Tensor:
+        """(N,) m exact box clearance for the proximity term; +inf (not computed) while its weight is 0."""
+        if self.cfg.rewards.weights.proximity == 0.0 or not self._solid:
+            return torch.full((self.num_envs,), float("inf"), device=self.device)
+        return drone_clearance(self.world.scene, pos_w, quat_w, ground=True).nan_to_num(float("inf"))
 
     def _episode_log(self, ended: Tensor, terms: Terminations) -> dict[str, Tensor]:
         """Per-episode reward sums and termination reasons of the envs that ended, each (K,)."""

@@ -163,7 +163,9 @@ def _load_file(path: Path, device: str) -> Policy:
         policy = load_policy(path, device=device)
         dims = state["obs_dims"]
         policy.obs_dims = {g: (dims[g],) for g in policy.groups if g in dims and g != "latent"}
-        if "encoder_resolution" in state:
+        if "depth_features" in state:
+            policy.obs_dims["depth"] = (1, *state["depth_features"]["resolution"])
+        elif "encoder_resolution" in state:
             policy.obs_dims["depth"] = (1, *state["encoder_resolution"])
         return policy
     try:

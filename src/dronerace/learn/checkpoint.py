@@ -11,6 +11,7 @@ from __future__ import annotations
 import os
 import pickle
 import re
+import struct
 import tempfile
 from pathlib import Path
 
@@ -20,8 +21,9 @@ from dronerace.errors import DroneraceError
 
 CHECKPOINT_DIR = "checkpoints"
 _NAME = re.compile(r"^model_(\d{6,})\.pt$")
-LOAD_ERRORS = (pickle.UnpicklingError, RuntimeError, EOFError, ValueError, OSError, AttributeError, TypeError)
-"""What ``torch.load`` raises for a truncated, foreign or unsafe file."""
+LOAD_ERRORS = (pickle.UnpicklingError, RuntimeError, EOFError, ValueError, OSError, AttributeError, TypeError,
+               struct.error)
+"""What ``torch.load`` raises for a truncated, foreign or unsafe file (a few junk bytes: struct.error)."""
 
 
 def atomic_save(obj: object, path: Path) -> Path:

@@ -21,6 +21,7 @@ from dronerace.cfg import (
 )
 from dronerace.env.config import EnvCfg, load_env_cfg
 from dronerace.errors import ConfigError
+from dronerace.learn.curriculum import CurriculumCfg
 
 
 class Schedule(enum.Enum):
@@ -40,10 +41,23 @@ class Activation(enum.Enum):
     TANH = "tanh"
 
 
+class EncoderKind(enum.Enum):
+    """How the depth image reaches the policy."""
+
+    DCE = "dce"
+    """The frozen DCE (paper): a 64-d latent per image."""
+    FLAT = "flat"
+    """No encoder: every pixel's nearness min(1, near / depth) is a policy input (``learn.depth_features``)."""
+
+
 @dataclass
 class EncoderCfg:
-    """The frozen depth encoder (DCE) in front of the policy; unused when the env has no camera."""
+    """The depth features in front of the policy (frozen DCE or flat nearness); unused without a camera."""
 
+    kind: EncoderKind = EncoderKind.DCE
+    """dce (the paper's frozen encoder) or flat (the raw low-resolution image, no encoder)."""
+    near: float = bounded(0.5, 1e-3, 100.0)
+    """m, kind = flat: depth at and below which a pixel's nearness is 1, 0.001..100."""
     weights: str = ""
     """VAE weights: a path to a ``pretrain-encoder`` output or an Aerial Gym state dict (270x480), or
     the bare name of a shipped encoder (``dce_cpu_36x64``). Empty: a randomly initialized frozen
@@ -69,6 +83,13 @@ class PolicyCfg:
     """False: the critic shares the trunk (rl_games ``separate: False``); True: own trunk of the same widths."""
     privileged_critic: bool = False
     """Critic reads the env's ``critic`` group instead of the actor input (needs separate_critic)."""
+    warm_start: str = ""
+    """A training checkpoint whose actor (and value normalizer) start a new run: layers of equal shape are
+    copied, the first layer's columns are matched by observation group and new groups' columns start at
+    zero, so the new policy first acts exactly as the old one. Empty: random initialization."""
+    warm_start_std: bool = True
+    """With warm_start: keep the old policy's action std (True) or restart it at init_log_std (False,
+    more exploration than a converged policy has)."""
 
 
 @dataclass
@@ -158,6 +179,8 @@ class TrainCfg:
     """PPO hyperparameters."""
     run: RunCfg = field(default_factory=RunCfg)
     """Training loop."""
+    curriculum: CurriculumCfg = field(default_factory=CurriculumCfg)
+    """Obstacle-density curriculum (off by default)."""
 
 
 def load_train_cfg(preset: str = "paper", overrides: list[str] | None = None) -> TrainCfg:
@@ -190,6 +213,11 @@ def check_train_cfg(cfg: TrainCfg, source: str) -> None:
                           f"ppo.num_steps_per_env = {samples}")
     if cfg.ppo.lr_min > cfg.ppo.lr_max:
         raise ConfigError(f"{source}: ppo.lr_min: {cfg.ppo.lr_min:g} is above ppo.lr_max {cfg.ppo.lr_max:g}")
+    if cfg.curriculum.enabled and cfg.run.naive:
+        raise ConfigError(f"{source}: curriculum.enabled: a naive run never draws new worlds; turn one of them off")
+    if cfg.curriculum.down > cfg.curriculum.up:
+        raise ConfigError(f"{source}: curriculum.down: {cfg.curriculum.down:g} is above curriculum.up "
+                          f"{cfg.curriculum.up:g}")
     if cfg.policy.privileged_critic and not cfg.policy.separate_critic:
         raise ConfigError(f"{source}: policy.privileged_critic: needs policy.separate_critic=true")
 

@@ -1,6 +1,7 @@
-"""The env as PPO sees it: the frozen DCE turns the ``depth`` group into a 64-d ``latent`` group.
+"""The env as PPO sees it: the ``depth`` group becomes a flat ``latent`` group.
 
-Encoding inside the env wrapper (as the original, where the DCE is part of the env and not of the
+The features are the frozen DCE's 64-d latent (``encoder.kind = dce``, the paper) or the image's
+per-pixel nearness (``flat``, :mod:`dronerace.learn.depth_features`). Encoding inside the env wrapper (as the original, where the DCE is part of the env and not of the
 rl_games model) means the rollout storage holds 64 floats per step instead of an image, and PPO's
 update sees exactly the latent the action was computed from (a latent re-sampled in the update
 would change the policy input between acting and learning).
@@ -15,20 +16,35 @@ from tensordict import TensorDict
 from torch import Tensor
 
 from dronerace.errors import ConfigError
-from dronerace.learn.encoder import DepthEncoder, sample_latent
+from dronerace.learn.depth_features import FlatDepth
+from dronerace.learn.encoder import LATENT_DIM, DepthEncoder, sample_latent
 
 DEPTH = "depth"
 LATENT = "latent"
+DepthFeatures = DepthEncoder | FlatDepth
+"""What turns a depth image into the ``latent`` group: the DCE encoder or the flat nearness map."""
+
+
+def feature_resolution(features: DepthFeatures) -> tuple[int, int]:
+    """(H, W) px of the depth images ``features`` accepts."""
+    if isinstance(features, FlatDepth):
+        return features.resolution
+    return features.layout.height, features.layout.width
+
+
+def feature_dim(features: DepthFeatures) -> int:
+    """Size of the ``latent`` group ``features`` produces."""
+    return features.out_dim if isinstance(features, FlatDepth) else LATENT_DIM
 
 
 class EncodedEnv(VecEnv):
     """Wraps an rsl_rl VecEnv that has ``randomize()``; replaces ``depth`` by ``latent``."""
 
-    def __init__(self, env: VecEnv, encoder: DepthEncoder | None, sample: bool, generator: torch.Generator,
+    def __init__(self, env: VecEnv, encoder: DepthFeatures | None, sample: bool, generator: torch.Generator,
                  batch_size: int = 512) -> None:
         """Args:
             env: the racing env (rsl_rl VecEnv + ``randomize``).
-            encoder: frozen DCE encoder, or None when the env renders no depth.
+            encoder: frozen DCE encoder or flat nearness map, or None when the env renders no depth.
             sample: True: z ~ N(mean, exp(logvar)) from ``generator``; False: z = mean.
             generator: latent noise, on the env's device.
             batch_size: images per encoder call.
@@ -48,8 +64,9 @@ class EncodedEnv(VecEnv):
             if encoder is None:
                 raise ConfigError("the env renders a depth group but no encoder was given")
             shape = tuple(obs[DEPTH].shape[-2:])
-            if shape != (encoder.layout.height, encoder.layout.width):
-                raise ConfigError(f"encoder.weights: encoder expects {encoder.layout.height}x{encoder.layout.width} "
+            height, width = feature_resolution(encoder)
+            if shape != (height, width):
+                raise ConfigError(f"encoder.weights: encoder expects {height}x{width} "
                                   f"depth images, the camera renders {shape[0]}x{shape[1]} (env.camera.height/width)")
 
     @property
@@ -62,7 +79,7 @@ class EncodedEnv(VecEnv):
         self.env.episode_length_buf = value
 
     def get_observations(self) -> TensorDict:
-        """Current observations with ``latent`` (N, 64) in place of ``depth``."""
+        """Current observations with ``latent`` (N, F) in place of ``depth``."""
         return self.encode(self.env.get_observations())
 
     def step(self, actions: Tensor) -> tuple[TensorDict, Tensor, Tensor, dict]:
@@ -75,7 +92,7 @@ class EncodedEnv(VecEnv):
         self.env.randomize()
 
     def encode(self, obs: TensorDict) -> TensorDict:
-        """Replace the (N, 1, H, W) depth group by the (N, 64) latent; other groups pass through."""
+        """Replace the (N, 1, H, W) depth group by the (N, F) features; other groups pass through."""
         if DEPTH not in obs:
             return obs
         with torch.no_grad():
@@ -84,10 +101,13 @@ class EncodedEnv(VecEnv):
         return TensorDict({LATENT: z, **groups}, batch_size=obs.batch_size, device=obs.device)
 
 
-def latent_of(encoder: DepthEncoder, depth: Tensor, sample: bool, generator: torch.Generator | None,
+def latent_of(encoder: DepthFeatures, depth: Tensor, sample: bool, generator: torch.Generator | None,
               batch_size: int) -> Tensor:
-    """(N, 64) DCE latent of (N, 1, H', W') depth, resized with nearest to the encoder input if needed."""
-    size = (encoder.layout.height, encoder.layout.width)
+    """(N, F) features of (N, 1, H, W) depth: the flat nearness map, or the DCE latent (F = 64) of the
+    image resized with nearest to the encoder input if needed."""
+    if isinstance(encoder, FlatDepth):
+        return encoder(depth)
+    size = feature_resolution(encoder)
     if tuple(depth.shape[-2:]) != size:
         depth = F.interpolate(depth, size=size, mode="nearest")
     chunks = []

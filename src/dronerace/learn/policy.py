@@ -12,6 +12,7 @@ from dronerace.cfg import update
 from dronerace.errors import DroneraceError
 from dronerace.learn.checkpoint import load_checkpoint
 from dronerace.learn.config import PolicyCfg
+from dronerace.learn.depth_features import FlatDepth
 from dronerace.learn.encoded_env import DEPTH, LATENT, latent_of
 from dronerace.learn.encoder import VAE
 from dronerace.learn.models import TrunkModel
@@ -23,7 +24,8 @@ _ENCODER_BATCH = 4096
 
 
 class Policy(nn.Module):
-    """obs TensorDict -> (N, 4) mean action (AETR in [-1, 1] after the env's clip); DCE latent = mean."""
+    """obs TensorDict -> (N, 4) mean action (AETR in [-1, 1] after the env's clip); DCE latent = mean,
+    or the flat nearness map of the depth image."""
 
     def __init__(self, actor: TrunkModel, encoder: nn.Module | None, groups: list[str]) -> None:
         super().__init__()
@@ -72,7 +74,9 @@ def load_policy(checkpoint: str | Path, device: str | torch.device = "cpu") -> P
     except RuntimeError as exc:
         raise DroneraceError(f"{checkpoint}: actor weights do not match the saved config ({exc})") from None
     encoder = None
-    if "encoder_state_dict" in state:
+    if "depth_features" in state:
+        encoder = FlatDepth.from_spec(state["depth_features"])
+    elif "encoder_state_dict" in state:
         encoder = VAE(*state["encoder_resolution"]).encoder
         encoder.load_state_dict(state["encoder_state_dict"], strict=True)
     return Policy(actor, encoder, groups).to(device)

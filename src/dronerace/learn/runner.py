@@ -23,6 +23,11 @@ from dronerace.learn.config import TrainCfg
 from dronerace.learn.encoded_env import LATENT, EncodedEnv
 from dronerace.learn.ppo import RacingPPO
 
+FIRST_EPISODE_FINISH = "Train/first_episode_finish"
+"""Log key: share of the envs whose first episode after randomize() finished, among those whose first
+episode ended in the rollout. Unlike ``Episode_Termination/finish`` (a share of all ended episodes),
+an env that crashes again and again counts once, so it tracks the success on fresh tracks."""
+
 ACTOR_GROUPS = (LATENT, "state", "waypoints", "last_action")
 """Policy input groups in the paper's order: latent 64 + state 18 + waypoints 34 + last action 4."""
 
@@ -118,11 +123,15 @@ class _EpisodeTracker:
         self.sums: dict[str, Tensor] = {}
         self.counts: dict[str, int] = {}
         self.finished = torch.zeros(3, device=device)  # episodes, return sum, length sum
+        self.first = torch.ones(num_envs, dtype=torch.bool, device=device)
+        """(N,) the env's first episode of this rollout has not ended yet."""
+        self.first_counts = torch.zeros(2, device=device)  # first episodes ended, of which finished
 
     def restart(self) -> None:
         """randomize() starts new episodes everywhere: drop the partial ones."""
         self.ret.zero_()
         self.len.zero_()
+        self.first.fill_(True)
 
     def add(self, rewards: Tensor, dones: Tensor, extras: dict) -> None:
         """Per step: rewards (N,) unscaled, dones (N,)."""
@@ -132,6 +141,13 @@ class _EpisodeTracker:
         self.finished += torch.stack([done.sum(), (self.ret * done).sum(), (self.len * done).sum()])
         self.ret *= 1.0 - done
         self.len *= 1.0 - done
+        finish = extras.get("log", {}).get("Episode_Termination/finish")
+        if finish is not None:  # one value per ended env, in env order
+            finished = torch.zeros_like(done)
+            finished[dones.bool()] = torch.as_tensor(finish, device=done.device, dtype=done.dtype)
+            first = self.first & dones.bool()
+            self.first_counts += torch.stack([first.float().sum(), (first.float() * finished).sum()])
+            self.first &= ~dones.bool()
         for key, value in extras.get("log", {}).items():
             # the env logs one value per ended episode (K,), or a scalar; weight by element
             value = torch.as_tensor(value, device=self.ret.device, dtype=torch.float32)
@@ -144,6 +160,10 @@ class _EpisodeTracker:
         out = {"Train/episodes": n}
         if n > 0:
             out |= {"Train/mean_reward": ret / n, "Train/mean_episode_length": length / n}
+        firsts, first_finished = self.first_counts.tolist()
+        if firsts > 0:
+            out[FIRST_EPISODE_FINISH] = first_finished / firsts
+        self.first_counts.zero_()
         for key, total in self.sums.items():
             if self.counts[key]:
                 out[key if "/" in key.strip("/") else f"Episode/{key.strip('/')}"] = float(total) / self.counts[key]

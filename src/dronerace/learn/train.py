@@ -45,15 +45,19 @@ from dronerace.learn.checkpoint import (
     prune_checkpoints,
 )
 from dronerace.learn.config import (
+    EncoderKind,
     TrainCfg,
     load_train_cfg,
     preset_path,
     train_cfg_from_dict,
 )
-from dronerace.learn.encoded_env import EncodedEnv
-from dronerace.learn.encoder import LATENT_DIM, VAE, load_dce
+from dronerace.learn.curriculum import DensityCurriculum
+from dronerace.learn.depth_features import FlatDepth
+from dronerace.learn.encoded_env import EncodedEnv, feature_dim
+from dronerace.learn.encoder import VAE, load_dce
 from dronerace.learn.models import init_parameters
-from dronerace.learn.runner import IterationStats, RandomizingRunner
+from dronerace.learn.warm_start import warm_start
+from dronerace.learn.runner import FIRST_EPISODE_FINISH, IterationStats, RandomizingRunner
 from dronerace.sim.device import resolve_device
 
 EnvFactory = Callable[[TrainCfg, int, str, int], tuple[VecEnv, torch.Generator]]
@@ -133,21 +137,51 @@ class _Session:
             name: torch.Generator(device).manual_seed(_seed(cfg.run.seed, rank, _STREAM[name]))
             for name in ("latent", "policy")}
         self.track_state = env_generator.get_state()
+        self.curriculum = self._curriculum(state)
         with torch.inference_mode():
             self.env.randomize()
         obs = self.env.get_observations()
-        self.obs_dims = {("latent" if k == "depth" else k): (LATENT_DIM if k == "depth" else int(v.shape[-1]))
+        self.flat, self.vae = None, None
+        if "depth" in obs and cfg.encoder.kind is EncoderKind.FLAT:
+            self.flat = FlatDepth(*obs["depth"].shape[-2:], max_depth=cfg.env.camera.max_depth, near=cfg.encoder.near)
+        else:
+            self.vae = self._encoder(obs, state)
+        features = self.flat if self.flat is not None else (self.vae.encoder.to(device) if self.vae else None)
+        self.obs_dims = {("latent" if k == "depth" else k): (feature_dim(features) if k == "depth" else int(v.shape[-1]))
                          for k, v in obs.items()}
-        vae = self._encoder(obs, state)
-        self.encoded = EncodedEnv(self.env, vae.encoder.to(device) if vae else None, cfg.encoder.sample_latent,
+        self.encoded = EncodedEnv(self.env, features, cfg.encoder.sample_latent,
                                   self.generators["latent"], cfg.encoder.batch_size)
-        self.vae = vae
         self.runner = RandomizingRunner(self.encoded, cfg, self.generators["policy"], device)
         if state is not None:
             self._restore(state)
-        elif self.runner.is_distributed:
-            self.runner.alg.broadcast_parameters()
+        else:
+            if cfg.policy.warm_start:
+                warm_start(self.runner.alg, Path(cfg.policy.warm_start), self.obs_dims, self.runner.cfg["obs_groups"],
+                           keep_std=cfg.policy.warm_start_std)
+            if self.runner.is_distributed:
+                self.runner.alg.broadcast_parameters()
         self.snapshot = self._checkpoint()
+
+    def _curriculum(self, state: dict | None) -> DensityCurriculum | None:
+        """The density curriculum (resumed at the checkpoint's level), applied to the env; None when off."""
+        if not self.cfg.curriculum.enabled:
+            return None
+        racing = getattr(self.env, "env", None)
+        if not hasattr(racing, "set_obstacle_density"):
+            raise DroneraceError("curriculum.enabled: needs the racing env (its obstacle density)")
+        curriculum = DensityCurriculum(self.cfg.curriculum, self.cfg.env.world.obstacles.density_scale)
+        if state is not None and "curriculum_level" in state:
+            curriculum.level = float(state["curriculum_level"])
+        racing.set_obstacle_density(curriculum.density_scale)
+        return curriculum
+
+    def _step_curriculum(self, stats: IterationStats) -> None:
+        """Move the density bound after an iteration; it is logged as ``Curriculum/density_max``."""
+        if self.curriculum is None:
+            return
+        level = self.curriculum.update(stats.episodes.get(FIRST_EPISODE_FINISH))
+        self.env.env.set_obstacle_density(self.curriculum.density_scale)
+        stats.episodes["Curriculum/density_max"] = level
 
     def _encoder(self, obs: TensorDict, state: dict | None) -> VAE | None:
         if "depth" not in obs:
@@ -173,6 +207,7 @@ class _Session:
         try:
             while runner.current_learning_iteration < cfg.run.iterations:
                 stats = runner.iterate()
+                self._step_curriculum(stats)
                 it = runner.current_learning_iteration
                 if log is not None:  # before the snapshot: an interrupt in between re-runs this iteration
                     log.write(it, stats, runner.alg.get_policy().distribution.std.mean().item())
@@ -206,6 +241,10 @@ class _Session:
         if self.vae is not None:
             state["encoder_state_dict"] = copy.deepcopy(self.vae.encoder.state_dict())
             state["encoder_resolution"] = list(self.vae.resolution)
+        if self.flat is not None:
+            state["depth_features"] = self.flat.spec()
+        if self.curriculum is not None:
+            state["curriculum_level"] = self.curriculum.level
         return state
 
     def _save(self) -> None:

@@ -102,6 +102,10 @@ class ObstacleCfg:
     """lateral and vertical wall offsets are U(±r_j/2) times this."""
     std_dev_scale: float = bounded(1.0, 0.0, 10.0)
     """orbit radius std = range_j / 6 times this."""
+    density_scale: tuple[float, float] = bounded((1.0, 1.0), 0.0, 10.0)
+    """[lo, hi], each 0..10: per env, the tree, wall and orbit counts (after the pool cap) are multiplied
+    by one factor u ~ U(lo, hi) and rounded up, capped by the pools (a training-time spread of
+    clutter; (1, 1) = off and draws nothing)."""
     ground: bool = True
     """place the ground below the track (False: no ground)."""
     ground_dist: tuple[float, float] = bounded((2.0, 5.0), 0.0, 100.0)
@@ -131,6 +135,7 @@ def validate_obstacle_cfg(cfg: ObstacleCfg, source: str = "ObstacleCfg") -> None
     for axis, lo_hi in enumerate(zip(cfg.sizes.wall_lo, cfg.sizes.wall_hi)):
         check_range(f"sizes.wall_lo[{axis}] / wall_hi[{axis}]", lo_hi, source)
     check_range("ground_dist", cfg.ground_dist, source)
+    check_range("density_scale", cfg.density_scale, source)
     for name in TreeCfg.__dataclass_fields__:
         check_range(f"tree.{name}", getattr(cfg.tree, name), source)
 
@@ -162,8 +167,12 @@ def segment_ranges(rho: Tensor, r: Tensor) -> tuple[Tensor, Tensor]:
     return r_min, torch.maximum(r - rho[:, 1:], r_min)
 
 
-def obstacle_counts(cfg: ObstacleCfg, r_min: Tensor, r_max: Tensor, r: Tensor) -> dict[str, Tensor]:
-    """Active obstacles per category (original §10.5): ceil, then clamped to the pool. Returns (N,) long each."""
+def obstacle_counts(cfg: ObstacleCfg, r_min: Tensor, r_max: Tensor, r: Tensor,
+                    scale: Tensor | float = 1.0) -> dict[str, Tensor]:
+    """Active obstacles per category (original §10.5): ceil, then clamped to the pool. Returns (N,) long each.
+
+    scale: (N,) or scalar factor on every count after the pool cap (``density_scale``).
+    """
     rng, mean = r_max - r_min, 0.5 * (r_max + r_min)
     raw = {
         "tree": rng.sum(-1) * cfg.tree_density,
@@ -171,7 +180,10 @@ def obstacle_counts(cfg: ObstacleCfg, r_min: Tensor, r_max: Tensor, r: Tensor) -
         "orbit": 4.0 * math.pi * mean.square().sum(-1) * cfg.orbit_density,
     }
     pools = {"tree": cfg.num_trees, "wall": cfg.num_walls, "orbit": sum(orbit_pools(cfg).values())}
-    return {k: torch.ceil(v - 1e-6).long().clamp(0, pools[k]) for k, v in raw.items()}
+    counts = {k: torch.ceil(v - 1e-6).clamp(0, pools[k]) for k, v in raw.items()}
+    # the scale thins the level's actual obstacles: applied after the pool cap, which most
+    # level-2..4 segments reach (scaling the raw density first would leave them full)
+    return {k: torch.ceil(c * scale - 1e-6).clamp(max=pools[k]).long() for k, c in counts.items()}
 
 
 def _segments_of(rank: Tensor, total: Tensor, weight: Tensor) -> Tensor:
@@ -263,7 +275,9 @@ def place_obstacles(cfg: ObstacleCfg, waypoints: Waypoints, rel_params: dict[str
         torch.zeros_like(r), -rel_params["theta"][:, :n_seg].to(dev), rel_params["psi"][:, :n_seg].to(dev)))
     x_seg = quat_rotate(q_seg, wp.pos_w.new_tensor((1.0, 0.0, 0.0)).expand(n, n_seg, 3))
     seg = _Segments(pos_w=wp.pos_w[:, :n_seg], quat_w=q_seg, x_w=x_seg, r=r, r_min=r_min, r_max=r_max)
-    counts = obstacle_counts(cfg, r_min, r_max, r)
+    lo, hi = cfg.density_scale
+    scale = 1.0 if lo == hi == 1.0 else uniform(generator, (n,), lo, hi, dev)
+    counts = obstacle_counts(cfg, r_min, r_max, r, scale)
     # sizes: from the blueprint seed (the same in every env and call) or fresh per env
     blueprints = torch.Generator(device=generator.device).manual_seed(cfg.blueprint_seed)
     shape_lead, shape_gen = ((1,), blueprints) if cfg.fixed_blueprints else ((n,), generator)

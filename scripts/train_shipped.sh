@@ -1,0 +1,26 @@
+#!/usr/bin/env bash
+# Reproduce the shipped obstacle-aware policy end to end (docs/recipes.md, recipe "flat depth"):
+#   stage 1: `state` preset, seed 0  -> the state policy (policies/state_obstacle_free.pt), ~26 min
+#   stage 2: `depth` preset, warm-started from stage 1            -> the shipped depth policy
+# Re-running the script after an interruption resumes the stage it was in (--resume); a finished
+# stage is skipped. Usage: scripts/train_shipped.sh [RUNS_DIR] [extra overrides for stage 2 ...]
+set -euo pipefail
+cd "$(dirname "$0")/.."
+runs=${1:-runs/shipped}
+shift || true
+dronerace=${DRONERACE:-.venv/bin/dronerace}
+
+stage() {  # stage NAME CONFIG [overrides...]: a new run, or --resume of an interrupted one
+  local dir="$runs/$1" config=$2
+  shift 2
+  if [ -d "$dir/checkpoints" ] && [ -n "$(ls -A "$dir/checkpoints")" ]; then
+    "$dronerace" train --resume "$dir" run.progress_bar=false
+  else
+    "$dronerace" train --config "$config" --run-dir "$dir" --seed 0 run.progress_bar=false "$@"
+  fi
+}
+
+stage state state
+state_ckpt=$(ls "$runs/state/checkpoints"/model_*.pt | sort | tail -1)
+stage depth depth "policy.warm_start=$state_ckpt" "$@"
+echo "shipped policy candidate: $(ls "$runs/depth/checkpoints"/model_*.pt | sort | tail -1)"
