@@ -372,7 +372,7 @@ ppo:
   normalize_advantage: true
   bootstrap_time_outs: false
 run:
-  iterations: 300
+  iterations: 220
   save_interval: 5
   keep_checkpoints: 1000
   naive: false
