@@ -67,12 +67,13 @@ def track_cfg(track: str, obstacles: bool = True, camera: bool = False, base: En
 def fly_scripted(cfg: EnvCfg, num_envs: int = 1, device: str = "cpu", seed: int = 0,
                  pilot_cfg: PursuitCfg | None = None) -> Flight:
     """Fly one episode per env with the scripted pursuit pilot (an env stops counting once it ends)."""
+    pilot = PursuitPilot(cfg.sim, pilot_cfg or PursuitCfg(), torch.device(device))
+
     def act(env: RacingEnv, obs: object) -> Tensor:
         s = env.quad.state
         aim = gather_waypoint(env.world.waypoints.pos_w, env.target.clamp(max=env.num_tracked))
         return pilot.actions(s.pos_w, s.vel_w, s.quat_w, aim)
 
-    pilot = PursuitPilot(cfg.sim, pilot_cfg or PursuitCfg(), torch.device(device))
     return fly(cfg, act, num_envs, device, seed)
 
 

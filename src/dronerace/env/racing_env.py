@@ -172,7 +172,7 @@ class RacingEnv:
         return self.reset(ids)
 
     def set_obstacle_density(self, density_scale: tuple[float, float]) -> None:
-        """Scale the obstacle densities of the worlds drawn by later ``randomize()`` calls by U(lo, hi) per env.
+        """Thin the obstacle counts of the worlds drawn by later ``randomize()`` calls by u ~ U(lo, hi) per env.
 
         The env keeps its own copy of the config, so the caller's ``EnvCfg`` is not changed.
         """

@@ -158,15 +158,14 @@ def _load_file(path: Path, device: str) -> Policy:
     """A training checkpoint (with its observation sizes) or a TorchScript module of the flat obs."""
     state = _training_state(path)
     if state is not None:
+        from dronerace.learn.encoded_env import feature_resolution
         from dronerace.learn.policy import load_policy
 
         policy = load_policy(path, device=device)
         dims = state["obs_dims"]
         policy.obs_dims = {g: (dims[g],) for g in policy.groups if g in dims and g != "latent"}
-        if "depth_features" in state:
-            policy.obs_dims["depth"] = (1, *state["depth_features"]["resolution"])
-        elif "encoder_resolution" in state:
-            policy.obs_dims["depth"] = (1, *state["encoder_resolution"])
+        if policy.encoder is not None:
+            policy.obs_dims["depth"] = (1, *feature_resolution(policy.encoder))
         return policy
     try:
         module = torch.jit.load(str(path), map_location=device)

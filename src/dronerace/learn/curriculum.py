@@ -1,6 +1,6 @@
 """Obstacle-density curriculum: the clutter of the training worlds follows the policy's success.
 
-Each env's obstacle density is scaled by u ~ U(lo, hi) (``world.obstacles.density_scale``). The
+Each env's obstacle counts are thinned by u ~ U(lo, hi) (``world.obstacles.density_scale``). The
 curriculum owns ``hi``: it starts at ``curriculum.start`` and, after every iteration, rises by
 ``step`` when the success of the rollout (``Train/first_episode_finish``: the share of envs whose
 first episode on their new track finished) is at least ``up``, falls by ``step`` below ``down``,

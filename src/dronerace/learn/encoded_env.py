@@ -1,10 +1,11 @@
 """The env as PPO sees it: the ``depth`` group becomes a flat ``latent`` group.
 
 The features are the frozen DCE's 64-d latent (``encoder.kind = dce``, the paper) or the image's
-per-pixel nearness (``flat``, :mod:`dronerace.learn.depth_features`). Encoding inside the env wrapper (as the original, where the DCE is part of the env and not of the
-rl_games model) means the rollout storage holds 64 floats per step instead of an image, and PPO's
-update sees exactly the latent the action was computed from (a latent re-sampled in the update
-would change the policy input between acting and learning).
+per-pixel nearness (``flat``, :mod:`dronerace.learn.depth_features`). Encoding inside the env
+wrapper (as the original, where the DCE is part of the env and not of the rl_games model) means
+the rollout storage holds F floats per step instead of an image, and PPO's update sees exactly
+the latent the action was computed from (a latent re-sampled in the update would change the
+policy input between acting and learning).
 """
 
 from __future__ import annotations

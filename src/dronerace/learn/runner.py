@@ -143,11 +143,12 @@ class _EpisodeTracker:
         self.len *= 1.0 - done
         finish = extras.get("log", {}).get("Episode_Termination/finish")
         if finish is not None:  # one value per ended env, in env order
-            finished = torch.zeros_like(done)
-            finished[dones.bool()] = torch.as_tensor(finish, device=done.device, dtype=done.dtype)
-            first = self.first & dones.bool()
-            self.first_counts += torch.stack([first.float().sum(), (first.float() * finished).sum()])
-            self.first &= ~dones.bool()
+            ended = dones.bool()
+            finished = torch.zeros_like(done).masked_scatter(
+                ended, torch.as_tensor(finish, device=done.device, dtype=done.dtype))
+            first = (self.first & ended).float()
+            self.first_counts += torch.stack([first.sum(), (first * finished).sum()])
+            self.first &= ~ended
         for key, value in extras.get("log", {}).items():
             # the env logs one value per ended episode (K,), or a scalar; weight by element
             value = torch.as_tensor(value, device=self.ret.device, dtype=torch.float32)

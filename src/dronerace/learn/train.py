@@ -56,8 +56,8 @@ from dronerace.learn.depth_features import FlatDepth
 from dronerace.learn.encoded_env import EncodedEnv, feature_dim
 from dronerace.learn.encoder import VAE, load_dce
 from dronerace.learn.models import init_parameters
-from dronerace.learn.warm_start import warm_start
 from dronerace.learn.runner import FIRST_EPISODE_FINISH, IterationStats, RandomizingRunner
+from dronerace.learn.warm_start import warm_start
 from dronerace.sim.device import resolve_device
 
 EnvFactory = Callable[[TrainCfg, int, str, int], tuple[VecEnv, torch.Generator]]
@@ -166,13 +166,13 @@ class _Session:
         """The density curriculum (resumed at the checkpoint's level), applied to the env; None when off."""
         if not self.cfg.curriculum.enabled:
             return None
-        racing = getattr(self.env, "env", None)
-        if not hasattr(racing, "set_obstacle_density"):
+        self.racing = getattr(self.env, "env", None)
+        if not hasattr(self.racing, "set_obstacle_density"):
             raise DroneraceError("curriculum.enabled: needs the racing env (its obstacle density)")
         curriculum = DensityCurriculum(self.cfg.curriculum, self.cfg.env.world.obstacles.density_scale)
         if state is not None and "curriculum_level" in state:
             curriculum.level = float(state["curriculum_level"])
-        racing.set_obstacle_density(curriculum.density_scale)
+        self.racing.set_obstacle_density(curriculum.density_scale)
         return curriculum
 
     def _step_curriculum(self, stats: IterationStats) -> None:
@@ -180,7 +180,7 @@ class _Session:
         if self.curriculum is None:
             return
         level = self.curriculum.update(stats.episodes.get(FIRST_EPISODE_FINISH))
-        self.env.env.set_obstacle_density(self.curriculum.density_scale)
+        self.racing.set_obstacle_density(self.curriculum.density_scale)
         stats.episodes["Curriculum/density_max"] = level
 
     def _encoder(self, obs: TensorDict, state: dict | None) -> VAE | None:
