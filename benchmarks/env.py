@@ -10,7 +10,9 @@ envs crash and reset as in early training. Profiles:
 
 * ``state``: no camera, no obstacles (the obstacle-free state-only task);
 * ``cpu``: the paper world (4 trees, 12 walls, gates, ground) with a 64 x 36 depth image;
-* ``paper``: the same world with the paper's 480 x 270 depth image (small N only).
+* ``paper``: the same world with the paper's 480 x 270 depth image (small N only);
+* ``depth-L1`` / ``depth-L4``: the shipped policy's env (``depth`` preset: 32 x 18 rays min-pooled
+  to 16 x 9) on the evaluation's level-1 / level-4 worlds.
 """
 
 from __future__ import annotations
@@ -19,6 +21,7 @@ import argparse
 import os
 import sys
 import time
+from dataclasses import replace
 from pathlib import Path
 
 import torch
@@ -26,11 +29,13 @@ import torch
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 from _common import machine_info, write_results  # noqa: E402
 
-from dronerace.env.config import load_env_cfg  # noqa: E402
+from dronerace.env.config import EnvCfg, load_env_cfg  # noqa: E402
 from dronerace.env.racing_env import TIMED_SECTIONS, RacingEnv  # noqa: E402
+from dronerace.world.levels import load_level  # noqa: E402
 
-CASES = {"state": (64, 512, 2048), "cpu": (64, 512, 2048), "paper": (16, 64)}
-QUICK_CASES = {"state": (16,), "cpu": (16,), "paper": (2,)}
+CASES = {"state": (64, 512, 2048), "cpu": (64, 512, 2048), "paper": (16, 64), "depth-L1": (64, 512, 2048),
+         "depth-L4": (64, 512, 2048)}
+QUICK_CASES = {"state": (16,), "cpu": (16,), "paper": (2,), "depth-L1": (16,), "depth-L4": (16,)}
 TARGET_S = 3.0  # s of timed stepping per case (0.2 with --quick)
 
 
@@ -41,12 +46,19 @@ def random_actions(n: int, gen: torch.Generator, device: torch.device) -> torch.
     return a
 
 
+def profile_cfg(profile: str) -> EnvCfg:
+    """The env config of a profile: a preset, or ``PRESET-L<level>`` for that preset on a level's worlds."""
+    preset, _, level = profile.partition("-L")
+    cfg = load_env_cfg(preset)
+    return replace(cfg, world=load_level(int(level))) if level else cfg
+
+
 def bench(preset: str, n: int, device: str, quick: bool) -> dict:
     """env-steps/s of one profile at N envs, and the share of each step section."""
-    env = RacingEnv(load_env_cfg(preset), n, device, seed=0)
+    env = RacingEnv(profile_cfg(preset), n, device, seed=0)
     gen = torch.Generator().manual_seed(0)
     sync = torch.cuda.synchronize if env.device.type == "cuda" else (lambda: None)
-    for _ in range(2):  # warm-up: Warp kernel load, first BVH build
+    for _ in range(2):  # warm-up: Warp kernel load, first scene packing
         env.step(random_actions(n, gen, env.device))
     sync()
     t0 = time.perf_counter()
@@ -107,7 +119,7 @@ def main() -> None:
     for preset, sizes in cases.items():
         for n in sizes:
             r = bench(preset, n, args.device, args.quick)
-            print(f"{preset:6s} N={n:5d}: {r['env_steps_per_s']:10,.0f} env-steps/s  "
+            print(f"{preset:8s} N={n:5d}: {r['env_steps_per_s']:10,.0f} env-steps/s  "
                   + " ".join(f"{k}={v:.1f}ms" for k, v in r["ms_per_step"].items()), flush=True)
             results.append(r)
     info = machine_info(args.device)

@@ -1,8 +1,9 @@
 """Depth-camera throughput: Warp (1 vs 2 CPU threads, or CUDA), the torch oracle, Open3D/Embree.
 
 Scenes are ``random_world(load_level(1|4), N)``; each camera sits at waypoint 0 looking at
-waypoint 1 (level flight, default 30 deg up-tilted mount). Also measures BVH build / rebuild /
-refit cost and whether supersampling recovers thin branches.
+waypoint 1 (level flight, default 30 deg up-tilted mount). Also measures what a scene change
+costs (every env gets a new world: the primitives are re-packed) and whether supersampling
+recovers thin branches.
 
     .venv/bin/python benchmarks/render.py [--quick] [--device cuda]
 """
@@ -20,7 +21,7 @@ import torch
 from _common import machine_info, write_results
 
 from dronerace.sensors.camera import DepthCamera, render_depth
-from dronerace.sensors.config import Backend, BvhUpdate, CameraCfg
+from dronerace.sensors.config import Backend, CameraCfg
 from dronerace.sensors.pinhole import camera_pose_w, sample_mounts
 from dronerace.sim.frames import rot_z
 from dronerace.world.levels import load_level, random_world
@@ -99,7 +100,7 @@ def bench_throughput(args, sync) -> list[dict]:
                     if name == "torch" and rays > TORCH_MAX_RAYS:
                         continue
                     cam = DepthCamera(CameraCfg(width=w, height=h, **extra))
-                    cam.render(scene, pos, quat)  # build the BVH outside the timing
+                    cam.render(scene, pos, quat)  # pack the scene outside the timing
                     t = timed(lambda: cam.render(scene, pos, quat), rays / rate_guess[name], sync)  # noqa: B023
                     cam.close()
                     if t is not None:
@@ -134,44 +135,36 @@ def make_open3d(scene: Scene):
     return caster
 
 
-def bench_bvh(args, sync) -> list[dict]:
-    """Build, rebuild and refit cost, and the frame time after each kind of update."""
+def bench_update(args, sync) -> list[dict]:
+    """First render (packing included), a scene change of every env, and the frame times around it."""
     rows = []
     n = 64 if args.quick else 1024
+    w, h = RESOLUTIONS[-1]
     for level in (1, 4):
         scene, pos, quat = make_world(level, n, 0, args.device)
         other, _, _ = make_world(level, n, 1, args.device)
-        row = {"level": level, "num_envs": n, "prims_per_env": scene.num_prims}
-        for mode in (BvhUpdate.REBUILD, BvhUpdate.REFIT):
-            row.update(_bvh_case(mode, scene, other, pos, quat, sync))
+        cam = DepthCamera(CameraCfg(width=w, height=h))
+        live = dataclasses.replace(scene, **{f.name: getattr(scene, f.name).clone() for f in dataclasses.fields(scene)})
+        sync()
+        t0 = time.perf_counter()
+        cam.render(live, pos, quat)
+        sync()
+        row = {"level": level, "num_envs": n, "prims_per_env": scene.num_prims,
+               "first_render_incl_pack_s": time.perf_counter() - t0,
+               "frame_unchanged": timed(lambda: cam.render(live, pos, quat), 0.1, sync)}  # noqa: B023
+        all_ids = torch.arange(n, device=pos.device)
+        live.assign(all_ids, other)
+
+        def update() -> None:
+            cam.scene_changed(all_ids)  # noqa: B023
+            cam._sync_scene(live)  # noqa: B023  (the update alone, without rendering)
+
+        row["update"] = timed(update, 0.1, sync)
+        row["frame_after_update"] = timed(lambda: cam.render(live, pos, quat), 0.1, sync)  # noqa: B023
+        cam.close()
         rows.append(row)
         print(row, flush=True)
     return rows
-
-
-def _bvh_case(mode: BvhUpdate, scene: Scene, other: Scene, pos, quat, sync) -> dict:
-    """One update mode: every env switches from ``scene`` to ``other`` (a rollout reset)."""
-    w, h = RESOLUTIONS[-1]
-    n = scene.num_envs
-    cam = DepthCamera(CameraCfg(width=w, height=h, bvh_update=mode))
-    live = dataclasses.replace(scene, **{f.name: getattr(scene, f.name).clone() for f in dataclasses.fields(scene)})
-    sync()
-    t0 = time.perf_counter()
-    cam.render(live, pos, quat)
-    sync()
-    out = {"first_render_incl_build_s": time.perf_counter() - t0,
-           "frame_unchanged": timed(lambda: cam.render(live, pos, quat), 0.1, sync)}
-    all_ids = torch.arange(n, device=pos.device)
-    live.assign(all_ids, other)
-
-    def update() -> None:
-        cam.scene_changed(all_ids)
-        cam._sync_scene(live)  # the update alone, without rendering
-
-    out[mode.value] = timed(update, 0.1, sync)
-    out[f"frame_after_{mode.value}"] = timed(lambda: cam.render(live, pos, quat), 0.1, sync)
-    cam.close()
-    return out
 
 
 def bench_supersample(args, sync) -> list[dict]:
@@ -246,15 +239,15 @@ def markdown(payload: dict) -> str:
         "|---|---|---|---|---|---|---|---|---|---|---|---|",
     ]
     lines += [_fmt_row(r) for r in payload["throughput"]]
-    lines += ["", "BVH lifecycle at the cpu resolution (an update = every env gets a new world; cells: wall s "
-              "(CPU s)); Warp 2 threads:", "",
-              "| level | N | prims/env | first render incl. build s | rebuild s | refit s | frame unchanged s | "
-              "frame after rebuild s | frame after refit s |", "|---|---|---|---|---|---|---|---|---|"]
-    for r in payload["bvh"]:
-        cells = " | ".join(f"{r[k]['s']:.4f} ({r[k]['cpu_s']:.4f})" for k in
-                           ("rebuild", "refit", "frame_unchanged", "frame_after_rebuild", "frame_after_refit"))
+    lines += ["", "Scene changes at the cpu resolution (an update = every env gets a new world and its primitives "
+              "are re-packed; cells: wall s (CPU s)); Warp 2 threads:", "",
+              "| level | N | prims/env | first render incl. packing s | update s | frame unchanged s | "
+              "frame after update s |", "|---|---|---|---|---|---|---|"]
+    for r in payload["update"]:
+        cells = " | ".join(f"{r[k]['s']:.4f} ({r[k]['cpu_s']:.4f})" for k in ("update", "frame_unchanged",
+                                                                              "frame_after_update"))
         lines.append(f"| L{r['level']} | {r['num_envs']} | {r['prims_per_env']} | "
-                     f"{r['first_render_incl_build_s']:.3f} | {cells} |")
+                     f"{r['first_render_incl_pack_s']:.3f} | {cells} |")
     lines += ["", f"Supersampling: share of thin-branch pixels (capsules r <= {THIN_RADIUS} m; truth = any hit "
               "in an 8x finer render) that the cpu-resolution image detects:", "",
               "| level | N | truth px share | k=1 detected | k=2 | k=4 | full-scene frame CPU s, k=1 / 2 / 4 |",
@@ -281,7 +274,7 @@ def main() -> None:
     payload = {"machine": machine_info(args.device), "quick": args.quick, "load_avg": " ".join(load),
                "scenes": "random_world(load_level(1|4))"}
     payload["throughput"] = bench_throughput(args, sync)
-    payload["bvh"] = bench_bvh(args, sync)
+    payload["update"] = bench_update(args, sync)
     payload["supersample"] = bench_supersample(args, sync)
     payload["load_avg_end"] = " ".join(Path("/proc/loadavg").read_text().split()[:3])
     one_min = [float(payload[k].split()[0]) for k in ("load_avg", "load_avg_end")]

@@ -85,3 +85,13 @@ def test_load_yaml_errors(tmp_path):
 def test_to_dict_roundtrip():
     c = cfgmod.update(OuterCfg(), {"inner": {"width": 8}}, "x")
     assert cfgmod.update(OuterCfg(), cfgmod.to_dict(c), "roundtrip") == c
+
+
+def test_a_removed_field_of_an_older_config_is_ignored_with_a_note(capsys):
+    from dronerace.sensors.config import CameraCfg
+
+    cfg = cfgmod.update(CameraCfg(), {"bvh_update": "refit", "width": 16}, "old/config.yaml", "camera.")
+    assert cfg.width == 16
+    assert "old/config.yaml: camera.bvh_update is ignored" in capsys.readouterr().err
+    with pytest.raises(ConfigError, match="camera.bvh_updates: unknown field"):
+        cfgmod.update(CameraCfg(), {"bvh_updates": "refit"}, "old/config.yaml", "camera.")

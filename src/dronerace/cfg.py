@@ -14,6 +14,7 @@ import difflib
 import enum
 import math
 import re
+import sys
 import types
 import typing
 from importlib import resources
@@ -123,8 +124,12 @@ def update(cfg: T, data: dict, source: str, prefix: str = "") -> T:
     fields = {f.name: f for f in dataclasses.fields(cfg)}
     hints = typing.get_type_hints(type(cfg))
     changes = {}
+    removed = getattr(type(cfg), "REMOVED_FIELDS", {})
     for key, value in data.items():
         name = f"{prefix}{key}"
+        if key in removed and key not in fields:
+            _note_removed(f"{source}: {name}", removed[key])
+            continue
         if key not in fields:
             close = difflib.get_close_matches(str(key), list(fields), n=1)
             hint = f"; did you mean '{close[0]}'?" if close else f"; allowed: {', '.join(fields)}"
@@ -135,6 +140,16 @@ def update(cfg: T, data: dict, source: str, prefix: str = "") -> T:
         else:
             changes[key] = _coerce(value, hints[key], fields[key], source, name)
     return dataclasses.replace(cfg, **changes)
+
+
+_NOTED: set[str] = set()
+
+
+def _note_removed(name: str, why: str) -> None:
+    """Say once per field and source that a field of an older config is ignored (and why)."""
+    if name not in _NOTED:
+        _NOTED.add(name)
+        print(f"dronerace: note: {name} is ignored ({why})", file=sys.stderr)
 
 
 def to_dict(cfg: Any) -> dict:

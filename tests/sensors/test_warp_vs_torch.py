@@ -1,4 +1,4 @@
-"""The Warp renderer equals the PyTorch oracle; BVH lifecycle, thread split and determinism."""
+"""The Warp renderer equals the PyTorch oracle; tile culling, scene updates, thread split and determinism."""
 
 from __future__ import annotations
 
@@ -9,7 +9,7 @@ from hypothesis import strategies as st
 from sensor_scenes import MAX_DEPTH, one_prim_scene, random_poses, random_scene
 
 from dronerace.sensors.camera import DepthCamera, render_depth
-from dronerace.sensors.config import Backend, BvhUpdate, CameraCfg
+from dronerace.sensors.config import Backend, CameraCfg
 from dronerace.world.scene import Kind, Scene
 
 TOL = 1e-3 / MAX_DEPTH  # 1 mm before normalisation
@@ -40,13 +40,12 @@ def test_thread_split_and_repeat_are_deterministic():
     cam.close()
 
 
-@pytest.mark.parametrize("mode", [BvhUpdate.REBUILD, BvhUpdate.REFIT])
-def test_announced_change_updates_only_those_envs(mode, device):
+def test_announced_change_updates_only_those_envs(device):
     scene = random_scene(3, 12, 4).to(device)
     pos, quat = (t.to(device) for t in random_poses(3, 4))
-    cam = DepthCamera(CameraCfg(width=32, height=18, bvh_update=mode))
+    cam = DepthCamera(CameraCfg(width=32, height=18))
     before = cam.render(scene, pos, quat)
-    bvh = cam._warp.bvh
+    warp = cam._warp
     # move env 1's primitives 3 m closer and hide one of env 2's; env 0 untouched
     moved = scene.select(torch.tensor([1, 2], device=device))
     moved.pos_w[0] -= torch.tensor([3.0, 0.0, 0.0], device=device)
@@ -55,27 +54,28 @@ def test_announced_change_updates_only_those_envs(mode, device):
     stale = cam.render(scene, pos, quat)
     assert torch.equal(stale, before)  # unannounced in-place edits are not seen (documented)
     after = cam.render(scene, pos, quat, changed_env_ids=torch.tensor([1, 2], device=device))
-    assert cam._warp.bvh is bvh  # updated in place, not reallocated
+    assert cam._warp is warp  # updated in place, not rebuilt
     assert torch.equal(after[0], before[0])
     assert not torch.equal(after[1], before[1])
     assert (after - _oracle(scene, pos, quat)).abs().max() <= TOL
     cam.close()
 
 
-def test_unchanged_scene_does_no_bvh_work(monkeypatch):
+def test_unchanged_scene_does_no_repacking(monkeypatch):
     scene = random_scene(2, 8, 5)
     pos, quat = random_poses(2, 5)
     cam = DepthCamera(CameraCfg(width=8, height=4))
     cam.render(scene, pos, quat)
     calls = []
-    monkeypatch.setattr(type(cam._warp.bvh), "rebuild", lambda self, *a: calls.append("rebuild"))
-    monkeypatch.setattr(type(cam._warp.bvh), "refit", lambda self: calls.append("refit"))
+    update = type(cam._warp).update
+    monkeypatch.setattr(type(cam._warp), "update", lambda self, ids, prims: calls.append(ids.tolist())
+                        or update(self, ids, prims))
     for _ in range(3):
         cam.render(scene, pos, quat)
     assert calls == []
     cam.scene_changed(torch.tensor([1]))
     cam.render(scene, pos, quat)
-    assert calls == ["rebuild"]
+    assert calls == [[1]]
     cam.close()
 
 
@@ -112,3 +112,36 @@ def test_property_single_primitive_agrees(kind, pos, quat, size):
     cfg = CameraCfg(width=12, height=8, hfov_deg=100.0)
     warp = render_depth(scene, torch.zeros(1, 3), cam_q, cfg)
     assert (warp - _oracle(scene, torch.zeros(1, 3), cam_q, cfg)).abs().max() <= TOL
+
+
+def test_tile_planes_hand_computed():
+    from dronerace.sensors.depth_warp import tile_planes, tile_size
+
+    planes = tile_planes(torch.tensor([0.75, 0.25, -0.25]), 2, 1)
+    # tile 0 holds slopes 0.75 and 0.25: lower plane y >= 0.25 x, upper plane y <= 0.75 x
+    lo, hi = 1 / (1 + 0.25**2) ** 0.5, 1 / (1 + 0.75**2) ** 0.5
+    expected = [(-0.25 * lo, lo, 0.0), (0.75 * hi, -hi, 0.0), (0.25 * lo, lo, 0.0), (-0.25 * lo, -lo, 0.0)]
+    assert torch.allclose(torch.tensor(planes), torch.tensor(expected))
+    assert tile_size(18, 32) == 4 and tile_size(270, 480) == 15
+
+
+@pytest.mark.parametrize(("width", "height"), [(37, 11), (200, 120)])
+def test_tiles_that_do_not_divide_the_image(width, height):
+    scene = random_scene(2, 20, 3)
+    pos, quat = random_poses(2, 3)
+    cfg = CameraCfg(width=width, height=height)
+    assert (render_depth(scene, pos, quat, cfg) - _oracle(scene, pos, quat, cfg)).abs().max() <= TOL
+
+
+def test_overflowing_tile_list_falls_back_to_every_slot(monkeypatch):
+    import dronerace.sensors.depth_warp as depth_warp
+
+    scene = random_scene(3, 40, 6)
+    pos, quat = random_poses(3, 6)
+    full = render_depth(scene, pos, quat, CFG)
+    monkeypatch.setattr(depth_warp, "TILE_CAPACITY", 2)  # most tiles now hold more than 2
+    cam = DepthCamera(CFG)
+    tight = cam.render(scene, pos, quat)
+    assert int(cam._warp._tiles[-1].numpy().max()) > 2
+    assert torch.equal(tight, full)
+    cam.close()

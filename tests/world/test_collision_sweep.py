@@ -181,3 +181,73 @@ def test_first_contact_prim_or_ground():
     assert hit.prim.tolist() == [GROUND, 0]
     assert int(hit.first_substep[0]) == 4
     assert int(hit.first_substep[1]) == 3  # sphere top 0.05: bottom z - 0.01 <= 0.05 from z = 0.06
+
+
+def _random_world(n: int, p: int, seed: int) -> Scene:
+    """n envs of p random primitives of all kinds in a 6 m cube above a ground at z = 0."""
+    g = torch.Generator().manual_seed(seed)
+    scene = Scene.empty(n, p)
+    scene.kind[:] = torch.randint(0, len(Kind), (n, p), generator=g)
+    scene.pos_w[:] = torch.rand(n, p, 3, generator=g) * 6.0 - torch.tensor([3.0, 3.0, 0.0])
+    scene.quat_w[:] = torch.nn.functional.normalize(torch.randn(n, p, 4, generator=g), dim=-1)
+    scene.size[:] = torch.rand(n, p, 3, generator=g) * 0.8 + 0.02
+    scene.size[..., 2] = torch.where(scene.kind == Kind.BOX, scene.size[..., 2], 0.0)
+    scene.active[:] = torch.rand(n, p, generator=g) < 0.8
+    scene.ground_z[:] = 0.0
+    return scene
+
+
+@pytest.mark.parametrize("seed", [0, 1])
+def test_sweep_equals_a_pose_by_pose_check_of_its_samples(seed):
+    """The path-level broad phase drops nothing: the sweep's first contact, substep and primitive
+    equal collision_info on every interpolated pose in turn (envs far away, near the ground,
+    tumbling, and with NaN or zero-quaternion substeps included)."""
+    from dronerace.world.collision import _interpolate
+
+    n, segments = 96, 3
+    scene = _random_world(n, 30, seed)
+    g = torch.Generator().manual_seed(100 + seed)
+    start = torch.rand(n, 3, generator=g) * 6.0 - torch.tensor([3.0, 3.0, -0.05])
+    start[::7] += torch.tensor([0.0, 0.0, 40.0])  # far above everything
+    vel = torch.randn(n, 3, generator=g) * 12.0
+    pos, _, prev_pos, _ = _flight(start, vel, substeps=5)
+    axis = torch.nn.functional.normalize(torch.randn(n, 3, generator=g), dim=-1)
+    rate = torch.rand(n, generator=g) * 20.0
+    prev_quat = torch.nn.functional.normalize(torch.randn(n, 4, generator=g), dim=-1)
+    t = torch.arange(1, 6, dtype=torch.float32) * DT
+    quat = quat_mul(prev_quat.unsqueeze(1).expand(n, 5, 4),
+                    quat_from_axis_angle(axis.unsqueeze(1).expand(n, 5, 3), rate.unsqueeze(1) * t))
+    pos[5, 2] = float("nan")
+    quat[11, 3] = 0.0
+    swept = collides_along(scene, pos, quat, prev_pos, prev_quat, segments=segments)
+    sample_pos, sample_quat = _interpolate(pos, quat, prev_pos, prev_quat, segments)
+    hit = torch.zeros(n, dtype=torch.bool)
+    substep = torch.full((n,), -1)
+    prim = torch.full((n,), NO_HIT)
+    for k in range(sample_pos.shape[1]):
+        info = collision_info(scene, sample_pos[:, k], sample_quat[:, k])
+        new = info.hit & ~hit
+        substep[new] = k // segments
+        prim[new] = torch.where(info.prim[new] >= 0, info.prim[new], torch.where(info.ground[new], GROUND, NO_HIT))
+        hit |= info.hit
+    assert 12 < int(hit.sum()) < n - 12  # both outcomes are exercised
+    assert torch.equal(swept.hit, hit)
+    assert torch.equal(swept.first_substep, substep)
+    assert torch.equal(swept.prim, prim)
+
+
+def test_far_envs_are_not_sampled(monkeypatch):
+    """Only envs whose path comes near a primitive or the ground get their poses interpolated."""
+    import dronerace.world.collision as collision
+
+    scene = prim_scene([WALL], 3)
+    scene.ground_z[:] = -1.5
+    start = torch.tensor([[-0.5, 0.0, 0.0], [-0.5, 30.0, 0.0], [-0.5, 30.0, -1.45]])
+    pos, quat, prev_pos, prev_quat = _flight(start, torch.tensor([[SPEED, 0.0, 0.0]] * 3))
+    sampled = []
+    interpolate = collision._interpolate
+    monkeypatch.setattr(collision, "_interpolate", lambda p, *a: sampled.append(p.shape[0]) or interpolate(p, *a))
+    swept = collides_along(scene, pos, quat, prev_pos, prev_quat)
+    assert sampled == [2]  # env 0 (through the wall) and env 2 (on the ground), not env 1
+    assert swept.hit.tolist() == [True, False, True]
+    assert swept.prim.tolist() == [0, NO_HIT, GROUND]

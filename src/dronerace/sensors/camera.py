@@ -61,10 +61,10 @@ def render_depth(scene: Scene, cam_pos_w: Tensor, cam_quat_w: Tensor, cfg: Camer
 
 
 class DepthCamera:
-    """Renders a scene every step; keeps the Warp BVH and buffers between calls.
+    """Renders a scene every step; keeps the packed primitives and Warp buffers between calls.
 
-    The BVH is (re)built only when the scene changed: on the first call, for a new scene
-    object or layout, or for the envs announced via :meth:`scene_changed`.
+    The primitives are (re)packed only when the scene changed: on the first call, for a new
+    scene object or layout, or for the envs announced via :meth:`scene_changed`.
     """
 
     def __init__(self, cfg: CameraCfg):
@@ -130,7 +130,7 @@ class DepthCamera:
                 self._warp.close()
             padded = _padded(scene)
             self._warp = WarpDepth(pack_prims(padded), scene.num_envs, padded.num_prims, scene.device,
-                                   self.cfg.cpu_threads, self.cfg.bvh_update)
+                                   self.cfg.cpu_threads)
             self._scene, self._layout, self._changed = scene, layout, []
             return
         if not self._changed:
@@ -145,7 +145,7 @@ class DepthCamera:
 
 
 def _padded(scene: Scene) -> Scene:
-    """The scene with one inactive slot if it has none (a BVH needs at least one item per env)."""
+    """The scene with one inactive slot if it has none (the kernels index P >= 1 slots per env)."""
     if scene.num_prims:
         return scene
     return dataclasses.replace(Scene.cat([Scene.empty(scene.num_envs, 1, scene.device), scene]),

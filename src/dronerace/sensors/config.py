@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import enum
 from dataclasses import dataclass
+from typing import ClassVar
 
 from dronerace.cfg import bounded
 
@@ -12,23 +13,18 @@ class Backend(enum.Enum):
     """Which renderer computes the depth image."""
 
     WARP = "warp"
-    """Warp kernel over a grouped BVH of the primitives' AABBs (fast; CPU or CUDA)."""
+    """Warp kernels: per-env frustum culling into image tiles, exact hits (fast; CPU or CUDA)."""
     TORCH = "torch"
     """Pure-PyTorch brute force over all primitives (the test oracle; needs no Warp)."""
-
-
-class BvhUpdate(enum.Enum):
-    """How the Warp BVH follows a scene change."""
-
-    REBUILD = "rebuild"
-    """Rebuild the tree in place (best traversal speed after primitives moved far)."""
-    REFIT = "refit"
-    """Keep the topology, only recompute node bounds (cheaper update, looser tree)."""
 
 
 @dataclass
 class CameraCfg:
     """Pinhole depth camera fixed to the drone body (defaults: the paper's 480x270 camera)."""
+
+    REMOVED_FIELDS: ClassVar[dict[str, str]] = {
+        "bvh_update": "the Warp renderer culls per image tile and keeps no BVH since 2026-12; it never changed the image"}
+    """Fields of older configs (saved runs, checkpoints) that are accepted and ignored, with why."""
 
     width: int = bounded(480, 1, 4096)
     """Image width [px], 1..4096. Paper 480; the cpu preset uses 64 (see docs/camera.md)."""
@@ -52,7 +48,5 @@ class CameraCfg:
     """Render at k x the resolution and min-pool k x k blocks (1 = off), 1..8."""
     cpu_threads: int = bounded(2, 1, 64)
     """Python threads that split the env range of a Warp CPU launch, 1..64 (ignored on CUDA)."""
-    bvh_update: BvhUpdate = BvhUpdate.REBUILD
-    """How the Warp BVH follows a scene change: "rebuild" or "refit"."""
     torch_chunk: int = bounded(1 << 18, 1 << 10, 1 << 26)
     """Torch oracle: (env, primitive, ray) triples per chunk, 2^10..2^26 (bounds its memory)."""

@@ -1,25 +1,31 @@
-"""Warp depth renderer: one grouped ``wp.Bvh`` over the primitives' AABBs, exact analytic hits.
+"""Warp depth renderer: per-env frustum culling into image tiles, then exact analytic hits.
 
-Every env's P slots form one group (group id = env id), so a ray walks only its own env's
-subtree (``bvh_get_group_root``). The hit math mirrors :mod:`dronerace.sensors.depth_torch`
-(intervals ``[t_in, t_out]`` inside each solid, depth = smallest ``t >= 0``) and shrinks the
-query's ``max_dist`` to the closest hit so far. Rays are scaled to unit optical-axis
-component, so the ray parameter is the planar depth. CPU launches run on one OS thread each
-and release the GIL, so :class:`WarpDepth` splits the env range over ``cpu_threads`` Python
-threads (each launch takes an env offset).
+A first kernel (one thread per env) culls every primitive against each image tile's frustum
+(the tile's four bounding planes through the camera centre, the image plane and the far clip),
+using the primitive's exact support function, and lists the survivors per tile. A second kernel
+(one thread per ray) tests only its tile's list. Culling is conservative (``CULL_SLACK``), so
+the depth equals a test of every primitive; the hit math mirrors :mod:`dronerace.sensors.depth_torch`
+(intervals ``[t_in, t_out]`` inside each solid, depth = smallest ``t >= 0``). Rays are scaled
+to unit optical-axis component, so the ray parameter is the planar depth. CPU launches run on
+one OS thread each and release the GIL, so :class:`WarpDepth` splits the env range over
+``cpu_threads`` Python threads (each launch takes an env offset).
+
+Why not a BVH: a ray of an env holds ~65 (level 1) to ~320 (level 4) primitives and hits one or
+two; Warp's CPU BVH traversal is scalar and unordered, and cost 2.5x more per frame than this
+(docs/camera.md, Performance).
 """
 
 from __future__ import annotations
 
 import contextlib
 import itertools
+import math
 from concurrent.futures import ThreadPoolExecutor
 
 import torch
 import warp as wp
 from torch import Tensor
 
-from dronerace.sensors.config import BvhUpdate
 from dronerace.sensors.prims import PackedPrims
 from dronerace.world.scene import Kind
 
@@ -31,6 +37,13 @@ _BOX = wp.constant(int(Kind.BOX))
 _CAPSULE = wp.constant(int(Kind.CAPSULE))
 _CYLINDER = wp.constant(int(Kind.CYLINDER))
 _SPHERE = wp.constant(int(Kind.SPHERE))
+
+CULL_SLACK = 1.0e-3
+"""m: margin of the frustum culling against float32 round-off (a primitive is dropped only when it
+lies more than this outside a tile's frustum)."""
+TILE_CAPACITY = 128
+"""Primitives listed per tile; a tile with more falls back to testing all of its env's slots."""
+_SLACK = wp.constant(CULL_SLACK)
 
 
 @wp.func
@@ -140,19 +153,85 @@ def _interval(kind: int, o: wp.vec3, d: wp.vec3, size: wp.vec3) -> wp.vec2:
     return _sphere(o, d, size[0])
 
 
+@wp.func
+def _support(kind: int, m: wp.vec3, size: wp.vec3) -> float:
+    """Largest extent of a centred primitive along the unit vector m (its local frame) [m]."""
+    if kind == _BOX:
+        return wp.abs(m[0]) * size[0] + wp.abs(m[1]) * size[1] + wp.abs(m[2]) * size[2]
+    if kind == _CAPSULE:
+        return wp.abs(m[2]) * size[1] + size[0]
+    if kind == _CYLINDER:
+        return wp.abs(m[2]) * size[1] + size[0] * wp.sqrt(wp.max(m[0] * m[0] + m[1] * m[1], 0.0))
+    return size[0]
+
+
+@wp.func
+def _outside(c: wp.vec3, cam_to_local: wp.mat33, kind: int, size: wp.vec3, n: wp.vec3) -> int:
+    """1 if the primitive (centre c, camera frame) lies beyond the plane n . x = 0 (n inward), else 0."""
+    if wp.dot(n, c) + _support(kind, cam_to_local @ n, size) + _SLACK < 0.0:
+        return 1
+    return 0
+
+
 @wp.kernel
-def _group_roots_kernel(bvh: wp.uint64, roots: wp.array(dtype=int)):
-    e = wp.tid()
-    roots[e] = wp.bvh_get_group_root(bvh, e)
+def _cull_kernel(
+    env0: int, num_prims: int, cam_pos_w: wp.array(dtype=wp.vec3), cam_rot_w: wp.array(dtype=wp.mat33),
+    prim_pos_w: wp.array(dtype=wp.vec3), prim_rot_lw: wp.array(dtype=wp.mat33), prim_size: wp.array(dtype=wp.vec3),
+    prim_kind: wp.array(dtype=wp.int32), col_planes: wp.array(dtype=wp.vec3), row_planes: wp.array(dtype=wp.vec3),
+    max_depth: float, cand: wp.array3d(dtype=wp.int32), count: wp.array2d(dtype=wp.int32),
+):
+    e = env0 + wp.tid()
+    o = cam_pos_w[e]
+    rot = cam_rot_w[e]  # camera -> world
+    tile_cols = col_planes.shape[0] / 2
+    tile_rows = row_planes.shape[0] / 2
+    capacity = cand.shape[2]
+    for t in range(tile_cols * tile_rows):
+        count[e, t] = 0
+    for slot in range(num_prims):
+        k = e * num_prims + slot
+        kind = int(prim_kind[k])
+        if kind >= 0:
+            c = wp.transpose(rot) @ (prim_pos_w[k] - o)
+            to_local = prim_rot_lw[k] @ rot
+            size = prim_size[k]
+            reach = _support(kind, to_local @ wp.vec3(1.0, 0.0, 0.0), size) + _SLACK
+            if c[0] + reach >= 0.0 and c[0] - reach <= max_depth:  # not behind the camera, not beyond the far clip
+                for col in range(tile_cols):
+                    if _outside(c, to_local, kind, size, col_planes[2 * col]) + _outside(
+                            c, to_local, kind, size, col_planes[2 * col + 1]) == 0:
+                        for row in range(tile_rows):
+                            if _outside(c, to_local, kind, size, row_planes[2 * row]) + _outside(
+                                    c, to_local, kind, size, row_planes[2 * row + 1]) == 0:
+                                t = col * tile_rows + row
+                                n = count[e, t]
+                                if n < capacity:
+                                    cand[e, t, n] = k
+                                count[e, t] = n + 1
+
+
+@wp.func
+def _hit(k: int, o: wp.vec3, d: wp.vec3, best: float, prim_pos_w: wp.array(dtype=wp.vec3),
+         prim_rot_lw: wp.array(dtype=wp.mat33), prim_size: wp.array(dtype=wp.vec3),
+         prim_kind: wp.array(dtype=wp.int32)) -> float:
+    """``best`` lowered to the entry depth of primitive k if the ray o + t d (t >= 0) meets it."""
+    kind = int(prim_kind[k])
+    if kind < 0:
+        return best
+    rot = prim_rot_lw[k]
+    iv = _interval(kind, rot @ (o - prim_pos_w[k]), rot @ d, prim_size[k])
+    if iv[0] <= iv[1] and iv[1] >= 0.0:
+        return wp.min(best, wp.max(iv[0], 0.0))
+    return best
 
 
 @wp.kernel
 def _depth_kernel(
-    bvh: wp.uint64, roots: wp.array(dtype=int), env0: int, cam_pos_w: wp.array(dtype=wp.vec3), cam_rot_w: wp.array(dtype=wp.mat33),
+    env0: int, num_prims: int, tile: int, cam_pos_w: wp.array(dtype=wp.vec3), cam_rot_w: wp.array(dtype=wp.mat33),
     ground_z: wp.array(dtype=float), prim_pos_w: wp.array(dtype=wp.vec3),
     prim_rot_lw: wp.array(dtype=wp.mat33), prim_size: wp.array(dtype=wp.vec3),
     prim_kind: wp.array(dtype=wp.int32), dirs_c: wp.array2d(dtype=wp.vec3), max_depth: float,
-    depth: wp.array3d(dtype=float),
+    cand: wp.array3d(dtype=wp.int32), count: wp.array2d(dtype=wp.int32), depth: wp.array3d(dtype=float),
 ):
     e_local, j, i = wp.tid()
     e = env0 + e_local
@@ -164,89 +243,101 @@ def _depth_kernel(
         best = 0.0
     elif d[2] < 0.0:
         best = wp.min(best, (gz - o[2]) / d[2])
-    query = wp.bvh_query_ray(bvh, o, d, roots[e])
-    k = int(0)  # noqa: UP018, RUF046  (Warp needs the cast to declare a mutable int)
-    while wp.bvh_query_next(query, k, best):
-        kind = int(prim_kind[k])
-        if kind >= 0:
-            rot = prim_rot_lw[k]
-            iv = _interval(kind, rot @ (o - prim_pos_w[k]), rot @ d, prim_size[k])
-            if iv[0] <= iv[1] and iv[1] >= 0.0:
-                best = wp.min(best, wp.max(iv[0], 0.0))
+    t = (i / tile) * ((dirs_c.shape[0] + tile - 1) / tile) + j / tile
+    n = count[e, t]
+    if n <= cand.shape[2]:
+        for m in range(n):
+            best = _hit(cand[e, t, m], o, d, best, prim_pos_w, prim_rot_lw, prim_size, prim_kind)
+    else:  # the tile's list overflowed: every slot of the env
+        for slot in range(num_prims):
+            best = _hit(e * num_prims + slot, o, d, best, prim_pos_w, prim_rot_lw, prim_size, prim_kind)
     depth[e, j, i] = best
 
 
-class WarpDepth:
-    """Persistent Warp state of one scene layout: packed primitives, the grouped BVH, threads.
+def tile_size(height: int, width: int) -> int:
+    """Tile edge [px]: 4 (measured best at 32x18 and 64x36), growing with the image so that a
+    tile list stays small in memory (about 32 tiles across the longer side)."""
+    return max(4, -(-max(height, width) // 32))
 
-    The BVH is built at construction and changed only by :meth:`update`; :meth:`render` never
-    touches it, so an unchanged scene costs no BVH work per frame.
+
+def tile_planes(slopes: Tensor, tile: int, axis: int) -> list[tuple[float, float, float]]:
+    """Inward unit normals (camera frame, FLU) of the two planes through the camera centre that
+    bound each tile's rays along one image axis.
+
+    Args:
+        slopes: (K,) the rays' y (axis 1, one per column) or z (axis 2, one per row) components,
+            their x component being 1 (:func:`dronerace.sensors.pinhole.ray_dirs_c`).
+        tile: rays per tile along this axis.
+        axis: 1 for columns, 2 for rows.
+
+    Returns:
+        2 * ceil(K / tile) normals: the lower and the upper plane of each tile, in order.
+    """
+    planes = []
+    for start in range(0, slopes.numel(), tile):
+        part = slopes[start:start + tile]
+        for slope, sign in ((float(part.min()), 1.0), (float(part.max()), -1.0)):
+            norm = math.hypot(1.0, slope)
+            n = [-sign * slope / norm, 0.0, 0.0]
+            n[axis] = sign / norm
+            planes.append(tuple(n))
+    return planes
+
+
+class WarpDepth:
+    """Persistent Warp state of one scene layout: packed primitives, tile lists, threads.
+
+    The packed primitives change only by :meth:`update`; :meth:`render` culls them afresh for
+    every frame (the cameras move), so a scene change costs only the copy of its rows.
     """
 
     def __init__(self, prims: PackedPrims, num_envs: int, num_prims: int, device: torch.device,
-                 cpu_threads: int, bvh_update: BvhUpdate):
+                 cpu_threads: int):
         self._pool: ThreadPoolExecutor | None = None
         wp.init()  # must precede wp.from_torch
         self.num_envs, self.num_prims = num_envs, num_prims
         self.torch_device = device
         self.wp_device = wp.device_from_torch(device)
-        self._bvh_update = bvh_update
         self._prims = PackedPrims(**{k: v.clone().contiguous() for k, v in vars(prims).items()})
-        groups = torch.arange(num_envs, device=device, dtype=torch.int32).repeat_interleave(num_prims)
-        self._groups = groups.contiguous()
         pr = self._prims
-        self._wp = {
-            "pos": wp.from_torch(pr.pos_w, dtype=wp.vec3), "rot": wp.from_torch(pr.rot_lw, dtype=wp.mat33),
-            "size": wp.from_torch(pr.size, dtype=wp.vec3), "kind": wp.from_torch(pr.kind, dtype=wp.int32),
-            "lower": wp.from_torch(pr.lower_w, dtype=wp.vec3), "upper": wp.from_torch(pr.upper_w, dtype=wp.vec3),
-        }
-        with self._torch_stream():
-            self.bvh = wp.Bvh(self._wp["lower"], self._wp["upper"],
-                              groups=wp.from_torch(self._groups, dtype=wp.int32))
-            # each ray would otherwise pay two binary searches and an LCA walk to find its subtree
-            self._roots = wp.empty(num_envs, dtype=int, device=self.wp_device)
-            self._find_roots()
+        self._wp = [wp.from_torch(pr.pos_w, dtype=wp.vec3), wp.from_torch(pr.rot_lw, dtype=wp.mat33),
+                    wp.from_torch(pr.size, dtype=wp.vec3), wp.from_torch(pr.kind, dtype=wp.int32)]
+        self._tiles: tuple | None = None  # (dirs key, tile, col planes, row planes, cand, count)
         threads = cpu_threads if self.wp_device.is_cpu else 1
         bounds = torch.linspace(0, num_envs, threads + 1).round().long().tolist()
         self._splits = [(a, b - a) for a, b in itertools.pairwise(bounds) if b > a]
         self._pool = ThreadPoolExecutor(len(self._splits)) if len(self._splits) > 1 else None
 
     def update(self, env_ids: Tensor, prims: PackedPrims) -> None:
-        """Write the packed rows of ``env_ids`` (prims from :func:`pack_prims` of those envs) and update the BVH."""
+        """Write the packed rows of ``env_ids`` (prims from :func:`pack_prims` of those envs)."""
         rows = (env_ids.to(self.torch_device).unsqueeze(1) * self.num_prims
                 + torch.arange(self.num_prims, device=self.torch_device)).reshape(-1)
         for name, value in vars(prims).items():
             getattr(self._prims, name)[rows] = value
-        with self._torch_stream():
-            if self._bvh_update is BvhUpdate.REFIT:
-                self.bvh.refit()
-            else:
-                self.bvh.rebuild()
-                self._find_roots()
-
-    def _find_roots(self) -> None:
-        wp.launch(_group_roots_kernel, dim=self.num_envs, inputs=[self.bvh.id, self._roots],
-                  device=self.wp_device)
 
     def render(self, ground_z: Tensor, cam_pos_w: Tensor, cam_rot_w: Tensor, dirs_c: Tensor,
                max_depth: float) -> Tensor:
         """Planar depth [m] in [0, max_depth], (N, H, W); arguments as :func:`depth_torch.render_torch`."""
         h, w = dirs_c.shape[:2]
+        tile, col_planes, row_planes, cand, count = self._tile_state(dirs_c)
         depth = torch.empty(self.num_envs, h, w, device=self.torch_device)
         # Warp views do not own memory: keep the contiguous copies alive until the launches end
         keep = (cam_pos_w.contiguous(), cam_rot_w.contiguous(), ground_z.float().contiguous(),
                 dirs_c.contiguous())
-        args = [
-            wp.from_torch(keep[0], dtype=wp.vec3), wp.from_torch(keep[1], dtype=wp.mat33),
-            wp.from_torch(keep[2], dtype=wp.float32),
-            self._wp["pos"], self._wp["rot"], self._wp["size"], self._wp["kind"],
-            wp.from_torch(keep[3], dtype=wp.vec3), float(max_depth),
-            wp.from_torch(depth, dtype=wp.float32),
-        ]
+        pose = [wp.from_torch(keep[0], dtype=wp.vec3), wp.from_torch(keep[1], dtype=wp.mat33)]
+        dirs = wp.from_torch(keep[3], dtype=wp.vec3)
+        ground = wp.from_torch(keep[2], dtype=wp.float32)
+        out = wp.from_torch(depth, dtype=wp.float32)
+        pos, rot, size, kind = self._wp
 
         def launch(split: tuple[int, int]) -> None:
-            wp.launch(_depth_kernel, dim=(split[1], h, w), inputs=[self.bvh.id, self._roots, split[0], *args],
-                      device=self.wp_device)
+            env0, num = split
+            wp.launch(_cull_kernel, dim=num, device=self.wp_device,
+                      inputs=[env0, self.num_prims, *pose, pos, rot, size, kind, col_planes, row_planes,
+                              float(max_depth), cand, count])
+            wp.launch(_depth_kernel, dim=(num, h, w), device=self.wp_device,
+                      inputs=[env0, self.num_prims, tile, *pose, ground, pos, rot, size, kind, dirs,
+                              float(max_depth), cand, count, out])
 
         if self._pool is None:
             with self._torch_stream():
@@ -254,6 +345,22 @@ class WarpDepth:
         else:
             list(self._pool.map(launch, self._splits))
         return depth
+
+    def _tile_state(self, dirs_c: Tensor) -> tuple:
+        """Tile size, tile planes and the per-tile lists for these ray directions (built once)."""
+        key = (dirs_c.data_ptr(), tuple(dirs_c.shape))
+        if self._tiles is None or self._tiles[0] != key:
+            h, w = dirs_c.shape[:2]
+            tile = tile_size(h, w)
+            host = dirs_c.detach().cpu()
+            cols = wp.array(tile_planes(host[0, :, 1], tile, 1), dtype=wp.vec3, device=self.wp_device)
+            rows = wp.array(tile_planes(host[:, 0, 2], tile, 2), dtype=wp.vec3, device=self.wp_device)
+            num_tiles = -(-h // tile) * -(-w // tile)
+            capacity = min(self.num_prims, TILE_CAPACITY)
+            cand = wp.empty((self.num_envs, num_tiles, capacity), dtype=wp.int32, device=self.wp_device)
+            count = wp.empty((self.num_envs, num_tiles), dtype=wp.int32, device=self.wp_device)
+            self._tiles = (key, tile, cols, rows, cand, count)
+        return self._tiles[1:]
 
     def close(self) -> None:
         """Stop the worker threads."""

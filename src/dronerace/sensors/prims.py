@@ -1,9 +1,7 @@
-"""Scene primitives packed for ray casting: world -> local rotations, kinds, world AABBs.
+"""Scene primitives packed for ray casting: world -> local rotations, sizes, kinds.
 
 Both renderers read the same packed form, so they apply bit-identical transforms. Inactive
-slots get kind -1 and a degenerate AABB far below the world (``PARK_Z``), so every env keeps
-all its P slots in the grouped BVH (an env with no entry would make Warp's group lookup fall
-back to the global root, i.e. to every env's primitives).
+slots keep their row with kind -1, so every env owns exactly P rows (row = env * P + slot).
 """
 
 from __future__ import annotations
@@ -19,12 +17,6 @@ from dronerace.world.scene import Kind, Scene
 
 INACTIVE = -1
 """Packed kind of an inactive slot."""
-PARK_Z = -1.0e6
-"""z [m] of the degenerate AABB of an inactive slot, far outside any ray's reach."""
-AABB_PAD = 1.0e-4
-"""AABB inflation [m] against float32 rounding of the hit tests near box faces."""
-
-
 @dataclass
 class PackedPrims:
     """Primitives of K envs, flattened env-major to M = K * P rows."""
@@ -37,10 +29,6 @@ class PackedPrims:
     """(M, 3) m, see :mod:`dronerace.world.scene`."""
     kind: Tensor
     """(M,) int32, a :class:`Kind` value or ``INACTIVE``."""
-    lower_w: Tensor
-    """(M, 3) m, world frame: AABB lower corner."""
-    upper_w: Tensor
-    """(M, 3) m, world frame: AABB upper corner."""
 
 
 def check_scene(scene: Scene) -> None:
@@ -76,30 +64,9 @@ def pack_prims(scene: Scene, env_ids: Tensor | None = None) -> PackedPrims:
     sub = scene if env_ids is None else scene.select(env_ids)
     rot_wl = quat_to_rotmat(quat_normalize(sub.quat_w.float()))  # local -> world, (K, P, 3, 3)
     size = sub.size.float()
-    half = _half_extents_w(sub.kind, rot_wl, size) + AABB_PAD
-    pos = sub.pos_w.float()
-    active = sub.active.unsqueeze(-1)
-    park = pos.new_tensor((0.0, 0.0, PARK_Z))
-    lower = torch.where(active, pos - half, park)
-    upper = torch.where(active, pos + half, park)
     kind = torch.where(sub.active, sub.kind, INACTIVE).to(torch.int32)
     return PackedPrims(
-        pos_w=pos.reshape(-1, 3), rot_lw=rot_wl.transpose(-1, -2).reshape(-1, 3, 3).contiguous(),
+        pos_w=sub.pos_w.float().reshape(-1, 3),
+        rot_lw=rot_wl.transpose(-1, -2).reshape(-1, 3, 3).contiguous(),
         size=size.reshape(-1, 3), kind=kind.reshape(-1),
-        lower_w=lower.reshape(-1, 3), upper_w=upper.reshape(-1, 3),
     )
-
-
-def _half_extents_w(kind: Tensor, rot_wl: Tensor, size: Tensor) -> Tensor:
-    """World AABB half-extents of each primitive. Returns (..., 3) m."""
-    box = (rot_wl.abs() * size.unsqueeze(-2)).sum(-1)  # sum_j |R_ij| h_j
-    axis = rot_wl[..., :, 2]  # local z in world
-    r, hz = size[..., 0:1], size[..., 1:2]
-    # a disc of radius r normal to `axis` spans r * sqrt(1 - a_i^2) along world axis i
-    disc = r * (1 - axis.square()).clamp_min(0).sqrt()
-    cylinder = axis.abs() * hz + disc
-    capsule = axis.abs() * hz + r
-    sphere = r.expand_as(box)
-    k = kind.unsqueeze(-1)
-    return torch.where(k == Kind.BOX, box, torch.where(k == Kind.CYLINDER, cylinder,
-                       torch.where(k == Kind.CAPSULE, capsule, sphere)))

@@ -2,10 +2,12 @@
 swept through the physics substeps of an env step, plus the out-of-bounds test.
 
 The drone collides as one box (original §3.2), oriented with the body. Each query runs a cheap
-bounding-sphere broad phase on all (env, primitive) pairs, then exact float64 pair tests
-(:mod:`dronerace.world._geom_pairs`) on the surviving candidates only. Selecting the candidates
-(``nonzero``, twice) and splitting them by kind synchronise with the device three times per
-call; there is no other host round trip. Frames and quaternion order: :mod:`dronerace.sim.frames`.
+float32 broad phase (the env's whole path against bounding spheres and the ground, then each
+sampled pose against each surviving primitive's exact distance bound), then exact float64 pair
+tests (:mod:`dronerace.world._geom_pairs`) on the surviving candidates only; envs whose path
+comes near nothing are never interpolated. Selecting the envs and the candidates (``nonzero``,
+three times) and splitting them by kind synchronise with the device four times per call; there
+is no other host round trip. Frames and quaternion order: :mod:`dronerace.sim.frames`.
 
 A pose that is not finite (or a quaternion of norm below 1e-6) counts as a contact with no
 primitive (``prim = NO_HIT``), so a diverged env terminates instead of silently flying through
@@ -16,6 +18,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from collections.abc import Callable
 from typing import NamedTuple
 
 import torch
@@ -125,7 +128,8 @@ def collision_info(scene: Scene, pos_w: Tensor, quat_w: Tensor,
     n = scene.num_envs
     check_tensor(pos_w, "pos_w", (n, 3), scene)
     check_tensor(quat_w, "quat_w", (n, 4), scene)
-    first = _first_contacts(scene, pos_w.unsqueeze(1), quat_w.unsqueeze(1), box)
+    pos, quat = pos_w.unsqueeze(1), quat_w.unsqueeze(1)
+    first = _first_contacts(scene, pos, quat, 1, lambda rows: (pos[rows], quat[rows]), box)
     prim = torch.where(first.key < _NONE, first.key, NO_HIT)  # one pose: key = prim index
     ground = first.ground[:, 0]
     return Contact(hit=(prim >= 0) | ground | first.invalid[:, 0], prim=prim, ground=ground)
@@ -164,8 +168,10 @@ def collides_along(scene: Scene, pos_w: Tensor, quat_w: Tensor, prev_pos_w: Tens
         raise ValueError(f"collides_along: segments must be an integer >= 1, got {segments!r}")
     if s < 1:
         raise ValueError("collides_along: pos_w must hold at least one substep (N, S >= 1, 3)")
-    pos, quat = _interpolate(pos_w, quat_w, prev_pos_w, prev_quat_w, segments)  # (N, S*M, .)
-    first = _first_contacts(scene, pos, quat, box)
+    first = _first_contacts(
+        scene, torch.cat((prev_pos_w.unsqueeze(1), pos_w), 1), torch.cat((prev_quat_w.unsqueeze(1), quat_w), 1),
+        s * segments, lambda rows: _interpolate(pos_w[rows], quat_w[rows], prev_pos_w[rows], prev_quat_w[rows],
+                                                segments), box)
     p = max(scene.num_prims, 1)
     t = _first_true(first.ground | first.invalid)  # first pose on the ground or invalid
     t_other = torch.where(t >= 0, t, _NONE)
@@ -262,6 +268,10 @@ def check_tensor(x: Tensor, name: str, shape: tuple[int, ...], scene: Scene | No
         raise ValueError(f"{name} is on {x.device} but the scene is on {scene.device}")
 
 
+PoseSampler = Callable[[Tensor], tuple[Tensor, Tensor]]
+"""rows (R,) long -> the sampled poses of those envs: pos (R, T, 3) m, world frame; quat (R, T, 4)."""
+
+
 class _FirstContacts(NamedTuple):
     key: Tensor
     """(N,) long: min over touched (pose t, primitive p) of t * P + p; _NONE if none."""
@@ -271,38 +281,80 @@ class _FirstContacts(NamedTuple):
     """(N, T) bool: pose t is not finite."""
 
 
-def _first_contacts(scene: Scene, pos: Tensor, quat: Tensor, box: DroneBox) -> _FirstContacts:
-    """Exact tests of T poses per env against the scene.
+def _first_contacts(scene: Scene, hull_pos: Tensor, hull_quat: Tensor, num_poses: int, sample: PoseSampler,
+                    box: DroneBox) -> _FirstContacts:
+    """Exact tests of T sampled poses per env against the scene.
 
-    Broad phase in two stages: primitives against the bounding sphere of all T box centres of
-    their env, then each survivor against each pose's bounding sphere. Only the (env, pose,
-    primitive) triples left get the exact float64 test.
+    Broad phase in two stages, float32 with ``BROAD_EPS`` slack: first each env's path (the convex
+    hull of ``hull_pos``, which holds every sampled body origin) against each primitive's bounding
+    sphere and the ground; only the envs left (those with a candidate, near the ground or with an
+    invalid pose) get their T poses sampled, and each candidate is tested against each pose's
+    bounding sphere. Only the (env, pose, primitive) triples left get the exact float64 test.
 
-    pos: (N, T, 3) m, world frame; quat: (N, T, 4).
+    Args:
+        hull_pos: (N, K, 3) m, world frame: body origins whose convex hull holds every sampled origin.
+        hull_quat: (N, K, 4) (w, x, y, z): their attitudes (only their validity is used).
+        num_poses: T, the poses per env that ``sample`` returns.
+        sample: the sampled poses of the selected envs.
     """
-    n, p_count = pos.shape[0], scene.num_prims
-    centre, rot = box_pose(pos, quat, box, torch.float64)
-    half = torch.tensor(box.half_extents, dtype=torch.float64, device=pos.device)
-    lowest = centre[..., 2] - (rot[..., 2, :].abs() * half).sum(-1)
-    ground = lowest <= scene.ground_z.double().unsqueeze(1)
-    invalid = ~(torch.isfinite(pos).all(-1) & torch.isfinite(quat).all(-1)
-                & (quat.norm(dim=-1) >= _MIN_QUAT_NORM))
-    c32 = torch.where(invalid.unsqueeze(-1), 0.0, centre).float()
-    lo, hi = c32.amin(1), c32.amax(1)
+    n, p_count, device = hull_pos.shape[0], scene.num_prims, hull_pos.device
+    h32 = hull_pos.float()
+    bad = ~(_valid(hull_pos, hull_quat) & torch.isfinite(h32).all(-1))  # (N, K)
+    h32 = torch.where(bad.unsqueeze(-1), 0.0, h32)
+    lo, hi = h32.amin(1), h32.amax(1)
     mid = 0.5 * (lo + hi)
-    spread = (c32 - mid.unsqueeze(1)).norm(dim=-1).amax(1)  # (N,)
-    reach = box.radius + bounding_radius(scene) + BROAD_EPS  # (N, P)
-    near = scene.active & ((scene.pos_w - mid.unsqueeze(1)).norm(dim=-1) <= reach + spread.unsqueeze(1))
-    env, prim = near.nonzero().unbind(-1)
-    close = (scene.pos_w[env, prim].unsqueeze(1) - c32[env]).norm(dim=-1) \
-        <= reach[env, prim].unsqueeze(1)  # (C, T)
+    spread = (h32 - mid.unsqueeze(1)).norm(dim=-1).amax(1)  # (N,)
+    radius = bounding_radius(scene)  # (N, P)
+    near = scene.active & ((scene.pos_w - mid.unsqueeze(1)).norm(dim=-1)
+                           <= radius + (box.reach + BROAD_EPS + spread).unsqueeze(1))
+    # every box point lies within box.reach of its origin, and the origins within [lo, hi]
+    low = lo[:, 2] - box.reach <= scene.ground_z + BROAD_EPS
+    rows = (near.any(1) | low | bad.any(1)).nonzero().squeeze(1)
+    key = torch.full((n,), _NONE, dtype=torch.long, device=device)
+    ground = torch.zeros(n, num_poses, dtype=torch.bool, device=device)
+    invalid = torch.zeros_like(ground)
+    if not rows.numel():
+        return _FirstContacts(key=key, ground=ground, invalid=invalid)
+    pos, quat = sample(rows)  # (R, T, .)
+    centre, rot = box_pose(pos, quat, box, torch.float64)
+    half = torch.tensor(box.half_extents, dtype=torch.float64, device=device)
+    lowest = centre[..., 2] - (rot[..., 2, :].abs() * half).sum(-1)
+    ground[rows] = lowest <= scene.ground_z[rows].double().unsqueeze(1)
+    bad_pose = ~_valid(pos, quat)
+    invalid[rows] = bad_pose
+    c32 = torch.where(bad_pose.unsqueeze(-1), 0.0, centre).float()
+    local, prim = near[rows].nonzero().unbind(-1)
+    env = rows[local]
+    close = _gap_bound(scene, env, prim, c32[local]) <= box.radius + BROAD_EPS  # (C, T)
     pair, pose = close.nonzero().unbind(-1)
-    env, prim = env[pair], prim[pair]
-    touch = pairs.per_kind(_OVERLAPS, scene, centre[env, pose], rot[env, pose], half, env, prim,
+    local, env, prim = local[pair], env[pair], prim[pair]
+    touch = pairs.per_kind(_OVERLAPS, scene, centre[local, pose], rot[local, pose], half, env, prim,
                            torch.bool)
-    key = torch.full((n,), _NONE, dtype=torch.long, device=pos.device)
     key = key.scatter_reduce(0, env[touch], (pose * p_count + prim)[touch], "amin")
     return _FirstContacts(key=key, ground=ground, invalid=invalid)
+
+
+def _gap_bound(scene: Scene, env: Tensor, prim: Tensor, point_w: Tensor) -> Tensor:
+    """Lower bound on the distance from points to primitives: exact for boxes, capsules and
+    spheres, a cylinder's enclosing box for cylinders; float32.
+
+    env, prim: (C,) long; point_w: (C, T, 3) m, world frame. Returns (C, T) m (negative inside).
+    """
+    kind, size = scene.kind[env, prim], scene.size[env, prim].float()
+    q = scene.quat_w[env, prim].float()
+    rot = quat_to_rotmat(q / q.norm(dim=-1, keepdim=True).clamp_min(1e-12))  # primitive -> world
+    local = (point_w - scene.pos_w[env, prim].unsqueeze(1)) @ rot  # row vectors: R^T (p - c)
+    zero = torch.zeros_like(size[:, 0])
+    core = torch.where((kind == Kind.BOX).unsqueeze(-1), size,  # half-extents of the inner box
+                       torch.where((kind == Kind.CYLINDER).unsqueeze(-1), size[:, [0, 0, 1]],
+                                   torch.stack((zero, zero, torch.where(kind == Kind.CAPSULE, size[:, 1], zero)), -1)))
+    rounding = torch.where((kind == Kind.CAPSULE) | (kind == Kind.SPHERE), size[:, 0], zero)
+    return (local.abs() - core.unsqueeze(1)).clamp_min(0.0).norm(dim=-1) - rounding.unsqueeze(1)
+
+
+def _valid(pos: Tensor, quat: Tensor) -> Tensor:
+    """(...) bool: the pose is finite and its quaternion not degenerate."""
+    return torch.isfinite(pos).all(-1) & torch.isfinite(quat).all(-1) & (quat.norm(dim=-1) >= _MIN_QUAT_NORM)
 
 
 def _first_true(mask: Tensor) -> Tensor:
