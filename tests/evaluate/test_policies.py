@@ -30,6 +30,21 @@ def test_checkpoint_flies_with_its_training_env(camera_checkpoint: Path, tiny_tr
     assert sorted(p.name for p in run.glob("*.png")) == ["custom-tiny.png", "tracks-success.png", "training.png"]
 
 
+def test_a_copied_checkpoint_shows_no_unrelated_training_curves(camera_checkpoint: Path, tiny_track: Path,
+                                                               tmp_path: Path) -> None:
+    """A checkpoint kept outside its run (policies/shipped.pt) must not pick up the curves of
+    whatever run lies nearby (issue: the report searched any parent for event files)."""
+    import shutil
+
+    checkout = tmp_path / "checkout"
+    shutil.copytree(camera_checkpoint.parent.parent, checkout / "runs" / "unrelated")
+    (checkout / "policies").mkdir()
+    policy = shutil.copy(camera_checkpoint, checkout / "policies" / "mine.pt")
+    run = evaluate(policy=str(policy), out_dir=tmp_path / "eval", quick=True, episodes=1, track=str(tiny_track),
+                   progress=False)
+    assert sorted(p.name for p in run.glob("*.png")) == ["custom-tiny.png", "tracks-success.png"]
+
+
 def test_checkpoint_in_a_different_camera_is_refused(camera_checkpoint: Path, tiny_track: Path,
                                                       tmp_path: Path) -> None:
     with pytest.raises(DroneraceError, match=r"policy expects observation 'depth' of size \(1, 36, 64\), "

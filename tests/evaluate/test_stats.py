@@ -54,3 +54,30 @@ def test_describe_ignores_non_finite_values() -> None:
 def test_describe_of_nothing_is_nan() -> None:
     d = describe(torch.tensor([float("nan")]))
     assert d["n"] == 0 and math.isnan(d["mean"])
+
+
+def test_clustered_interval_hand_computed() -> None:
+    from dronerace.evaluate.stats import clustered_interval
+
+    # 4 tracks x 10 episodes, all-or-nothing: p = 0.5, sum (k - 5)^2 = 100, n p (1 - p) = 10,
+    # so deff = 10 and n_eff = 4 (the tracks are the independent units)
+    p = clustered_interval([10, 0, 10, 0], [10] * 4)
+    assert p.rate == 0.5 and p.effective_trials == pytest.approx(4.0)
+    wide = wilson_interval(1, 2)  # Wilson at n = 2 for comparison, and the hand formula at n = 4
+    z2n = 1.959963984540054**2 / 4
+    half = 1.959963984540054 / (1 + z2n) * math.sqrt(0.25 / 4 + z2n / 16)
+    assert p.ci_low == pytest.approx(0.5 - half) and p.ci_high == pytest.approx(0.5 + half)
+    assert wide.ci_low < p.ci_low  # fewer effective trials, wider; more, narrower
+    # outcomes spread evenly over the tracks, or one episode per track: the plain Wilson interval
+    plain = wilson_interval(20, 40)
+    for even in (clustered_interval([5, 5, 5, 5], [10] * 4), clustered_interval([1] * 20 + [0] * 20, [1] * 40)):
+        assert (even.ci_low, even.ci_high, even.effective_trials) == (plain.ci_low, plain.ci_high, 40.0)
+
+
+def test_clustered_interval_rejects_bad_clusters() -> None:
+    from dronerace.evaluate.stats import clustered_interval
+
+    with pytest.raises(ValueError, match="one .successes, trials. pair"):
+        clustered_interval([1], [1, 2])
+    with pytest.raises(ValueError, match="trials > 0"):
+        clustered_interval([3], [2])

@@ -29,6 +29,7 @@ from dronerace.evaluate.stats import Proportion
 from dronerace.evaluate.suites import FULL, QUICK, Case, build_cases
 from dronerace.evaluate.summary import episode_rows, summarize_case, summarize_pool, write_episodes_csv
 from dronerace.evaluate.training import read_scalars
+from dronerace.learn.checkpoint import CHECKPOINT_DIR
 
 DEFAULT_OUT = Path("runs")
 """Parent of the default run directories (``runs/eval-...``), relative to the working directory."""
@@ -184,14 +185,14 @@ def _figures(run_dir: Path, rollouts: list[CaseRollout], all_rows: list[dict], s
 
 
 def _training_dir(spec: str) -> Path | None:
-    """The training run of a checkpoint: the nearest parent with TensorBoard events or a CSV log."""
+    """The training run a checkpoint belongs to: ``RUN/checkpoints/model_*.pt`` -> ``RUN``, if RUN
+    holds the run's ``config.yaml``; None for a checkpoint kept anywhere else (e.g. ``policies/``),
+    so a report never shows an unrelated run's curves."""
     path = Path(spec)
-    if not path.is_file():
+    if not path.is_file() or path.parent.name != CHECKPOINT_DIR:
         return None
-    for d in (path.parent, path.parent.parent):
-        if any(d.rglob("events.out.tfevents.*")) or any(d.glob("*.csv")):
-            return d
-    return None
+    run = path.parent.parent
+    return run if (run / "config.yaml").is_file() else None
 
 
 def _proportion(case: dict) -> Proportion:

@@ -13,7 +13,7 @@ from torch import Tensor
 
 from dronerace.evaluate.metrics import CRASH_WITH_NAMES, EPISODE_METRICS, Termination
 from dronerace.evaluate.recording import EpisodeTable
-from dronerace.evaluate.stats import describe, wilson_interval
+from dronerace.evaluate.stats import clustered_interval, describe, wilson_interval
 
 Rows = dict[str, np.ndarray]
 """Column name -> (E,) values: the episodes of one case."""
@@ -49,9 +49,17 @@ def episode_rows(case: dict, table: EpisodeTable, metrics: dict[str, Tensor], st
 
 
 def summarize_case(rows: Rows, case: dict) -> dict:
-    """Success rate with its Wilson 95 % interval, termination and crash counts, distributions."""
+    """Success rate with its 95 % interval (clustered by track on random tracks, whose episodes
+    share one; :func:`clustered_interval`), termination and crash counts, distributions."""
     term = rows["termination"]
-    success = wilson_interval(int((term == "finished").sum()), len(term))
+    finished = term == "finished"
+    if case.get("level") is None:  # one track for all envs, one independent spawn per episode
+        success = wilson_interval(int(finished.sum()), len(term))
+    else:
+        tracks = rows["env"]
+        ids = sorted(set(tracks.tolist()))
+        success = clustered_interval([int(finished[tracks == i].sum()) for i in ids],
+                                     [int((tracks == i).sum()) for i in ids])
     return {
         **case,
         "episodes": len(term),
@@ -65,10 +73,9 @@ def summarize_case(rows: Rows, case: dict) -> dict:
 
 
 def summarize_pool(name: str, cases: Sequence[dict]) -> dict:
-    """Pooled success rate of several cases (e.g. all hard tracks)."""
-    k = sum(c["success"]["successes"] for c in cases)
-    n = sum(c["success"]["trials"] for c in cases)
-    return {"name": name, "cases": [c["case"] for c in cases], "success": wilson_interval(k, n).as_dict(),
+    """Pooled success rate of several cases (e.g. all hard tracks), each case one cluster."""
+    success = clustered_interval([c["success"]["successes"] for c in cases], [c["success"]["trials"] for c in cases])
+    return {"name": name, "cases": [c["case"] for c in cases], "success": success.as_dict(),
             "top_speed_kmh": max((c["top_speed_kmh"] for c in cases), default=math.nan)}
 
 
