@@ -231,3 +231,46 @@ def test_sigterm_saves_the_last_iteration(tmp_path: Path, tiny: list[str]) -> No
     assert saved >= 1  # no periodic save was due (save_interval 1000): this is the interrupt's checkpoint
     last_logged = json.loads(progress.read_text().splitlines()[-1])["iteration"]
     assert saved in (last_logged - 1, last_logged)  # a resume drops a logged-but-unsaved iteration
+
+
+def test_diverging_run_stops_with_a_clear_error_and_keeps_its_last_finite_checkpoint(
+        tmp_path: Path, tiny: list[str], monkeypatch: pytest.MonkeyPatch) -> None:
+    """Losses that go NaN (a diverging learning rate) stop the run; the newest checkpoint is the
+    last finite iteration and pruning removed nothing finite (issue: the run exited 0 and kept
+    only NaN checkpoints)."""
+    from dronerace.learn.runner import RandomizingRunner
+
+    iterate = RandomizingRunner.iterate
+
+    def poisoned(self):
+        stats = iterate(self)
+        if self.current_learning_iteration >= 4:
+            with torch.no_grad():
+                next(self.alg.actor.parameters()).fill_(float("nan"))
+            stats.losses["value"] = float("nan")
+        return stats
+
+    monkeypatch.setattr(RandomizingRunner, "iterate", poisoned)
+    with pytest.raises(DroneraceError, match=r"diverged at iteration 4: Loss/value = nan, parameter .* are not "
+                                             r"finite; saved the last finite iteration \(3\)"):
+        _run(tmp_path, "nan", tiny + ["run.iterations=8", "run.save_interval=1", "run.keep_checkpoints=2"])
+    kept = list_checkpoints(tmp_path / "nan")
+    assert [p.name for p in kept] == ["model_000002.pt", "model_000003.pt"]
+    state = load_checkpoint(kept[-1])
+    assert all(bool(torch.isfinite(t).all()) for t in state["actor_state_dict"].values())
+    lines = (tmp_path / "nan" / "progress.jsonl").read_text().splitlines()
+    assert [json.loads(ln)["iteration"] for ln in lines] == [1, 2, 3]  # the NaN iteration is not logged
+
+
+def test_a_run_directory_in_use_is_refused(tmp_path: Path, tiny: list[str]) -> None:
+    """Two processes on one run directory mixed their configs, logs and checkpoints (issue)."""
+    import fcntl
+
+    run = _run(tmp_path, "busy", tiny)
+    with (run / ".lock").open("a") as held:
+        fcntl.flock(held, fcntl.LOCK_EX | fcntl.LOCK_NB)  # as a running training process holds it
+        lines = (run / "progress.jsonl").read_text()
+        with pytest.raises(DroneraceError, match="another training process is using this run directory"):
+            train("state", ["run.iterations=4"], resume=run, env_factory=fake_factory())
+        assert (run / "progress.jsonl").read_text() == lines
+    train("state", ["run.iterations=3"], resume=run, env_factory=fake_factory())  # free again: resumes

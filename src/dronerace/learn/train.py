@@ -7,6 +7,7 @@ Run directory (default ``runs/<config>-<YYYYmmdd-HHMMSS>``)::
     progress.jsonl       one JSON line of scalars per iteration (the TensorBoard scalars, greppable)
     tb/                  TensorBoard event files
     checkpoints/model_<it>.pt   every run.save_interval iterations and at exit (atomic writes)
+    .lock                held (flock) by the process training in the directory; a second one is refused
 
 A checkpoint holds the models, the optimizer, the value normalizer, the learning rate, the
 iteration count and the states of every generator (env, latent noise, policy noise /
@@ -16,8 +17,11 @@ minibatches), so ``resume=RUN_DIR`` continues exactly where the checkpoint was t
 
 from __future__ import annotations
 
+import contextlib
 import copy
+import fcntl
 import json
+import math
 import os
 import signal
 import subprocess
@@ -56,6 +60,7 @@ from dronerace.learn.depth_features import FlatDepth
 from dronerace.learn.encoded_env import EncodedEnv, feature_dim
 from dronerace.learn.encoder import VAE, load_dce
 from dronerace.learn.models import init_parameters
+from dronerace.learn.ppo import RacingPPO
 from dronerace.learn.runner import FIRST_EPISODE_FINISH, IterationStats, RandomizingRunner
 from dronerace.learn.warm_start import warm_start
 from dronerace.sim.device import resolve_device
@@ -83,24 +88,59 @@ def train(config: str = "cpu", overrides: list[str] | None = None, resume: Path 
     """
     overrides = list(overrides or [])
     device = str(resolve_device(distributed_device(device)))
-    if resume is not None:
-        if seed is not None:
-            raise DroneraceError("--seed cannot change a resumed run (its generators continue from the checkpoint)")
-        run_dir = Path(resume)
-        cfg = _load_run_cfg(run_dir, overrides)
-        state = load_checkpoint(latest_checkpoint(run_dir), device)
-    else:
-        cfg = load_train_cfg(config, overrides)
-        if seed is not None:
-            cfg = update(cfg, {"run": {"seed": seed}}, "--seed")
+    if resume is not None and seed is not None:
+        raise DroneraceError("--seed cannot change a resumed run (its generators continue from the checkpoint)")
+    if resume is None:
         run_dir = Path(run_dir) if run_dir is not None else _default_run_dir(config)
-        if list_checkpoints(run_dir):
-            raise DroneraceError(f"{run_dir}: already holds checkpoints; continue it with --resume {run_dir}")
-        state = None
-    if cfg.run.torch_threads:
-        torch.set_num_threads(cfg.run.torch_threads)
-    session = _Session(cfg, run_dir, device, env_factory or make_env, state)
-    return session.run()
+    else:
+        run_dir = Path(resume)
+        if not (run_dir / "config.yaml").is_file():
+            raise DroneraceError(f"{run_dir}: not a run directory (no config.yaml)")
+    with _run_lock(run_dir):
+        if resume is not None:
+            cfg = _load_run_cfg(run_dir, overrides)
+            state = load_checkpoint(latest_checkpoint(run_dir), device)
+        else:
+            cfg = load_train_cfg(config, overrides)
+            if seed is not None:
+                cfg = update(cfg, {"run": {"seed": seed}}, "--seed")
+            if list_checkpoints(run_dir):
+                raise DroneraceError(f"{run_dir}: already holds checkpoints; continue it with --resume {run_dir}")
+            state = None
+        if cfg.run.torch_threads:
+            torch.set_num_threads(cfg.run.torch_threads)
+        session = _Session(cfg, run_dir, device, env_factory or make_env, state)
+        return session.run()
+
+
+LOCK_FILE = ".lock"
+"""Held (flock, exclusive) by the training process of a run directory while it runs."""
+
+
+@contextlib.contextmanager
+def _run_lock(run_dir: Path):
+    """Exclusive lock on a run directory (rank 0 only; torchrun's other ranks share the run).
+
+    Raises:
+        DroneraceError: another process trains in ``run_dir``.
+    """
+    if _rank() != 0:
+        yield
+        return
+    try:
+        run_dir.mkdir(parents=True, exist_ok=True)
+        handle = (run_dir / LOCK_FILE).open("a")
+    except OSError as e:
+        raise DroneraceError(f"{run_dir}: cannot use the run directory ({e.strerror or e})") from None
+    try:
+        try:
+            fcntl.flock(handle, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except BlockingIOError:
+            raise DroneraceError(f"{run_dir}: another training process is using this run directory "
+                                 f"(it holds {run_dir / LOCK_FILE}); wait for it or stop it first") from None
+        yield
+    finally:
+        handle.close()  # releases the lock
 
 
 def make_env(cfg: TrainCfg, num_envs: int, device: str, seed: int) -> tuple[VecEnv, torch.Generator]:
@@ -207,6 +247,13 @@ class _Session:
         try:
             while runner.current_learning_iteration < cfg.run.iterations:
                 stats = runner.iterate()
+                diverged = _divergence(stats, runner.alg)
+                if diverged:
+                    self._save()  # the snapshot still holds the last finite iteration
+                    raise DroneraceError(
+                        f"training diverged at iteration {runner.current_learning_iteration}: {diverged} not "
+                        f"finite; saved the last finite iteration ({self.snapshot['iter']}) to {self.run_dir}; "
+                        "lower ppo.learning_rate (or use ppo.schedule=adaptive) and --resume")
                 self._step_curriculum(stats)
                 it = runner.current_learning_iteration
                 if log is not None:  # before the snapshot: an interrupt in between re-runs this iteration
@@ -301,6 +348,18 @@ class _RunLog:
 
     def close(self) -> None:
         self.writer.close()
+
+
+def _divergence(stats: IterationStats, alg: RacingPPO) -> str:
+    """What went non-finite in an iteration (losses, actor or critic parameters), '' if nothing.
+
+    Checked before the iteration is logged or snapshotted, so a diverged state is never written
+    and checkpoint pruning never removes the last finite checkpoint.
+    """
+    bad = [f"Loss/{k} = {v}" for k, v in stats.losses.items() if not math.isfinite(v)]
+    for net in (alg.actor, alg.critic):
+        bad += [f"parameter {n}" for n, t in net.named_parameters() if not bool(torch.isfinite(t).all())]
+    return ", ".join(bad[:4]) + (" is" if len(bad) == 1 else " are") if bad else ""
 
 
 def _load_run_cfg(run_dir: Path, overrides: list[str]) -> TrainCfg:

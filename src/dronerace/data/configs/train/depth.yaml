@@ -23,7 +23,7 @@ curriculum:
   up: 0.7
   down: 0.5
 run:
-  iterations: 220            # the shipped policy is this run's last checkpoint (stopped there: session time)
+  iterations: 356            # stage 2 of the shipped policy ended here (then stage 3, `depth_long`)
   save_interval: 5
   keep_checkpoints: 1000       # every checkpoint stays: benchmarks/train.py --curve reads them all
   torch_threads: 1
