@@ -274,3 +274,17 @@ def test_a_run_directory_in_use_is_refused(tmp_path: Path, tiny: list[str]) -> N
             train("state", ["run.iterations=4"], resume=run, env_factory=fake_factory())
         assert (run / "progress.jsonl").read_text() == lines
     train("state", ["run.iterations=3"], resume=run, env_factory=fake_factory())  # free again: resumes
+
+
+def test_resume_refuses_overrides_that_cannot_take_effect(tmp_path: Path, tiny: list[str]) -> None:
+    """ppo.learning_rate on --resume was written to config.yaml but never used (issue)."""
+    run = _run(tmp_path, "r", tiny)
+    config = (run / "config.yaml").read_text()
+    with pytest.raises(DroneraceError, match=r"ppo.learning_rate, ppo.schedule, env.world.generator.num_waypoints "
+                                             r"cannot change on a resume"):
+        train("state", ["ppo.learning_rate=0.0001", "ppo.schedule=fixed", "env.world.generator.num_waypoints=6"],
+              resume=run, env_factory=fake_factory())
+    with pytest.raises(DroneraceError, match="run.seed cannot change"):
+        train("state", ["run.seed=3"], resume=run, env_factory=fake_factory())
+    assert (run / "config.yaml").read_text() == config  # nothing written
+    train("state", ["run.iterations=3", "run.save_interval=1"], resume=run, env_factory=fake_factory())

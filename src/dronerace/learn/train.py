@@ -79,7 +79,7 @@ def train(config: str = "cpu", overrides: list[str] | None = None, resume: Path 
     Args:
         config: train preset name (``paper``, ``cpu``, ``state``) or YAML path; ignored on resume.
         overrides: ``key.sub=value`` items on top of the preset (on resume: on top of the saved
-            config, e.g. ``run.iterations=2000`` to extend a run).
+            config, only :data:`RESUMABLE_RUN_FIELDS`, e.g. ``run.iterations=2000`` to extend a run).
         resume: a run directory; continues from its newest checkpoint.
         run_dir: where a new run goes (default ``runs/<config>-<time>``); must not hold checkpoints.
         device: torch device (``cuda:LOCAL_RANK`` under torchrun).
@@ -368,7 +368,25 @@ def _load_run_cfg(run_dir: Path, overrides: list[str]) -> TrainCfg:
         raise DroneraceError(f"{run_dir}: not a run directory (no config.yaml)")
     from dronerace.cfg import load_yaml
 
-    return train_cfg_from_dict(load_yaml(path), str(path), parse_overrides(overrides))
+    changes = parse_overrides(overrides)
+    fixed = [k for k in _flat_keys(changes) if k not in {f"run.{f}" for f in RESUMABLE_RUN_FIELDS}]
+    if fixed:
+        raise DroneraceError(
+            f"--resume {run_dir}: {', '.join(fixed)} cannot change on a resume (the checkpoint restores the "
+            f"models, optimizer, learning rate and generators, and the run must stay one recipe); only "
+            f"run.{{{','.join(RESUMABLE_RUN_FIELDS)}}} apply. To change the recipe, start a new run from the "
+            f"checkpoint with policy.warm_start=CHECKPOINT")
+    return train_cfg_from_dict(load_yaml(path), str(path), changes)
+
+
+def _flat_keys(tree: dict, prefix: str = "") -> list[str]:
+    """Dotted keys of the leaves of a nested override dict."""
+    return [k for key, value in tree.items() for k in
+            (_flat_keys(value, f"{prefix}{key}.") if isinstance(value, dict) else [f"{prefix}{key}"])]
+
+
+RESUMABLE_RUN_FIELDS = ("iterations", "save_interval", "keep_checkpoints", "progress_bar", "torch_threads")
+"""The only settings a ``--resume`` may change: where the run stops, how it saves and reports."""
 
 
 def _default_run_dir(config: str) -> Path:
