@@ -3,6 +3,8 @@
 import subprocess
 import sys
 
+import pytest
+
 from dronerace import __version__
 from dronerace.cli import main
 
@@ -23,3 +25,17 @@ def test_no_command_prints_help(capsys):
 def test_entry_point_runs_as_module():
     out = subprocess.run([sys.executable, "-m", "dronerace.cli", "--version"], capture_output=True, text=True)
     assert out.returncode == 0 and __version__ in out.stdout
+
+
+
+
+@pytest.mark.parametrize("argv", [["eval", "--seed", "-1"], ["fly", "--track", "kebab", "--seed", str(2**64)],
+                                  ["track", "show", "--level", "1", "--seed", "1e3"], ["train", "--seed", "-5"],
+                                  ["pretrain-encoder", "--seed", str(2**63)]])
+def test_out_of_range_seeds_are_usage_errors(argv, capsys):
+    """A seed >= 2^64 overflowed in torch with a raw traceback, and eval accepted -1 (issue)."""
+    with pytest.raises(SystemExit) as exc:
+        main(argv)
+    assert exc.value.code == 2
+    err = capsys.readouterr().err
+    assert "--seed" in err and ("out of range [0, 2^62]" in err or "not an integer" in err)

@@ -74,6 +74,21 @@ def _cmd_eval(args: argparse.Namespace) -> None:
     print(f"report: {run_dir / 'report.html'}")
 
 
+MAX_SEED = 2**62
+"""Seeds are 0..2^62 everywhere (torch generators take 64-bit seeds; run.seed has this range)."""
+
+
+def _seed(text: str) -> int:
+    """argparse type of --seed: an integer in [0, MAX_SEED]."""
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"not an integer: {text!r}") from None
+    if not 0 <= value <= MAX_SEED:
+        raise argparse.ArgumentTypeError(f"{value} is out of range [0, 2^62]")
+    return value
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(
         prog="dronerace",
@@ -90,7 +105,7 @@ def build_parser() -> argparse.ArgumentParser:
     fly.add_argument("--duration", type=float, default=6.0, help="manoeuvre length in s (default 6)")
     fly.add_argument("--plot", type=Path, default=None, help="save a PNG plot of the flight here")
     fly.add_argument("--device", default="cpu", help="torch device (default cpu)")
-    fly.add_argument("--seed", type=int, default=0)
+    fly.add_argument("--seed", type=_seed, default=0)
     fly.set_defaults(func=_cmd_fly)
 
     track = sub.add_parser("track", help="inspect tracks")
@@ -99,7 +114,7 @@ def build_parser() -> argparse.ArgumentParser:
     show = track_sub.add_parser("show", help="save a top and side view of a track as PNG")
     show.add_argument("file", nargs="?", default=None, help="a shipped track name or a track YAML file")
     show.add_argument("--level", type=int, default=None, help="draw a random track of difficulty level 1-4")
-    show.add_argument("--seed", type=int, default=0, help="seed for --level (default 0)")
+    show.add_argument("--seed", type=_seed, default=0, help="seed for --level (default 0)")
     show.add_argument("--out", type=Path, default=None, help="output PNG (default: <name>.png)")
     show.set_defaults(func=_cmd_track_show)
 
@@ -109,7 +124,7 @@ def build_parser() -> argparse.ArgumentParser:
     train.add_argument("--resume", type=Path, default=None, metavar="RUN_DIR", help="continue a run")
     train.add_argument("--run-dir", type=Path, default=None, help="run directory (default runs/<config>-<time>)")
     train.add_argument("--device", default="cpu")
-    train.add_argument("--seed", type=int, default=None, help="override the preset's seed")
+    train.add_argument("--seed", type=_seed, default=None, help="override the preset's seed")
     train.set_defaults(func=_cmd_train)
 
     pre = sub.add_parser("pretrain-encoder", help="pretrain the depth (collision) encoder on random scenes")
@@ -119,7 +134,7 @@ def build_parser() -> argparse.ArgumentParser:
     pre.add_argument("--epochs", type=int, default=20)
     pre.add_argument("--beta", type=float, default=3.0, help="KL weight beta (default 3)")
     pre.add_argument("--device", default="cpu")
-    pre.add_argument("--seed", type=int, default=0)
+    pre.add_argument("--seed", type=_seed, default=0)
     pre.set_defaults(func=_cmd_pretrain)
 
     ev = sub.add_parser("eval", help="run the paper's evaluation suites and write a report")
@@ -137,7 +152,7 @@ def build_parser() -> argparse.ArgumentParser:
     ev.add_argument("--episodes", type=int, default=None, help="episodes per track")
     ev.add_argument("--tracks-per-level", type=int, default=None, help="random tracks per level")
     ev.add_argument("--device", default="cpu")
-    ev.add_argument("--seed", type=int, default=0)
+    ev.add_argument("--seed", type=_seed, default=0)
     ev.set_defaults(func=_cmd_eval)
     return parser
 

@@ -106,6 +106,13 @@ def test_good_file_loads(tmp_path):
     assert spec.to_world(1).scene.num_prims == 4 + 1
 
 
+def test_non_utf8_track_file_is_a_clear_error(tmp_path):
+    path = tmp_path / "latin1.yaml"
+    path.write_bytes(b"name: caf\xe9\nwaypoints: []\n")
+    with pytest.raises(ConfigError, match=r"latin1.yaml: not UTF-8 text \(byte 0xe9 at offset 9\)"):
+        load_track(path)
+
+
 @pytest.mark.parametrize("data, message", [
     (_with("colour", "red"), r"colour: unknown field; allowed: name, "),
     (_with("waypoints.1.speed", 3), r"waypoints\[1\]\.speed: unknown field"),
@@ -128,7 +135,9 @@ def test_good_file_loads(tmp_path):
     (_with("ground", True), r"ground: expected a number, got True"),
     (_with("bounds", {"lo": [0, 0, 0], "hi": [1, 1, 0]}), r"bounds\.lo\[2\]: 0 must be below"),
     (_with("obstacles.0", {"shape": "tree", "position": [0, 0, 0], "seed": 1.5}),
-     r"obstacles\[0\]\.seed: expected a non-negative integer"),
+     r"obstacles\[0\]\.seed: expected an integer in \[0, 2\^62\]"),
+    (_with("obstacles.0", {"shape": "tree", "position": [0, 0, 0], "seed": 2**64}),
+     r"obstacles\[0\]\.seed: expected an integer in \[0, 2\^62\], got 18446744073709551616"),
     (_with("obstacles.0", {"shape": "hollow_cuboid", "position": [0, 0, 0], "depth": 0.1, "inner": [2, 2],
                            "outer": [1, 3]}), r"obstacles\[0\]\.outer\[0\]: 1 is smaller than inner\[0\]"),
     ("- just\n- a list\n", r"top level must be a mapping"),

@@ -33,6 +33,8 @@ SHAPE_FIELDS: dict[str, dict[str, int]] = {
     "tree": {"seed": -1},
 }
 """Size fields per obstacle shape: 0 = a number, n = a list of n numbers, -1 = an integer seed."""
+MAX_TREE_SEED = 2**62
+"""Largest tree seed (a torch generator takes it; 2^64 and above overflow)."""
 
 
 @dataclass(frozen=True)
@@ -223,8 +225,8 @@ def _obstacle(rd: _Reader, o: Any, where: str) -> ObstacleSpec:
     for key, n in fields.items():
         value, at = o[key], f"{where}.{key}"
         if n < 0:
-            if isinstance(value, bool) or not isinstance(value, int) or value < 0:
-                raise rd.fail(at, f"expected a non-negative integer, got {_show(value)}")
+            if isinstance(value, bool) or not isinstance(value, int) or not 0 <= value <= MAX_TREE_SEED:
+                raise rd.fail(at, f"expected an integer in [0, 2^62], got {_show(value)}")
             params[key] = value
         elif n == 0:
             params[key] = rd.number(value, at, lo, hi)
