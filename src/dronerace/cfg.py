@@ -44,11 +44,19 @@ def bounded(default: Any, lo: float | None = None, hi: float | None = None, *,
     return dataclasses.field(default=default, metadata=meta)
 
 
+MAX_YAML_BYTES = 2**20
+"""Largest config or track YAML file (1 MiB, some 20k waypoints; a 50 MB track exhausted 24 GB)."""
+
+
 def load_yaml(path: str | Path) -> dict:
     """Read a YAML mapping with ``yaml.safe_load``; an empty file is ``{}``."""
     path = Path(path)
     if not path.is_file():
         raise ConfigError(f"{path}: file not found")
+    size = path.stat().st_size
+    if size > MAX_YAML_BYTES:
+        raise ConfigError(f"{path}: {size / 2**20:.1f} MiB is too large for a config or track file "
+                          f"(at most {MAX_YAML_BYTES // 2**20} MiB)")
     try:
         data = yaml.safe_load(path.read_text(encoding="utf-8"))
     except yaml.YAMLError as exc:

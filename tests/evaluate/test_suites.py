@@ -35,7 +35,7 @@ def test_overrides_and_single_cases() -> None:
 @pytest.mark.parametrize("kwargs, match", [
     ({"suite": "bogus"}, "unknown suite 'bogus'"),
     ({"suite": "all", "level": 0}, "unknown difficulty level 0"),
-    ({"suite": "all", "tracks_per_level": 0}, "tracks_per_level must be at least 1"),
+    ({"suite": "all", "tracks_per_level": 0}, r"tracks_per_level must lie in \[1, 10000\]"),
 ])
 def test_bad_suite_arguments(kwargs: dict, match: str) -> None:
     with pytest.raises(DroneraceError, match=match):

@@ -106,6 +106,18 @@ def test_good_file_loads(tmp_path):
     assert spec.to_world(1).scene.num_prims == 4 + 1
 
 
+def test_oversized_track_files_are_refused(tmp_path):
+    """A 50 MB track (970k waypoints) exhausted 24 GB of memory (issue)."""
+    big = tmp_path / "big.yaml"
+    big.write_text("name: big\nwaypoints:\n" + "  - {position: [0, 0, 1], gate: false}\n" * 40_000)
+    with pytest.raises(ConfigError, match=r"big.yaml: 1.5 MiB is too large for a config or track file"):
+        load_track(big)
+    many = tmp_path / "many.yaml"
+    many.write_text("name: many\nwaypoints:\n" + "".join(f"  - {{position: [{i}, 0, 1]}}\n" for i in range(1001)))
+    with pytest.raises(ConfigError, match=r"waypoints: a track needs 2 to 1000 waypoints, got 1001"):
+        load_track(many)
+
+
 def test_non_utf8_track_file_is_a_clear_error(tmp_path):
     path = tmp_path / "latin1.yaml"
     path.write_bytes(b"name: caf\xe9\nwaypoints: []\n")
@@ -127,7 +139,7 @@ def test_non_utf8_track_file_is_a_clear_error(tmp_path):
     (_with("waypoints.1.rpy_deg", [0, 0, 400]), r"waypoints\[1\]\.rpy_deg\[2\]: 400 is out of range \[-360, 360\]"),
     (_with("obstacles.0.shape", "pyramid"), r"obstacles\[0\]\.shape: 'pyramid' is not one of box, capsule"),
     (_with("obstacles.0.radius", 1.0), r"obstacles\[0\]\.radius: unknown field"),
-    (_with("waypoints.1", KeyError), r"waypoints: a track needs at least 2 waypoints, got 1"),
+    (_with("waypoints.1", KeyError), r"waypoints: a track needs 2 to 1000 waypoints, got 1"),
     (_with("waypoints", KeyError), r"file: missing field 'waypoints'"),
     (_with("waypoints", {"a": 1}), r"waypoints: expected a list of waypoints"),
     (_with("obstacles.0", 5), r"obstacles\[0\]: expected a mapping, got 5"),

@@ -22,6 +22,9 @@ from pathlib import Path
 from dronerace.errors import DroneraceError
 
 SUITES = ("levels", "tracks", "hard", "all")
+MAX_COUNT = 10_000
+"""Largest --episodes and --tracks-per-level: 10,000 envs of one case fit in a few GB, while
+10^8 ran out of memory with a raw traceback."""
 LEVELS = (1, 2, 3, 4)
 
 
@@ -97,8 +100,9 @@ def build_cases(suite: str, size: SuiteSize, seed: int, episodes: int | None = N
         DroneraceError: unknown suite or level, both ``level`` and ``track``, or a bad count.
     """
     for name, value in (("episodes", episodes), ("tracks_per_level", tracks_per_level)):
-        if value is not None and value < 1:
-            raise DroneraceError(f"{name} must be at least 1, got {value}")
+        if value is not None and not 1 <= value <= MAX_COUNT:
+            raise DroneraceError(f"{name} must lie in [1, {MAX_COUNT}], got {value} (a case flies its envs in one "
+                                 "batch; split a larger evaluation over several seeds)")
     if level is not None and track is not None:
         raise DroneraceError("give either --level or --track, not both")
     per_level = tracks_per_level or size.tracks_per_level

@@ -33,6 +33,8 @@ SHAPE_FIELDS: dict[str, dict[str, int]] = {
     "tree": {"seed": -1},
 }
 """Size fields per obstacle shape: 0 = a number, n = a list of n numbers, -1 = an integer seed."""
+MAX_WAYPOINTS = 1000
+"""Most waypoints in a track file (the shipped tracks have up to 12)."""
 MAX_TREE_SEED = 2**62
 """Largest tree seed (a torch generator takes it; 2^64 and above overflow)."""
 
@@ -165,8 +167,8 @@ def parse_track(data: Any, source: str, default_name: str) -> dict[str, Any]:
     raw_wps = data["waypoints"]
     if not isinstance(raw_wps, list):
         raise rd.fail("waypoints", f"expected a list of waypoints, got {_show(raw_wps)}")
-    if len(raw_wps) < 2:
-        raise rd.fail("waypoints", f"a track needs at least 2 waypoints, got {len(raw_wps)}")
+    if not 2 <= len(raw_wps) <= MAX_WAYPOINTS:
+        raise rd.fail("waypoints", f"a track needs 2 to {MAX_WAYPOINTS} waypoints, got {len(raw_wps)}")
     waypoints = [_waypoint(rd, w, f"waypoints[{i}]") for i, w in enumerate(raw_wps)]
 
     raw_obs = data.get("obstacles", [])
