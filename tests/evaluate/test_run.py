@@ -94,9 +94,10 @@ def three_actions(obs):
     ({"policy": f"{__name__}:three_actions", "track": "kebab"}, r"must return a \(1, 4\) AETR tensor, got \(1, 3\)"),
 ])
 def test_bad_arguments(kwargs: dict, match: str, tmp_path: Path) -> None:
-    args = {"policy": "scripted", "out_dir": tmp_path, "quick": True, "episodes": 1, "progress": False} | kwargs
+    args = {"policy": "scripted", "out_dir": tmp_path / "out", "quick": True, "episodes": 1, "progress": False} | kwargs
     with pytest.raises(DroneraceError, match=match):
         evaluate(**args)
+    assert not (tmp_path / "out").exists()  # a failed evaluation leaves no empty folder (issue)
 
 
 def test_cli_eval(tiny_track: Path, tmp_path: Path, capsys) -> None:

@@ -141,6 +141,8 @@ def test_killed_run_resumes_from_last_checkpoint(tmp_path: Path, tiny: list[str]
     last = load_checkpoint(list_checkpoints(run)[-1])  # complete and readable, whatever was being written
     with (run / "progress.jsonl").open("a") as f:
         f.write('{"iteration": 99, "wall')  # a line cut short by the kill
+    orphan = run / "checkpoints" / ".model_000099.pt.abc123.tmp"  # a save the kill interrupted
+    orphan.write_bytes(b"partial")
     resumed_from = last["iter"]
 
     def factory(cfg, n, device, seed):
@@ -150,6 +152,7 @@ def test_killed_run_resumes_from_last_checkpoint(tmp_path: Path, tiny: list[str]
     train("state", [f"run.iterations={resumed_from + 1}"], resume=run, env_factory=factory)
     final = load_checkpoint(list_checkpoints(run)[-1])
     assert final["iter"] == resumed_from + 1
+    assert not orphan.exists()  # the resume cleaned it up
     lines = [json.loads(ln)["iteration"] for ln in (run / "progress.jsonl").read_text().splitlines()]
     assert lines == list(range(1, resumed_from + 2))
 

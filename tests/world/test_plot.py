@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from pathlib import Path
+
 import pytest
 
 from dronerace.errors import DroneraceError
@@ -45,3 +47,14 @@ def test_cli_track_show(tmp_path):
     assert main(["track", "show", "circle", "--out", str(tmp_path / "c.png")]) == 0
     assert (tmp_path / "c.png").exists()
     assert main(["track", "show", "nope"]) == 2
+
+
+def test_out_folder_gets_the_default_name_and_unwritable_is_an_error(tmp_path):
+    """`track show --out DIR` printed DIR while it wrote DIR.png (issue)."""
+    assert show_track("kebab", None, 0, tmp_path) == tmp_path / "kebab.png"
+    assert (tmp_path / "kebab.png").stat().st_size > 1000
+    target = Path("/proc/dronerace-plot.png")  # a folder nobody, root included, may create files in
+    if not target.parent.is_dir():
+        pytest.skip("needs Linux /proc")
+    with pytest.raises(DroneraceError, match="/proc/dronerace-plot.png: cannot write the plot"):
+        show_track("kebab", None, 0, target)

@@ -72,10 +72,22 @@ def evaluate(suite: str = "all", policy: str | None = None, out_dir: Path | None
     label = suite if level is None and track is None else cases[0].name
     run_dir = Path(out_dir) if out_dir is not None else (
         DEFAULT_OUT / f"eval-{label}{'-quick' if quick else ''}-{_slug(policy_label(spec))}-seed{seed}")
+    created = not run_dir.exists()
     try:
         run_dir.mkdir(parents=True, exist_ok=True)
     except OSError as exc:
         raise DroneraceError(f"cannot create the run directory {run_dir}: {exc}") from None
+    try:
+        return _evaluate_into(run_dir, cases, label, spec, preset, overrides, device, seed, quick, progress)
+    except BaseException:
+        if created and not any(run_dir.iterdir()):  # a failed evaluation leaves no empty folder behind
+            run_dir.rmdir()
+        raise
+
+
+def _evaluate_into(run_dir: Path, cases: list[Case], label: str, spec: str, preset: str | None,
+                   overrides: list[str] | None, device: str, seed: int, quick: bool, progress: bool) -> Path:
+    """The body of :func:`evaluate` once its run directory exists."""
     base = _base_cfg(spec, preset, overrides)
 
     t0 = time.perf_counter()

@@ -43,6 +43,17 @@ def atomic_save(obj: object, path: Path) -> Path:
     return path
 
 
+def remove_partial_saves(run_dir: Path) -> list[Path]:
+    """Delete the temporary files of saves that never completed (a ``kill -9`` during
+    :func:`atomic_save`). Only safe while no other process saves there: call it under the run's
+    lock. Returns the deleted paths."""
+    folder = run_dir / CHECKPOINT_DIR
+    stale = sorted(folder.glob(".model_*.pt.*.tmp")) if folder.is_dir() else []
+    for path in stale:
+        path.unlink(missing_ok=True)
+    return stale
+
+
 def checkpoint_path(run_dir: Path, iteration: int) -> Path:
     """``run_dir/checkpoints/model_<iteration>.pt`` (iteration = completed iterations)."""
     return run_dir / CHECKPOINT_DIR / f"model_{iteration:06d}.pt"

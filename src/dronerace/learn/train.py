@@ -47,6 +47,7 @@ from dronerace.learn.checkpoint import (
     list_checkpoints,
     load_checkpoint,
     prune_checkpoints,
+    remove_partial_saves,
 )
 from dronerace.learn.config import (
     EncoderKind,
@@ -97,6 +98,7 @@ def train(config: str = "cpu", overrides: list[str] | None = None, resume: Path 
         if not (run_dir / "config.yaml").is_file():
             raise DroneraceError(f"{run_dir}: not a run directory (no config.yaml)")
     with _run_lock(run_dir):
+        remove_partial_saves(run_dir)
         if resume is not None:
             cfg = _load_run_cfg(run_dir, overrides)
             state = load_checkpoint(latest_checkpoint(run_dir), device)

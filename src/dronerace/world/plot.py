@@ -145,7 +145,8 @@ def plot_world(ax: Axes, world: World, env: int = 0, view: str = "top") -> None:
 
 def show_track(file: str | None, level: int | None, seed: int, out: Path | None) -> Path:
     """Save a PNG with a top and a side view of a track file / shipped track, or of a random
-    level-N world drawn with ``seed``. Returns the PNG path (default ``<name>.png`` in the cwd)."""
+    level-N world drawn with ``seed``. Returns the PNG path (default ``<name>.png`` in the cwd, or
+    in ``out`` when that is a folder)."""
     if (file is None) == (level is None):
         raise DroneraceError("track show: give either a track file/name or a level (not both)")
     if file is not None:
@@ -160,6 +161,8 @@ def show_track(file: str | None, level: int | None, seed: int, out: Path | None)
         world = random_world(cfg, 1, torch.Generator().manual_seed(seed), "cpu")
         name, title = f"level{level}_seed{seed}", f"{cfg.description} (seed {seed})"
     out = Path(out) if out is not None else Path.cwd() / f"{name}.png"
+    if out.is_dir():  # --out DIR: the default file name inside it
+        out = out / f"{name}.png"
     if not out.parent.is_dir():
         raise DroneraceError(f"{out}: the folder {out.parent} does not exist")
 
@@ -178,5 +181,8 @@ def show_track(file: str | None, level: int | None, seed: int, out: Path | None)
         handles.append(Line2D([], [], color="dimgray", lw=1.5, label="ground (side view)"))
     fig.legend(handles=handles, loc="outside lower center", ncols=len(handles), fontsize=8)
     fig.suptitle(title)
-    fig.savefig(out, dpi=110, bbox_inches="tight")
+    try:
+        fig.savefig(out, dpi=110, bbox_inches="tight", format="png")
+    except OSError as exc:
+        raise DroneraceError(f"{out}: cannot write the plot ({exc.strerror or exc})") from None
     return out
