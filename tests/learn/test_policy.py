@@ -54,3 +54,21 @@ def test_policy_errors(tmp_path: Path, tiny: list[str]) -> None:
     torch.save({"x": torch.zeros(1)}, tmp_path / "other.pt")
     with pytest.raises(DroneraceError, match="not a dronerace training checkpoint"):
         load_policy(tmp_path / "other.pt")
+
+
+def test_unsafe_and_foreign_checkpoints_are_named_as_such(tmp_path: Path) -> None:
+    """A blocked pickle payload was reported as a corrupted file, a plain rsl_rl file as a KeyError (issue)."""
+    import os
+    import pickle
+
+    class Payload:
+        def __reduce__(self):
+            return (os.system, ("echo never",))
+
+    (tmp_path / "evil.pt").write_bytes(pickle.dumps({"actor_state_dict": Payload()}, protocol=2))
+    with pytest.raises(DroneraceError, match="evil.pt: unsafe checkpoint, refused"):
+        load_policy(tmp_path / "evil.pt")
+    torch.save({"actor_state_dict": {}, "optimizer_state_dict": {}, "iter": 5}, tmp_path / "rsl_rl.pt")
+    with pytest.raises(DroneraceError, match=r"not a dronerace training checkpoint \(no 'config', 'obs_dims'; a plain "
+                                             r"rsl_rl checkpoint"):
+        load_policy(tmp_path / "rsl_rl.pt")

@@ -92,7 +92,16 @@ def load_checkpoint(path: Path, device: str | torch.device = "cpu") -> dict:
     try:
         data = torch.load(path, map_location=device, weights_only=True)
     except LOAD_ERRORS as exc:  # truncated, not a torch file, or unsafe pickle content
+        if isinstance(exc, pickle.UnpicklingError) and "unsupported global" in str(exc).lower():
+            raise DroneraceError(f"{path}: unsafe checkpoint, refused: it holds Python objects other than tensors "
+                                 "and plain containers (possibly code), which dronerace never unpickles") from None
         raise DroneraceError(f"{path}: not a readable checkpoint ({type(exc).__name__}: {exc})") from None
-    if not isinstance(data, dict) or "actor_state_dict" not in data:
-        raise DroneraceError(f"{path}: not a dronerace training checkpoint")
+    missing = [k for k in REQUIRED_KEYS if not isinstance(data, dict) or k not in data]
+    if missing:
+        raise DroneraceError(f"{path}: not a dronerace training checkpoint (no {', '.join(map(repr, missing))}; "
+                             "a plain rsl_rl checkpoint lacks the env config and the observation sizes)")
     return data
+
+
+REQUIRED_KEYS = ("actor_state_dict", "config", "obs_dims", "iter")
+"""What every dronerace checkpoint holds besides the optimizer and generator states."""
