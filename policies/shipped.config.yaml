@@ -4,7 +4,7 @@ env:
   episode:
     mode: segment
     track: kebab
-    max_steps: 150
+    max_steps: 200
     append_dummy_dist: 10.0
     obstacles: true
     collision_samples: 4
@@ -162,7 +162,7 @@ env:
     description: 'flat-depth training: level 4 with per-env obstacle density U(0,
       1)'
     generator:
-      num_waypoints: 4
+      num_waypoints: 6
       size_range:
       - 1.4
       - 2.0
@@ -303,13 +303,13 @@ env:
         - 25.0
         - 50.0
     bounds_lo:
-    - -20.0
-    - -20.0
-    - -40.0
+    - -120.0
+    - -120.0
+    - -60.0
     bounds_hi:
-    - 20.0
-    - 20.0
-    - 40.0
+    - 120.0
+    - 120.0
+    - 100.0
   camera:
     width: 16
     height: 9
@@ -328,7 +328,6 @@ env:
     backend: warp
     supersample: 2
     cpu_threads: 1
-    bvh_update: rebuild
     torch_chunk: 262144
   randomize_dynamics: false
 encoder:
@@ -347,11 +346,11 @@ policy:
   init_log_std: -1.2
   separate_critic: false
   privileged_critic: false
-  warm_start: policies/state_obstacle_free.pt
-  warm_start_std: false
+  warm_start: runs/depth-std/checkpoints/model_000356.pt
+  warm_start_std: true
 ppo:
-  num_steps_per_env: 128
-  minibatch_size: 16384
+  num_steps_per_env: 200
+  minibatch_size: 25600
   num_learning_epochs: 5
   learning_rate: 0.001
   schedule: adaptive
@@ -372,7 +371,7 @@ ppo:
   normalize_advantage: true
   bootstrap_time_outs: false
 run:
-  iterations: 220
+  iterations: 140
   save_interval: 5
   keep_checkpoints: 1000
   naive: false
@@ -381,7 +380,7 @@ run:
   torch_threads: 1
 curriculum:
   enabled: true
-  start: 0.2
+  start: 0.0
   step: 0.05
-  up: 0.7
-  down: 0.5
+  up: 0.5
+  down: 0.3

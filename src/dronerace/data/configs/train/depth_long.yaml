@@ -23,7 +23,7 @@ policy:
   warm_start: policies/depth_stage2.pt   # scripts/train_shipped.sh passes its own stage-2 run
   warm_start_std: true         # keep the stage-2 action std
 curriculum:
-  enabled: true                # several gates in full clutter: no rollout finished in 60 iterations
+  enabled: true                # several gates in full clutter: no rollout finished in 49 iterations
   start: 0.0                   # (docs/recipes.md); gate bars only at first
   up: 0.5
   down: 0.3
@@ -32,7 +32,7 @@ ppo:
   minibatch_size: 25600
   num_learning_epochs: 5
 run:
-  iterations: 120
+  iterations: 140
   save_interval: 5
   keep_checkpoints: 1000
   torch_threads: 1
