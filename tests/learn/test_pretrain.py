@@ -93,3 +93,13 @@ def test_bad_arguments(tmp_path) -> None:
         pretrain_encoder("state", tmp_path, num_images=4, epochs=1, beta=3.0, device="cpu", seed=0)
     with pytest.raises(ConfigError, match="unknown env preset 'nope'"):
         pretrain_encoder("nope", tmp_path, num_images=4, epochs=1, beta=3.0, device="cpu", seed=0)
+
+
+def test_a_diverging_pretraining_writes_nothing(tmp_path) -> None:
+    """`--beta 1e308` wrote a NaN encoder and exited 0 (issue)."""
+    from dronerace.errors import DroneraceError
+
+    with pytest.raises(DroneraceError, match=r"pretrain-encoder diverged at step 1: the loss is (inf|nan) \(beta 1e\+308"):
+        pretrain_encoder("cpu", tmp_path / "enc", num_images=12, epochs=1, beta=1e308, device="cpu", seed=0,
+                         batch_size=6, scenes_per_batch=8)
+    assert not (tmp_path / "enc").exists()

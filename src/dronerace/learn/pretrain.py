@@ -20,7 +20,7 @@ import torch
 from torch import Tensor
 from tqdm import tqdm
 
-from dronerace.errors import ConfigError
+from dronerace.errors import ConfigError, DroneraceError
 from dronerace.learn.collision_image import inflate_scene
 from dronerace.learn.encoder import LATENT_DIM, VAE, save_dce
 from dronerace.learn.models import init_parameters
@@ -76,12 +76,20 @@ def pretrain_encoder(profile: str, out_dir: Path, num_images: int, epochs: int, 
             logits, mean, logvar = vae(x, gen)
             recon, kl = dce_loss(logits, y, mean, logvar)
             loss = recon + kl_weight * kl
+            if not bool(torch.isfinite(loss)):
+                bar.close()
+                raise DroneraceError(f"pretrain-encoder diverged at step {bar.n + 1}: the loss is {loss.item()} "
+                                     f"(beta {beta:g}, learning rate {learning_rate:g}); nothing was written "
+                                     f"to {out_dir}; lower --beta or the learning rate")
             optimizer.zero_grad()
             loss.backward()
             optimizer.step()
             bar.update(1)
             bar.set_postfix(loss=f"{loss.item():.3f}", refresh=False)
     bar.close()
+    if not all(bool(torch.isfinite(t).all()) for t in vae.parameters()):
+        raise DroneraceError(f"pretrain-encoder diverged: the weights are not finite (beta {beta:g}, learning rate "
+                             f"{learning_rate:g}); nothing was written to {out_dir}")
     metrics = evaluate(vae, test_x, test_y, batch_size, float(train_y.float().mean()))
     metrics |= {"profile": profile, "resolution": [camera.height, camera.width], "num_images": num_images,
                 "num_holdout": num_holdout, "epochs": epochs, "beta": beta, "kl_weight": kl_weight,
