@@ -175,3 +175,25 @@ def test_docs_example_loads(tmp_path):
     spec = load_track(_write(tmp_path, block))
     assert spec.name == "my_track" and len(spec.waypoints) == 3 and spec.ground == 0.0
     assert spec.to_world(1).scene.num_prims == 2 * 4 + 1 + 13
+
+
+@pytest.mark.parametrize("edit, message", [
+    (lambda d: d["waypoints"][1].update(position=[0.0, 0.0, 1.5]),
+     r"waypoints\[1\]\.position: 0 m from waypoints\[0\]; consecutive waypoints must be at least 0.1 m apart"),
+    (lambda d: d["waypoints"][2].update(position=[99.0, 0.0, 1.5]),
+     r"waypoints\[2\]\.position: \(99, 0, 1.5\) lies outside the bounds \(-20, -20, -40\)\.\.\(20, 20, 40\)"),
+    (lambda d: d.update(ground=2.0), r"waypoints\[0\]\.position: z = 1.5 m is at or below the ground \(ground = 2 m\)"),
+    (lambda d: d.update(start={"position": [0.0, 30.0, 1.5]}), r"start\.position: \(0, 30, 1.5\) lies outside"),
+    (lambda d: d.update(obstacles=[{"shape": "sphere", "position": [5.0, 0.0, 1.5], "radius": 0.5}]),
+     r"waypoints\[1\]: the drone box there touches a track obstacle"),
+])
+def test_unflyable_track_geometry_is_refused(tmp_path, edit, message):
+    """Tracks no drone can fly used to load silently (issue): each names the offending entry."""
+    data = {"name": "t", "waypoints": [{"position": [0.0, 0.0, 1.5], "size": 1.8, "gate": False},
+                                       {"position": [5.0, 0.0, 1.5], "size": 1.8},
+                                       {"position": [10.0, 0.0, 1.5], "size": 1.8}]}
+    edit(data)
+    path = tmp_path / "t.yaml"
+    path.write_text(yaml.safe_dump(data))
+    with pytest.raises(ConfigError, match=message):
+        load_track(path)

@@ -33,6 +33,10 @@ SHAPE_FIELDS: dict[str, dict[str, int]] = {
     "tree": {"seed": -1},
 }
 """Size fields per obstacle shape: 0 = a number, n = a list of n numbers, -1 = an integer seed."""
+DEFAULT_BOUNDS = ((-20.0, -20.0, -40.0), (20.0, 20.0, 40.0))
+"""m, world frame: virtual walls of a track file without ``bounds`` (the random worlds' box)."""
+MIN_WAYPOINT_GAP = 0.1
+"""m: consecutive waypoints closer than this are refused (a drone cannot pass both gates)."""
 MAX_WAYPOINTS = 1000
 """Most waypoints in a track file (the shipped tracks have up to 12)."""
 MAX_TREE_SEED = 2**62
@@ -188,8 +192,33 @@ def parse_track(data: Any, source: str, default_name: str) -> dict[str, Any]:
                      if "rpy_deg" in s else first.rpy_deg),
             spread=rd.number(s.get("spread", 0.0), "start.spread", 0.0, 50.0),
         )
+    _check_flyable(rd, waypoints, start, ground, bounds or DEFAULT_BOUNDS)
     return {"name": name, "description": description, "suite": tuple(suite), "ground": ground,
             "bounds": bounds, "start": start, "waypoints": waypoints, "obstacles": obstacles}
+
+
+def _check_flyable(rd: _Reader, waypoints: list[WaypointSpec], start: StartSpec, ground: float | None,
+                   bounds: tuple[tuple[float, ...], tuple[float, ...]]) -> None:
+    """Reject a track no drone can fly: a waypoint or the start outside the bounds or at/below the
+    ground, or two consecutive waypoints closer than ``MIN_WAYPOINT_GAP`` (obstacle overlaps need
+    the geometry: :func:`dronerace.world.tracks.load_track`)."""
+    lo, hi = bounds
+    points = [(f"waypoints[{i}].position", w.pos) for i, w in enumerate(waypoints)] + [("start.position", start.pos)]
+    for where, pos in points:
+        if not all(lo[k] < pos[k] < hi[k] for k in range(3)):
+            raise rd.fail(where, f"{_vec(pos)} lies outside the bounds {_vec(lo)}..{_vec(hi)} (the episode would end "
+                                 "out of bounds there)")
+        if ground is not None and pos[2] <= ground:
+            raise rd.fail(where, f"z = {pos[2]:g} m is at or below the ground (ground = {ground:g} m)")
+    for i in range(1, len(waypoints)):
+        gap = math.dist(waypoints[i].pos, waypoints[i - 1].pos)
+        if gap < MIN_WAYPOINT_GAP:
+            raise rd.fail(f"waypoints[{i}].position", f"{gap:.3g} m from waypoints[{i - 1}]; consecutive waypoints "
+                                                        f"must be at least {MIN_WAYPOINT_GAP:g} m apart")
+
+
+def _vec(v: tuple[float, ...]) -> str:
+    return "(" + ", ".join(f"{x:g}" for x in v) + ")"
 
 
 def _pose(rd: _Reader, d: dict, where: str) -> tuple[tuple[float, ...], tuple[float, ...]]:

@@ -14,13 +14,14 @@ from pathlib import Path
 import torch
 
 from dronerace.cfg import data_path, load_yaml
-from dronerace.errors import DroneraceError
+from dronerace.errors import ConfigError, DroneraceError
 from dronerace.sim.frames import quat_from_euler
 from dronerace.world import shapes
+from dronerace.world.collision import collision_info
 from dronerace.world.obstacles import ObstacleCfg, free_radius
 from dronerace.world.scene import Scene, Tag
 from dronerace.world.shapes import Prims, TreeCfg
-from dronerace.world.trackfile import ObstacleSpec, StartSpec, WaypointSpec, parse_track
+from dronerace.world.trackfile import DEFAULT_BOUNDS, ObstacleSpec, StartSpec, WaypointSpec, parse_track
 from dronerace.world.waypoints import Waypoints
 from dronerace.world.world import World
 
@@ -28,8 +29,6 @@ GATE_FRAME_DEPTH = 0.15
 """m: thickness of a hand-made gate frame along the waypoint normal."""
 GATE_FRAME_BORDER = 0.15
 """m: frame border on each side of the opening (outer = inner + 2 · border)."""
-DEFAULT_BOUNDS = ((-20.0, -20.0, -40.0), (20.0, 20.0, 40.0))
-"""m, world frame: virtual walls of a track file without ``bounds`` (the random worlds' box)."""
 
 
 def _tracks_dir() -> Path:
@@ -105,7 +104,30 @@ def load_track(name_or_path: str | Path) -> TrackSpec:
         path = _tracks_dir() / f"{name_or_path}.yaml"
     if not path.is_file():
         raise DroneraceError(f"{path}: track file not found; shipped tracks: {', '.join(list_tracks())}")
-    return TrackSpec(path=path, **parse_track(load_yaml(path), str(path), path.stem))
+    spec = TrackSpec(path=path, **parse_track(load_yaml(path), str(path), path.stem))
+    _check_clear(spec)
+    return spec
+
+
+def _check_clear(spec: TrackSpec) -> None:
+    """Refuse a track whose start or a waypoint puts the drone box inside one of its obstacles.
+
+    Raises:
+        ConfigError: naming the file and the waypoints (or ``start``) that touch an obstacle.
+    """
+    if not spec.obstacles:
+        return
+    names = [f"waypoints[{i}]" for i in range(len(spec.waypoints))] + ["start"]
+    poses = [(w.pos, w.rpy_deg) for w in spec.waypoints] + [(spec.start.pos, spec.start.rpy_deg)]
+    scene = spec.to_world(len(poses)).scene
+    scene.active &= scene.tag == Tag.TRACK  # its own gate frame surrounds a waypoint by design
+    pos = torch.tensor([p for p, _ in poses], dtype=torch.float32)
+    rpy = torch.tensor([r for _, r in poses], dtype=torch.float32) * (math.pi / 180.0)
+    hit = collision_info(scene, pos, quat_from_euler(rpy[:, 0], rpy[:, 1], rpy[:, 2])).prim >= 0
+    inside = [name for name, h in zip(names, hit.tolist()) if h]
+    if inside:
+        raise ConfigError(f"{spec.path}: {', '.join(inside)}: the drone box there touches a track obstacle "
+                          "(move the obstacle or the waypoint)")
 
 
 def _obstacle_prims(o: ObstacleSpec, device: torch.device | str) -> Prims:
