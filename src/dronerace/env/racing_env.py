@@ -100,7 +100,8 @@ class RacingEnv:
 
         Args:
             actions: (N, 4) AETR in [-1, 1] (clamped). An env whose action has a NaN/inf ends its
-                episode with the reason ``invalid_action``; the other envs are unaffected.
+                episode with the reason ``invalid_action``; the other envs' current episodes are
+                unaffected (their later spawns come from the one shared generator).
 
         Returns:
             observations (TensorDict [N]), rewards (N,), dones (N,) bool, extras with
