@@ -291,3 +291,10 @@ def test_resume_refuses_overrides_that_cannot_take_effect(tmp_path: Path, tiny: 
         train("state", ["run.seed=3"], resume=run, env_factory=fake_factory())
     assert (run / "config.yaml").read_text() == config  # nothing written
     train("state", ["run.iterations=3", "run.save_interval=1"], resume=run, env_factory=fake_factory())
+
+
+def test_resume_with_other_observation_sizes_is_a_clear_error(tmp_path: Path, tiny: list[str]) -> None:
+    """A checkpoint whose observation sizes differ from the env's ended in a raw state-dict traceback (issue)."""
+    run = _run(tmp_path, "obs", tiny)
+    with pytest.raises(DroneraceError, match=r"the checkpoint's observation sizes .* differ from the env's"):
+        train("state", ["run.iterations=3"], resume=run, env_factory=fake_factory(DEPTH_HW))

@@ -304,6 +304,11 @@ class _Session:
 
     def _restore(self, state: dict) -> None:
         runner = self.runner
+        saved = state.get("obs_dims")
+        if saved is not None and saved != self.obs_dims:
+            raise DroneraceError(f"{self.run_dir}: the checkpoint's observation sizes {saved} differ from the env's "
+                                 f"{self.obs_dims} (was config.yaml edited, or the code changed?); it cannot resume. "
+                                 "Start a new run from it with policy.warm_start=CHECKPOINT")
         runner.alg.load(state, None, strict=True)
         runner.current_learning_iteration = int(state["iter"])
         gens = state["generator_states"]
