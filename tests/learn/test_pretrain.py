@@ -103,3 +103,11 @@ def test_a_diverging_pretraining_writes_nothing(tmp_path) -> None:
         pretrain_encoder("cpu", tmp_path / "enc", num_images=12, epochs=1, beta=1e308, device="cpu", seed=0,
                          batch_size=6, scenes_per_batch=8)
     assert not (tmp_path / "enc").exists()
+
+
+def test_an_output_that_is_a_file_is_a_clear_error(tmp_path) -> None:
+    from dronerace.errors import DroneraceError
+
+    (tmp_path / "taken").write_text("not a folder")
+    with pytest.raises(DroneraceError, match="taken: exists and is not a folder"):
+        pretrain_encoder("cpu", tmp_path / "taken", num_images=12, epochs=1, beta=3.0, device="cpu", seed=0)

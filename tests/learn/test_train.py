@@ -298,3 +298,9 @@ def test_resume_with_other_observation_sizes_is_a_clear_error(tmp_path: Path, ti
     run = _run(tmp_path, "obs", tiny)
     with pytest.raises(DroneraceError, match=r"the checkpoint's observation sizes .* differ from the env's"):
         train("state", ["run.iterations=3"], resume=run, env_factory=fake_factory(DEPTH_HW))
+
+
+def test_a_run_directory_that_is_a_file_is_a_clear_error(tmp_path: Path, tiny: list[str]) -> None:
+    (tmp_path / "taken").write_text("not a folder")
+    with pytest.raises(DroneraceError, match="taken: cannot use the run directory"):
+        train("state", tiny, run_dir=tmp_path / "taken", env_factory=fake_factory())

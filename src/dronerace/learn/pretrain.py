@@ -57,6 +57,9 @@ def pretrain_encoder(profile: str, out_dir: Path, num_images: int, epochs: int, 
     """
     _check_args(num_images, epochs, beta, robot_radius, batch_size, learning_rate, holdout_fraction,
                 scenes_per_batch)
+    out_dir = Path(out_dir)
+    if out_dir.exists() and not out_dir.is_dir():
+        raise DroneraceError(f"--out {out_dir}: exists and is not a folder")
     device = str(resolve_device(device))
     camera = _profile_camera(profile)
     gen = torch.Generator(device).manual_seed(seed)
@@ -94,11 +97,13 @@ def pretrain_encoder(profile: str, out_dir: Path, num_images: int, epochs: int, 
     metrics |= {"profile": profile, "resolution": [camera.height, camera.width], "num_images": num_images,
                 "num_holdout": num_holdout, "epochs": epochs, "beta": beta, "kl_weight": kl_weight,
                 "robot_radius": robot_radius, "learning_rate": learning_rate, "seed": seed}
-    out_dir = Path(out_dir)
-    out_dir.mkdir(parents=True, exist_ok=True)
-    path = save_dce(vae.cpu(), out_dir / "encoder.pt", {"beta": beta, "profile": profile})
-    (out_dir / "metrics.json").write_text(json.dumps(metrics, indent=2) + "\n")
-    save_sample_grid(vae, test_x[:6].float().cpu(), test_y[:6].float().cpu(), out_dir / "samples.png")
+    try:
+        out_dir.mkdir(parents=True, exist_ok=True)
+        path = save_dce(vae.cpu(), out_dir / "encoder.pt", {"beta": beta, "profile": profile})
+        (out_dir / "metrics.json").write_text(json.dumps(metrics, indent=2) + "\n")
+        save_sample_grid(vae, test_x[:6].float().cpu(), test_y[:6].float().cpu(), out_dir / "samples.png")
+    except OSError as exc:
+        raise DroneraceError(f"--out {out_dir}: cannot write the encoder ({exc.strerror or exc})") from None
     return path
 
 
