@@ -304,3 +304,25 @@ def test_a_run_directory_that_is_a_file_is_a_clear_error(tmp_path: Path, tiny: l
     (tmp_path / "taken").write_text("not a folder")
     with pytest.raises(DroneraceError, match="taken: cannot use the run directory"):
         train("state", tiny, run_dir=tmp_path / "taken", env_factory=fake_factory())
+
+
+def test_a_second_ctrl_c_during_the_interrupt_save_does_not_abort_it(tmp_path: Path, tiny: list[str],
+                                                                     monkeypatch: pytest.MonkeyPatch) -> None:
+    """Two Ctrl-C within a millisecond lost the interrupt save (issue)."""
+    import dronerace.learn.train as train_module
+
+    save = train_module.atomic_save
+
+    def impatient(obj, path):
+        os.kill(os.getpid(), signal.SIGINT)  # the user presses Ctrl-C again while it saves
+        return save(obj, path)
+
+    def interrupting(cfg, num_envs, device, seed):
+        env = _InterruptingEnv(num_envs, device, seed, interrupt_at=12)
+        return env, env.generator
+
+    monkeypatch.setattr(train_module, "atomic_save", impatient)
+    with pytest.raises(KeyboardInterrupt):
+        train("state", tiny + ["run.iterations=3", "run.save_interval=100"], run_dir=tmp_path / "cut",
+              env_factory=interrupting)
+    assert [p.name for p in list_checkpoints(tmp_path / "cut")] == ["model_000001.pt"]

@@ -266,7 +266,8 @@ class _Session:
                 if it % cfg.run.save_interval == 0:
                     self._save()
         except KeyboardInterrupt:
-            self._save()
+            with _signals_held():  # a second Ctrl-C must not abort the save of the first
+                self._save()
             print(f"\ndronerace: interrupted; saved iteration {self.snapshot['iter']} to {self.run_dir}; "
                   f"continue with --resume {self.run_dir}", file=sys.stderr)
             raise
@@ -404,6 +405,21 @@ def _default_run_dir(config: str) -> Path:
 def _seed(seed: int, rank: int, stream: int) -> int:
     """Distinct generator seeds per stream and per distributed rank."""
     return (seed * 1_000_003 + rank * 7_919 + stream) % (2**63)
+
+
+@contextlib.contextmanager
+def _signals_held():
+    """Ignore SIGINT and SIGTERM inside the block (main thread only), then restore the handlers;
+    a signal that arrived meanwhile is dropped: the interrupt it asks for is already under way."""
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+    previous = {sig: signal.signal(sig, signal.SIG_IGN) for sig in (signal.SIGINT, signal.SIGTERM)}
+    try:
+        yield
+    finally:
+        for sig, handler in previous.items():
+            signal.signal(sig, handler)
 
 
 def _raise_on_sigterm() -> signal.Handlers | None:
