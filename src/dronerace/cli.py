@@ -64,6 +64,13 @@ def _cmd_pretrain(args: argparse.Namespace) -> None:
     print(f"encoder weights: {out}")
 
 
+def _cmd_export(args: argparse.Namespace) -> None:
+    from dronerace.learn.export import export_onnx
+
+    graph, contract = export_onnx(args.policy, args.onnx)
+    print(f"onnx: {graph}\ncontract: {contract}")
+
+
 def _cmd_eval(args: argparse.Namespace) -> None:
     from dronerace.evaluate.run import evaluate
 
@@ -136,6 +143,11 @@ def build_parser() -> argparse.ArgumentParser:
     pre.add_argument("--device", default="cpu")
     pre.add_argument("--seed", type=_seed, default=0)
     pre.set_defaults(func=_cmd_pretrain)
+
+    exp = sub.add_parser("export", help="write a policy checkpoint as ONNX, with its input/output contract")
+    exp.add_argument("policy", type=Path, help="a training checkpoint (.pt), e.g. policies/shipped.pt")
+    exp.add_argument("--onnx", type=Path, required=True, help="output .onnx file; the contract goes beside it (.json)")
+    exp.set_defaults(func=_cmd_export)
 
     ev = sub.add_parser("eval", help="run the paper's evaluation suites and write a report")
     ev.add_argument("--suite", default="all", help="levels, tracks, hard or all (default all)")

@@ -1,0 +1,64 @@
+"""ONNX export: onnxruntime on the exported graph matches the PyTorch policy on recorded observations."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import pytest
+import torch
+
+from dronerace.errors import DroneraceError
+from dronerace.evaluate.policies import checkpoint_env_cfg
+from dronerace.learn.export import export_onnx
+from dronerace.learn.policy import load_policy
+
+ort = pytest.importorskip("onnxruntime")
+SHIPPED = Path(__file__).resolve().parents[2] / "policies" / "shipped.pt"
+
+
+def _recorded_observations(checkpoint: Path, steps: int = 12, n: int = 8) -> list[dict]:
+    """Observations the policy meets when it flies its own training env (depth, state, ...)."""
+    from dronerace.env.racing_env import RacingEnv
+
+    cfg = checkpoint_env_cfg(str(checkpoint))
+    cfg.sim.compile = False
+    env = RacingEnv(cfg, n, "cpu", seed=3)
+    policy = load_policy(checkpoint)
+    obs, recorded = env.get_observations(), []
+    with torch.inference_mode():
+        for _ in range(steps):
+            recorded.append({k: obs[k].clone() for k in ("depth", "state", "waypoints", "last_action")})
+            obs, *_ = env.step(policy(obs))
+    env.close()
+    return recorded
+
+
+def test_onnx_matches_the_policy_on_recorded_observations(tmp_path: Path) -> None:
+    graph, contract_path = export_onnx(SHIPPED, tmp_path / "shipped.onnx")
+    contract = json.loads(contract_path.read_text())
+    assert list(contract["inputs"]) == ["depth", "state", "waypoints", "last_action"]
+    assert contract["inputs"]["depth"]["shape"] == ["batch", 1, 9, 16]
+    assert contract["control_rate_hz"] == pytest.approx(25.0)
+    assert contract["output"]["action"]["shape"] == ["batch", 4]
+    session = ort.InferenceSession(str(graph), providers=["CPUExecutionProvider"])
+    assert [i.name for i in session.get_inputs()] == list(contract["inputs"])
+    policy = load_policy(SHIPPED)
+    worst = 0.0
+    for obs in _recorded_observations(SHIPPED):
+        from tensordict import TensorDict
+
+        expected = policy(TensorDict(obs, batch_size=[obs["state"].shape[0]]))
+        (got,) = session.run(["action"], {k: v.numpy() for k, v in obs.items()})
+        worst = max(worst, float((torch.from_numpy(got) - expected).abs().max()))
+    assert worst <= 1e-5
+    assert float(expected.abs().max()) > 0.05  # the policy acts: the match is not between zeros
+
+
+def test_bad_export_requests_are_clear_errors(tmp_path: Path) -> None:
+    with pytest.raises(DroneraceError, match="must end in .onnx"):
+        export_onnx(SHIPPED, tmp_path / "policy.bin")
+    with pytest.raises(DroneraceError, match="does not exist"):
+        export_onnx(SHIPPED, tmp_path / "missing" / "p.onnx")
+    with pytest.raises(DroneraceError, match="checkpoint not found"):
+        export_onnx(tmp_path / "nope.pt", tmp_path / "p.onnx")
