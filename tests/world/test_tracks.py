@@ -138,6 +138,7 @@ def test_non_utf8_track_file_is_a_clear_error(tmp_path):
     (_with("obstacles.0.size", [1, -2, 1]), r"obstacles\[0\]\.size\[1\]: -2 is out of range \[0\.001, 200\]"),
     (_with("waypoints.1.rpy_deg", [0, 0, 400]), r"waypoints\[1\]\.rpy_deg\[2\]: 400 is out of range \[-360, 360\]"),
     (_with("obstacles.0.shape", "pyramid"), r"obstacles\[0\]\.shape: 'pyramid' is not one of box, capsule"),
+    (_with("obstacles.0.shape", [1, 2]), r"obstacles\[0\]\.shape: \[1, 2\] is not one of box, capsule"),
     (_with("obstacles.0.radius", 1.0), r"obstacles\[0\]\.radius: unknown field"),
     (_with("waypoints.1", KeyError), r"waypoints: a track needs 2 to 1000 waypoints, got 1"),
     (_with("waypoints", KeyError), r"file: missing field 'waypoints'"),

@@ -246,7 +246,7 @@ def _obstacle(rd: _Reader, o: Any, where: str) -> ObstacleSpec:
     if "shape" not in o:
         raise rd.fail(where, "missing field 'shape'")
     shape = o["shape"]
-    if shape not in SHAPE_FIELDS:
+    if not isinstance(shape, str) or shape not in SHAPE_FIELDS:
         raise rd.fail(f"{where}.shape", f"{_show(shape)} is not one of {', '.join(SHAPE_FIELDS)}")
     fields = SHAPE_FIELDS[shape]
     rd.mapping(o, where, ("shape", "position", "rpy_deg", *fields), ("position", *fields))
