@@ -79,8 +79,8 @@ def clustered_interval(successes: Sequence[int], trials: Sequence[int], z: float
     deff = 1.0
     if 0.0 < p < 1.0:
         deff = max(1.0, sum((s - p * t) ** 2 for s, t in zip(k, m)) / (n * p * (1.0 - p)))
-    plain = wilson_interval(total, n, z)
     if deff == 1.0:
+        plain = wilson_interval(total, n, z)
         return Proportion(total, n, p, plain.ci_low, plain.ci_high, float(n))
     return Proportion(total, n, p, *_wilson_bounds(p, n / deff, z), n / deff)
 

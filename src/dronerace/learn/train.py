@@ -371,9 +371,8 @@ def _divergence(stats: IterationStats, alg: RacingPPO) -> str:
 
 
 def _load_run_cfg(run_dir: Path, overrides: list[str]) -> TrainCfg:
+    """The saved config of a run directory (``train`` checked that it has one) plus the allowed overrides."""
     path = run_dir / "config.yaml"
-    if not path.is_file():
-        raise DroneraceError(f"{run_dir}: not a run directory (no config.yaml)")
     from dronerace.cfg import load_yaml
 
     changes = parse_overrides(overrides)

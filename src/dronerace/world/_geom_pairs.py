@@ -19,7 +19,7 @@ from collections.abc import Callable, Sequence
 import torch
 from torch import Tensor
 
-from dronerace.sim.frames import quat_to_rotmat
+from dronerace.sim.frames import quat_normalize, quat_to_rotmat
 from dronerace.world._geom import (
     box_edges,
     point_box_sd,
@@ -70,7 +70,7 @@ def per_kind(fns: Sequence[PairFn], scene: Scene, centre: Tensor, rot: Tensor, a
         raise ValueError(f"scene.kind holds {len(counts) - 1}, not a Kind (0..{len(Kind) - 1})")
     env, prim = env[order], prim[order]
     q = scene.quat_w[env, prim].to(centre.dtype)
-    r_prim = quat_to_rotmat(q / q.norm(dim=-1, keepdim=True).clamp_min(1e-12))
+    r_prim = quat_to_rotmat(quat_normalize(q))
     r_box_t = rot[order].transpose(-1, -2)
     t = (r_box_t @ (scene.pos_w[env, prim].to(centre.dtype) - centre[order]).unsqueeze(-1)).squeeze(-1)
     r_rel = r_box_t @ r_prim

@@ -17,8 +17,8 @@ everything; other envs are unaffected.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
 from collections.abc import Callable
+from dataclasses import dataclass
 from typing import NamedTuple
 
 import torch
@@ -29,6 +29,7 @@ from dronerace.sim.frames import (
     quat_conj,
     quat_from_axis_angle,
     quat_mul,
+    quat_normalize,
     quat_to_rotmat,
 )
 from dronerace.world import _geom_pairs as pairs
@@ -288,8 +289,9 @@ def _first_contacts(scene: Scene, hull_pos: Tensor, hull_quat: Tensor, num_poses
     Broad phase in two stages, float32 with ``BROAD_EPS`` slack: first each env's path (the convex
     hull of ``hull_pos``, which holds every sampled body origin) against each primitive's bounding
     sphere and the ground; only the envs left (those with a candidate, near the ground or with an
-    invalid pose) get their T poses sampled, and each candidate is tested against each pose's
-    bounding sphere. Only the (env, pose, primitive) triples left get the exact float64 test.
+    invalid pose) get their T poses sampled, and each candidate is tested against each pose with
+    a lower bound on its distance to the box centre (:func:`_gap_bound`). Only the (env, pose,
+    primitive) triples left get the exact float64 test.
 
     Args:
         hull_pos: (N, K, 3) m, world frame: body origins whose convex hull holds every sampled origin.
@@ -342,7 +344,7 @@ def _gap_bound(scene: Scene, env: Tensor, prim: Tensor, point_w: Tensor) -> Tens
     """
     kind, size = scene.kind[env, prim], scene.size[env, prim].float()
     q = scene.quat_w[env, prim].float()
-    rot = quat_to_rotmat(q / q.norm(dim=-1, keepdim=True).clamp_min(1e-12))  # primitive -> world
+    rot = quat_to_rotmat(quat_normalize(q))  # primitive -> world
     local = (point_w - scene.pos_w[env, prim].unsqueeze(1)) @ rot  # row vectors: R^T (p - c)
     zero = torch.zeros_like(size[:, 0])
     core = torch.where((kind == Kind.BOX).unsqueeze(-1), size,  # half-extents of the inner box

@@ -15,7 +15,7 @@ import math
 import torch
 from torch import Tensor
 
-from dronerace.sim.frames import quat_rotate_inv
+from dronerace.sim.frames import quat_normalize, quat_rotate_inv
 from dronerace.world import _geom_pairs as pairs
 from dronerace.world._geom import point_box_sd
 from dronerace.world.collision import DEFAULT_BOX, DroneBox, box_pose, check_tensor
@@ -91,7 +91,7 @@ def _min_last(x: Tensor) -> Tensor:
 
 def _prim_sdf(scene: Scene, points_w: Tensor) -> Tensor:
     """Exact SDF of every primitive at every point; +inf for inactive ones. Returns (N, K, P) m."""
-    quat = scene.quat_w / scene.quat_w.norm(dim=-1, keepdim=True).clamp_min(1e-12)
+    quat = quat_normalize(scene.quat_w)
     q = quat_rotate_inv(quat.unsqueeze(1), points_w.unsqueeze(2) - scene.pos_w.unsqueeze(1))
     size = scene.size.unsqueeze(1)
     rad, half_len = size[..., 0], size[..., 1]
