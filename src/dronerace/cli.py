@@ -10,6 +10,7 @@ import sys
 from pathlib import Path
 
 from dronerace import __version__
+from dronerace.cfg import shipped_presets
 from dronerace.errors import DroneraceError
 
 
@@ -126,7 +127,8 @@ def build_parser() -> argparse.ArgumentParser:
     show.set_defaults(func=_cmd_track_show)
 
     train = sub.add_parser("train", help="train a racing policy with PPO (new random tracks every rollout)")
-    train.add_argument("--config", default="cpu", help="training preset: paper, cpu or state (default cpu)")
+    train.add_argument("--config", default="cpu",
+                       help=f"training preset ({', '.join(shipped_presets('train'))}) or a YAML file (default cpu)")
     train.add_argument("overrides", nargs="*", metavar="key.sub=value", help="config overrides")
     train.add_argument("--resume", type=Path, default=None, metavar="RUN_DIR", help="continue a run")
     train.add_argument("--run-dir", type=Path, default=None, help="run directory (default runs/<config>-<time>)")
