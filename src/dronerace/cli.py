@@ -78,8 +78,19 @@ def _cmd_eval(args: argparse.Namespace) -> None:
     run_dir = evaluate(suite=args.suite, policy=args.policy, out_dir=args.out, quick=args.quick,
                        device=args.device, seed=args.seed, episodes=args.episodes,
                        tracks_per_level=args.tracks_per_level, level=args.level, track=args.track,
-                       preset=args.preset, overrides=args.overrides)
+                       preset=args.preset, overrides=args.overrides, record=args.record)
     print(f"report: {run_dir / 'report.html'}")
+
+
+def _cmd_replay(args: argparse.Namespace) -> None:
+    if args.list:
+        from dronerace.evaluate.replays import format_listing
+
+        print(format_listing(args.run_dir))
+        return
+    from dronerace.evaluate.replay_html import export_replay
+
+    print(f"wrote {export_replay(args.run_dir, args.episode, args.out)}")
 
 
 MAX_SEED = 2**62
@@ -94,6 +105,17 @@ def _seed(text: str) -> int:
         raise argparse.ArgumentTypeError(f"not an integer: {text!r}") from None
     if not 0 <= value <= MAX_SEED:
         raise argparse.ArgumentTypeError(f"{value} is out of range [0, 2^62]")
+    return value
+
+
+def _count(text: str) -> int:
+    """argparse type of --record: an integer >= 0."""
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"not an integer: {text!r}") from None
+    if value < 0:
+        raise argparse.ArgumentTypeError(f"{value} is negative")
     return value
 
 
@@ -167,7 +189,16 @@ def build_parser() -> argparse.ArgumentParser:
     ev.add_argument("--tracks-per-level", type=int, default=None, help="random tracks per level")
     ev.add_argument("--device", default="cpu")
     ev.add_argument("--seed", type=_seed, default=0)
+    ev.add_argument("--record", type=_count, default=0, metavar="N",
+                    help="keep N episodes per case for `dronerace replay` (RUN/replays/; default 0)")
     ev.set_defaults(func=_cmd_eval)
+
+    rp = sub.add_parser("replay", help="write a recorded episode (eval --record) as a self-contained HTML viewer")
+    rp.add_argument("run_dir", type=Path, metavar="RUN_DIR", help="an eval run directory made with --record")
+    rp.add_argument("--episode", default=None, metavar="ID", help="episode id (default: the first one of --list)")
+    rp.add_argument("--out", type=Path, default=None, help="output HTML (default RUN_DIR/replays/<ID>.html)")
+    rp.add_argument("--list", action="store_true", help="list the recorded episodes: id, case, outcome")
+    rp.set_defaults(func=_cmd_replay)
     return parser
 
 

@@ -27,8 +27,9 @@ def test_crash_with_names_what_was_hit() -> None:
     quat = torch.tensor([1.0, 0.0, 0.0, 0.0])
     trace = SimpleNamespace(pos_w=start.unsqueeze(1) + s * step.unsqueeze(1), quat_w=quat.expand(3, 4, 4),
                             prev_pos_w=start, prev_quat_w=quat.expand(3, 4))
-    codes = _crash_with(scene, trace, torch.tensor([True, True, False]))
+    codes, substep = _crash_with(scene, trace, torch.tensor([True, True, False]))
     assert [CRASH_WITH_NAMES[c] for c in codes.tolist()] == ["tree", "ground", "none"]
+    assert substep.tolist() == [1, 1, -1]  # both first touch between the 1st and 2nd substep pose
 
 
 def test_case_env_cfg() -> None:

@@ -39,8 +39,16 @@ class StepRecord:
     """(N,) long, a :class:`Termination`; read only where ``done``."""
     crash_with: Tensor
     """(N,) long, a crash code (see :data:`CRASH_WITH_NAMES`); read only where ``done``."""
+    crash_substep: Tensor
+    """(N,) long: substep 0..S-1 of the first contact, -1 where there was none."""
     gates_passed: Tensor
     """(N,) long: waypoints passed in the episode so far, counted before any re-spawn."""
+    actions: Tensor | None = None
+    """(K, 4) AETR in [-1, 1] of the K replayed envs (the clipped policy output), or None when
+    no replay is recorded (then nothing is kept)."""
+    depth: Tensor | None = None
+    """(K, H, W) uint8 of the K replayed envs: the depth frame the policy saw before choosing
+    this step's action, ``round(255 * normalized depth)``; None without replay or camera."""
 
 
 @dataclass
@@ -57,7 +65,12 @@ class Recording:
     done: Tensor
     termination: Tensor
     crash_with: Tensor
+    crash_substep: Tensor
     gates_passed: Tensor
+    actions: Tensor | None = None
+    """(K, T, 4) AETR of the replayed envs, or None."""
+    depth: Tensor | None = None
+    """(K, T, H, W) uint8 depth frames of the replayed envs, or None."""
     clearance_body: Tensor | None = None
     """(N, T) m: minimum collision-box clearance of each step where it can be its episode's
     minimum, +inf elsewhere (see :func:`dronerace.evaluate.clearance.body_clearance`)."""
@@ -107,10 +120,12 @@ class Recorder:
         return len(self._steps)
 
     def finish(self) -> Recording:
-        """Stack the steps along T and move them to the CPU (one transfer per field)."""
+        """Stack the steps along T and move them to the CPU (one transfer per field); a field
+        that is None in the first step (no replay, no camera) stays None."""
         if not self._steps:
             raise ValueError("Recorder.finish: no step was recorded")
-        return Recording(**{f.name: torch.stack([getattr(s, f.name) for s in self._steps], 1).cpu()
+        return Recording(**{f.name: None if getattr(self._steps[0], f.name) is None
+                            else torch.stack([getattr(s, f.name) for s in self._steps], 1).cpu()
                             for f in fields(StepRecord)})
 
 

@@ -21,6 +21,17 @@ class FigureEntry:
     caption: str
 
 
+@dataclass(frozen=True)
+class ReplayLink:
+    """A recorded episode's viewer, linked from the report."""
+
+    suite: str
+    case: str
+    href: str
+    """relative to the report (``replays/<id>.html``)."""
+    label: str
+
+
 def format_summary_table(summary: dict) -> str:
     """Markdown results table: one row per case, then one per pooled group (e.g. hard tracks).
 
@@ -39,11 +50,13 @@ def format_summary_table(summary: dict) -> str:
     return "\n".join(lines)
 
 
-def build_report(path: Path, summary: dict, figures: Sequence[FigureEntry], notes: Sequence[str] = ()
-                 ) -> Path:
+def build_report(path: Path, summary: dict, figures: Sequence[FigureEntry], notes: Sequence[str] = (),
+                 replays: Sequence[ReplayLink] = ()) -> Path:
     """Write one HTML file with the tables and every figure embedded as a base64 PNG.
 
     It needs no server and no other file: ``notes`` are short run facts (wall time, device).
+    ``replays`` (``eval --record``) add a section linking each case to its replay viewers, files
+    beside the report; without them the report is unchanged.
     """
     parts = [
         "<!DOCTYPE html>", '<html lang="en"><head><meta charset="utf-8">',
@@ -52,8 +65,10 @@ def build_report(path: Path, summary: dict, figures: Sequence[FigureEntry], note
         f"<h1>dronerace evaluation &mdash; suite <code>{html.escape(str(summary['suite']))}</code></h1>",
         _facts(summary, notes),
         "<h2>Results</h2>", _results_table(summary), "<h2>Terminations</h2>", _termination_table(summary),
-        "<h2>Figures</h2>",
     ]
+    if replays:
+        parts += ["<h2>Replays</h2>", _replay_table(replays)]
+    parts.append("<h2>Figures</h2>")
     for fig in figures:
         data = base64.b64encode(fig.path.read_bytes()).decode("ascii")
         parts.append(f'<figure><img alt="{html.escape(fig.title)}" src="data:image/png;base64,{data}">'
@@ -99,6 +114,18 @@ def _termination_table(summary: dict) -> str:
     rows = [[c["suite"], c["case"], *(c["terminations"][m] for m in modes), *(c["crash_with"][k] for k in crash)]
             for c in summary["cases"]]
     return _table(head, rows)
+
+
+def _replay_table(replays: Sequence[ReplayLink]) -> str:
+    cases: dict[tuple[str, str], list[ReplayLink]] = {}
+    for link in replays:
+        cases.setdefault((link.suite, link.case), []).append(link)
+    out = ["<table><tr><th>suite</th><th>case</th><th>recorded episodes</th></tr>"]
+    for (suite, case), links in cases.items():
+        anchors = " &middot; ".join(f'<a href="{html.escape(x.href)}">{html.escape(x.label)}</a>' for x in links)
+        out.append(f"<tr><td>{html.escape(suite)}</td><td>{html.escape(case)}</td>"
+                   f'<td style="text-align:left">{anchors}</td></tr>')
+    return "\n".join(out) + "</table>"
 
 
 def _table(head: Sequence[str], rows: Sequence[Sequence[object]]) -> str:

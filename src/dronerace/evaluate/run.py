@@ -2,7 +2,8 @@
 
 The run directory holds ``episodes.csv`` (one row per episode), ``summary.json`` (per-case
 success rates with Wilson 95 % intervals and metric distributions; the same policy, seeds and
-device give the same file), the figures as PNG and ``report.html`` (everything in one file).
+device give the same file), the figures as PNG and ``report.html`` (everything in one file);
+with ``record`` also ``replays/<id>.npz`` and ``replays/<id>.html`` per recorded episode.
 """
 
 from __future__ import annotations
@@ -23,7 +24,9 @@ from dronerace.errors import DroneraceError
 from dronerace.evaluate import figures
 from dronerace.evaluate.metrics import Termination, episode_metrics
 from dronerace.evaluate.policies import checkpoint_env_cfg, default_policy, policy_label
-from dronerace.evaluate.report import FigureEntry, build_report, format_summary_table
+from dronerace.evaluate.replay_html import write_replay_html
+from dronerace.evaluate.replays import REPLAY_DIR, save_replay, slug
+from dronerace.evaluate.report import FigureEntry, ReplayLink, build_report, format_summary_table
 from dronerace.evaluate.rollout import CaseRollout, fly_case
 from dronerace.evaluate.stats import Proportion
 from dronerace.evaluate.suites import FULL, QUICK, Case, build_cases
@@ -39,7 +42,7 @@ def evaluate(suite: str = "all", policy: str | None = None, out_dir: Path | None
              quick: bool = False, device: str = "cpu", seed: int = 0, episodes: int | None = None,
              tracks_per_level: int | None = None, level: int | None = None, track: str | None = None,
              preset: str | None = None, overrides: list[str] | None = None,
-             progress: bool = True) -> Path:
+             progress: bool = True, record: int = 0) -> Path:
     """Evaluate a policy on a suite and write the run directory.
 
     Args:
@@ -58,6 +61,8 @@ def evaluate(suite: str = "all", policy: str | None = None, out_dir: Path | None
         preset: env preset; default: a training checkpoint's own env config, else ``state``
             (no camera). overrides: dotted ``key=value`` env overrides.
         progress: show a tqdm progress bar.
+        record: episodes per case to keep for ``dronerace replay`` (``replays/<id>.npz`` and a
+            viewer ``replays/<id>.html`` each, linked from the report); 0 = none.
 
     Returns:
         The run directory.
@@ -66,19 +71,22 @@ def evaluate(suite: str = "all", policy: str | None = None, out_dir: Path | None
         DroneraceError: unknown suite, track or level, missing checkpoint, a policy that does
             not fit the env's observations, or an unwritable output directory.
     """
+    if record < 0:
+        raise DroneraceError(f"--record must be >= 0 episodes per case, got {record}")
     spec = policy if policy is not None else default_policy()
     print(f"dronerace eval: policy {spec}" + ("" if policy is not None else " (default)"))
     cases = build_cases(suite, QUICK if quick else FULL, seed, episodes, tracks_per_level, level, track)
     label = suite if level is None and track is None else cases[0].name
     run_dir = Path(out_dir) if out_dir is not None else (
-        DEFAULT_OUT / f"eval-{label}{'-quick' if quick else ''}-{_slug(policy_label(spec))}-seed{seed}")
+        DEFAULT_OUT / f"eval-{label}{'-quick' if quick else ''}-{slug(policy_label(spec))}-seed{seed}")
     created = not run_dir.exists()
     try:
         run_dir.mkdir(parents=True, exist_ok=True)
     except OSError as exc:
         raise DroneraceError(f"cannot create the run directory {run_dir}: {exc}") from None
     try:
-        return _evaluate_into(run_dir, cases, label, spec, preset, overrides, device, seed, quick, progress)
+        return _evaluate_into(run_dir, cases, label, spec, preset, overrides, device, seed, quick, progress,
+                              record)
     except BaseException:
         if created and not any(run_dir.iterdir()):  # a failed evaluation leaves no empty folder behind
             run_dir.rmdir()
@@ -86,7 +94,8 @@ def evaluate(suite: str = "all", policy: str | None = None, out_dir: Path | None
 
 
 def _evaluate_into(run_dir: Path, cases: list[Case], label: str, spec: str, preset: str | None,
-                   overrides: list[str] | None, device: str, seed: int, quick: bool, progress: bool) -> Path:
+                   overrides: list[str] | None, device: str, seed: int, quick: bool, progress: bool,
+                   record: int) -> Path:
     """The body of :func:`evaluate` once its run directory exists."""
     base = _base_cfg(spec, preset, overrides)
 
@@ -99,7 +108,7 @@ def _evaluate_into(run_dir: Path, cases: list[Case], label: str, spec: str, pres
             bar.set_postfix_str(case.name)
             key = replace(case, name="", suite="")  # a track in two suites is flown once
             if key not in flown:
-                flown[key] = fly_case(case, spec, base, device, bar.update)
+                flown[key] = fly_case(case, spec, base, device, bar.update, record)
             else:
                 bar.update(case.episodes)
             rollouts.append(replace(flown[key], case=case))
@@ -111,9 +120,25 @@ def _evaluate_into(run_dir: Path, cases: list[Case], label: str, spec: str, pres
     entries = _figures(run_dir, rollouts, all_rows, summary, spec)
     notes = [f"{sum(c.episodes for c in cases)} episodes in {wall_s:.0f} s wall time",
              f"torch {torch.__version__}"]
-    build_report(run_dir / "report.html", _json_safe(summary), entries, notes)
+    links = _write_replays(run_dir, rollouts, spec) if record else []
+    build_report(run_dir / "report.html", _json_safe(summary), entries, notes, links)
     print(format_summary_table(_json_safe(summary)))
     return run_dir
+
+
+def _write_replays(run_dir: Path, rollouts: list[CaseRollout], spec: str) -> list[ReplayLink]:
+    """Write every recorded episode as ``replays/<id>.npz`` and its viewer ``replays/<id>.html``."""
+    folder = run_dir / REPLAY_DIR
+    folder.mkdir(exist_ok=True)
+    links = []
+    for r in rollouts:
+        for rp in r.replays:
+            rp = replace(rp, suite=r.case.suite, case=r.case.name, policy=policy_label(spec))
+            save_replay(folder / f"{rp.id}.npz", rp)
+            html = write_replay_html(rp, folder / f"{rp.id}.html")
+            links.append(ReplayLink(rp.suite, rp.case, f"{REPLAY_DIR}/{html.name}",
+                                    f"env {rp.env} ep {rp.index}: {rp.termination}"))
+    return links
 
 
 def _base_cfg(spec: str, preset: str | None, overrides: list[str] | None) -> EnvCfg:
@@ -183,7 +208,7 @@ def _figures(run_dir: Path, rollouts: list[CaseRollout], all_rows: list[dict], s
             rate = c["success"]
             title = f"{r.case.name} ({r.case.suite}): success {rate['successes']}/{rate['trials']}"
             fig = figures.trajectory_figure(drawer(r.world, 0), r.trajectories, title)
-            entries.append(FigureEntry(figures.save(fig, run_dir / f"{r.case.suite}-{_slug(r.case.name)}.png"),
+            entries.append(FigureEntry(figures.save(fig, run_dir / f"{r.case.suite}-{slug(r.case.name)}.png"),
                                        f"Trajectories on {r.case.name}",
                                        "Top and side views, every episode coloured by speed; x marks an "
                                        "episode that did not finish."))
@@ -209,10 +234,6 @@ def _training_dir(spec: str) -> Path | None:
 
 def _proportion(case: dict) -> Proportion:
     return Proportion(**case["success"])
-
-
-def _slug(name: str) -> str:
-    return "".join(ch if ch.isalnum() or ch in "-_." else "_" for ch in name)
 
 
 def _json_safe(x):

@@ -1,0 +1,226 @@
+"""eval --record and dronerace replay: the recorded episodes, the viewer page, its errors, a real browser."""
+
+import csv
+import json
+import re
+import shutil
+import subprocess
+from html.parser import HTMLParser
+from pathlib import Path
+
+import numpy as np
+import pytest
+import torch
+from tensordict import TensorDict
+
+from dronerace.cli import main
+from dronerace.errors import DroneraceError
+from dronerace.evaluate.replay_html import export_replay
+from dronerace.evaluate.replays import REPLAY_DIR, load_replay, replay_episodes
+from dronerace.evaluate.rollout import _depth_u8
+from dronerace.evaluate.run import evaluate
+
+H, W, S = 9, 16, 10  # the depth preset's image and the 250 Hz / 25 Hz substeps
+
+
+def _eval(track: Path, out: Path, preset: str, record: int) -> Path:
+    return evaluate(policy="scripted", out_dir=out, quick=True, seed=3, episodes=2, track=str(track),
+                    preset=preset, progress=False, record=record)
+
+
+@pytest.fixture(scope="module")
+def depth_run(tiny_track, tmp_path_factory) -> Path:
+    """The scripted pilot on the tiny track with the 16x9 depth camera, both episodes recorded."""
+    return _eval(tiny_track, tmp_path_factory.mktemp("depth"), "depth", record=2)
+
+
+@pytest.fixture(scope="module")
+def state_run(tiny_track, tmp_path_factory) -> Path:
+    """No camera; --record 5 asks for more episodes than the case has (2)."""
+    return _eval(tiny_track, tmp_path_factory.mktemp("state"), "state", record=5)
+
+
+def _rows(run: Path) -> dict[int, dict]:
+    with (run / "episodes.csv").open() as f:
+        return {int(r["env"]): r for r in csv.DictReader(f)}
+
+
+def test_replay_episodes_round_robin() -> None:
+    assert replay_episodes(5, num_envs=2, episodes_per_env=3) == [(0, 0), (1, 0), (0, 1), (1, 1), (0, 2)]
+    assert replay_episodes(9, num_envs=2, episodes_per_env=1) == [(0, 0), (1, 0)]
+    assert replay_episodes(0, num_envs=2, episodes_per_env=1) == []
+
+
+def test_depth_frames_are_quantized_and_subsampled() -> None:
+    depth = torch.linspace(0, 1, 270 * 480).reshape(1, 1, 270, 480).expand(3, 1, 270, 480)
+    frames = _depth_u8(TensorDict({"depth": depth}, batch_size=[3]), 2)
+    assert frames.shape == (2, 34, 60) and frames.dtype == torch.uint8  # stride 8: at most 64 px wide
+    assert frames[0, 0, 0] == 0 and frames[0, -1, -1] == round(255 * float(depth[0, 0, 264, 472]))
+    assert _depth_u8(TensorDict({"depth": depth}, batch_size=[3]), 0) is None  # not recording
+    assert _depth_u8(TensorDict({}, batch_size=[3]), 2) is None  # no camera
+
+
+def test_recording_contents(depth_run: Path) -> None:
+    files = sorted((depth_run / REPLAY_DIR).glob("*.npz"))
+    assert [f.stem for f in files] == ["custom-tiny-env0-ep0", "custom-tiny-env1-ep0"]
+    rows = _rows(depth_run)
+    for f in files:
+        r = load_replay(f)
+        row = rows[r.env]
+        t = int(row["steps"])
+        assert (r.suite, r.case, r.policy, r.index) == ("custom", "tiny", "scripted", 0)
+        assert (r.termination, r.crash_with, r.gates_passed) == (row["termination"], row["crash_with"],
+                                                                 int(row["gates_passed"]))
+        assert r.pos_w.shape == (t, S, 3) and r.quat_w.shape == (t, S, 4) and r.speed.shape == (t, S)
+        assert r.actions.shape == (t, 4) and np.abs(r.actions).max() <= 1.0
+        assert r.depth.shape == (t, H, W) and r.depth.dtype == np.uint8
+        assert r.depth.min() < 255  # the gates and the box are in view
+        assert r.gates.shape == (t,) and r.gates[-1] == r.gates_passed
+        assert r.step_dt == pytest.approx(0.04)
+        assert float(r.speed.max()) == pytest.approx(float(row["speed_max"]), abs=1e-5) or r.termination == "crashed"
+        np.testing.assert_allclose(np.linalg.norm(r.quat_w, axis=-1), 1.0, atol=1e-5)
+        # the scene: two gates of 4 bars plus the track's box; the 3 waypoints and the dummy one 10 m on
+        assert r.prim_tag.tolist() == [0] * 8 + [4] and r.prim_pos_w.shape == (9, 3)
+        assert r.wp_pos_w[:, 0].tolist() == [0, 5, 10, 20] and r.wp_gate.tolist() == [False, True, True, False]
+        assert r.wp_size.shape == (4, 2) and r.ground_z == -np.inf
+        crashed = r.termination == "crashed"
+        assert np.isfinite(r.crash_point_w).all() == crashed
+        if crashed:  # the crash point is a substep pose of the last step
+            assert np.min(np.linalg.norm(r.pos_w[-1] - r.crash_point_w, axis=-1)) == 0.0
+    assert {load_replay(f).termination for f in files} == {"crashed", "finished"}
+
+
+def test_recording_without_camera_and_capped_count(state_run: Path) -> None:
+    files = sorted((state_run / REPLAY_DIR).glob("*.npz"))
+    assert len(files) == 2  # --record 5, but the case has 2 episodes
+    assert all(load_replay(f).depth is None for f in files)
+    assert "depth" not in np.load(files[0]).files
+
+
+def test_recording_size_bound(depth_run: Path) -> None:
+    """The bound of docs/evaluation.md: per step at most S * 32 + 24 + H * W bytes, plus the scene."""
+    for f in (depth_run / REPLAY_DIR).glob("*.npz"):
+        r = load_replay(f)
+        t, p, g = len(r.actions), len(r.prim_kind), len(r.wp_gate)
+        bound = t * (S * 32 + 24 + H * W) + p * 42 + g * 37 + 2048
+        assert f.stat().st_size <= bound
+
+
+def test_recording_leaves_the_results_unchanged(depth_run: Path, tiny_track: Path, tmp_path: Path) -> None:
+    plain = _eval(tiny_track, tmp_path, "depth", record=0)
+    assert (plain / "summary.json").read_bytes() == (depth_run / "summary.json").read_bytes()
+    assert (plain / "episodes.csv").read_bytes() == (depth_run / "episodes.csv").read_bytes()
+    assert not (plain / REPLAY_DIR).exists()
+    assert "Replays" not in (plain / "report.html").read_text()
+
+
+def test_report_links_every_replay(depth_run: Path) -> None:
+    hrefs = re.findall(r'href="([^"]+)"', (depth_run / "report.html").read_text())
+    assert hrefs == ["replays/custom-tiny-env0-ep0.html", "replays/custom-tiny-env1-ep0.html"]
+    assert all((depth_run / h).is_file() for h in hrefs)
+
+
+class _Loads(HTMLParser):
+    """Every src/href of a page."""
+
+    def __init__(self) -> None:
+        super().__init__()
+        self.refs: list[str] = []
+
+    def handle_starttag(self, tag, attrs):
+        self.refs += [v for k, v in attrs if k in ("src", "href") and v]
+
+
+@pytest.mark.parametrize("run", ["depth_run", "state_run"])
+def test_html_is_self_contained(run: str, request) -> None:
+    page = (request.getfixturevalue(run) / REPLAY_DIR / "custom-tiny-env0-ep0.html").read_text()
+    parser = _Loads()
+    parser.feed(page)
+    assert parser.refs == []
+    assert "http://" not in page and "https://" not in page and "//cdn" not in page
+    data = json.loads(re.search(r'<script id="replay-data" type="application/json">(.*?)</script>', page,
+                                re.S).group(1))
+    assert (data["H"], data["W"]) == ((H, W) if run == "depth_run" else (0, 0))
+
+
+def test_cli_list_and_write(depth_run: Path, tmp_path: Path, capsys) -> None:
+    assert main(["replay", str(depth_run), "--list"]) == 0
+    lines = capsys.readouterr().out.strip().splitlines()
+    assert [ln.split("\t")[:2] for ln in lines] == [["custom-tiny-env0-ep0", "custom/tiny"],
+                                                     ["custom-tiny-env1-ep0", "custom/tiny"]]
+    assert any("crashed (gate)" in ln for ln in lines) and any("finished" in ln for ln in lines)
+    out = tmp_path / "one.html"
+    assert main(["replay", str(depth_run), "--episode", "custom-tiny-env1-ep0", "--out", str(out)]) == 0
+    assert capsys.readouterr().out.strip() == f"wrote {out}"
+    assert out.read_text() == (depth_run / REPLAY_DIR / "custom-tiny-env1-ep0.html").read_text()
+    assert export_replay(depth_run) == depth_run / REPLAY_DIR / "custom-tiny-env0-ep0.html"  # default: first
+
+
+def _bad_inputs(depth_run: Path, tmp: Path) -> dict[str, tuple[list[str], str]]:
+    (tmp / "empty").mkdir()
+    (tmp / "corrupt" / REPLAY_DIR).mkdir(parents=True)
+    (tmp / "corrupt" / REPLAY_DIR / "x.npz").write_bytes(b"not a zip file")
+    d = str(depth_run)
+    return {
+        "missing dir": (["replay", str(tmp / "nope")], "is not a directory"),
+        "no recordings": (["replay", str(tmp / "empty"), "--list"], "holds no recorded episodes"),
+        "unknown episode": (["replay", d, "--episode", "custom-tiny-env7-ep0"], "no episode 'custom-tiny-env7-ep0'"),
+        "output is a directory": (["replay", d, "--out", str(tmp)], "cannot write"),
+        "output dir missing": (["replay", d, "--out", str(tmp / "no" / "x.html")], "cannot write"),
+        "corrupt file": (["replay", str(tmp / "corrupt"), "--list"], "cannot read the replay file"),
+    }
+
+
+@pytest.mark.parametrize("case", ["missing dir", "no recordings", "unknown episode", "output is a directory",
+                                  "output dir missing", "corrupt file"])
+def test_replay_errors_are_one_line(case: str, depth_run: Path, tmp_path: Path, capsys) -> None:
+    argv, message = _bad_inputs(depth_run, tmp_path)[case]
+    assert main(argv) == 2
+    err = capsys.readouterr().err
+    assert err.startswith("dronerace: error: ") and message in err and err.count("\n") == 1
+
+
+def test_negative_record_is_refused(capsys) -> None:
+    with pytest.raises(SystemExit) as exc:
+        main(["eval", "--record", "-1"])
+    assert exc.value.code == 2 and "--record" in capsys.readouterr().err
+    with pytest.raises(DroneraceError, match="--record must be >= 0"):
+        evaluate(policy="scripted", record=-1)
+
+
+# ---------------------------------------------------------------- a real browser
+
+
+@pytest.fixture
+def chromium() -> str:
+    """Debian's chromium, or a skip."""
+    exe = shutil.which("chromium") or shutil.which("chromium-browser")
+    if exe is None:
+        pytest.skip("chromium is not on PATH (apt-get install chromium)")
+    return exe
+
+
+def _headless(exe: str, *args: str) -> subprocess.CompletedProcess:
+    return subprocess.run([exe, "--headless", "--no-sandbox", "--disable-gpu", "--enable-logging=stderr", "--v=0",
+                           "--window-size=1200,800", *args], capture_output=True, text=True, timeout=120)
+
+
+@pytest.mark.browser
+def test_viewer_in_headless_chromium(chromium: str, depth_run: Path, tmp_path: Path) -> None:
+    from matplotlib.image import imread
+
+    url = (depth_run / REPLAY_DIR / "custom-tiny-env0-ep0.html").resolve().as_uri()
+    shots, drone = [], []
+    for frag in ("t=0", "t=end"):
+        shot = tmp_path / f"{frag[2:]}.png"
+        run = _headless(chromium, f"--screenshot={shot}", f"{url}#{frag}")
+        console = [ln for ln in run.stderr.splitlines() if ":CONSOLE" in ln]
+        assert console == [], console  # no JS error, no console message at all
+        shots.append(imread(shot)[..., :3])
+        dom = _headless(chromium, "--dump-dom", f"{url}#{frag}").stdout
+        assert 'data-ready="1"' in dom
+        drone.append(re.search(r'<span id="drone-xy">([-\d.]+,[-\d.]+)</span>', dom).group(1))
+    view = shots[0][100:650, 20:850]  # the 3D canvas
+    assert (np.abs(view - 1.0).sum(-1) > 0.1).sum() > 2000  # not blank: many non-white pixels
+    assert drone[0] != drone[1]  # the slider step moves the drone
+    assert (np.abs(shots[0] - shots[1]).sum(-1) > 0.1).sum() > 500
