@@ -1,5 +1,6 @@
 """Physics throughput: env-steps/s of ``Quadrotor.step`` (10 substeps incl. the rate controller),
-eager and with torch.compile, against crazyflow's simulator per physics step.
+torch eager, torch.compile and the Warp kernel (``sim.backend: warp``), against crazyflow's
+simulator per physics step.
 
 Run:  python benchmarks/physics.py [--compile] [--device cuda] [--quick] [--no-crazyflow] [--threads 2]
 
@@ -9,7 +10,8 @@ What each side computes per physics step:
   substep the Betaflight-style rate PID + Quad-X mixer + airmode + thrust linearization, the
   first-order rotor lag, thrust/torque polynomials with rotor-inertia reaction, body drag, and
   a semi-implicit Euler rigid-body step; the per-substep trace (pos, quat, vel, body rate, motor
-  commands) is stacked and returned every env step.
+  commands) is stacked and returned every env step. The same work runs as torch ops (eager or
+  torch.compile) or as one Warp kernel with a thread per env (``backend: warp``).
 * crazyflow (500 Hz sim step, ``Sim(control="body_rate", dynamics="first_principles",
   integrator="euler", freq=500)`` with the body-rate and force/torque controllers at 500 Hz):
   Mellinger body-rate controller -> force/torque -> rotor speed allocation, rotor-speed
@@ -35,7 +37,7 @@ import torch
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 from _common import machine_info, median_time, write_results  # noqa: E402
 
-from dronerace.sim import Quadrotor, RotorInit, SimCfg, hover_throttle  # noqa: E402
+from dronerace.sim import Backend, Quadrotor, RotorInit, SimCfg, hover_throttle  # noqa: E402
 
 SIZES = (1, 64, 1024, 4096, 16384)
 QUICK_SIZES = (1, 64)
@@ -43,9 +45,15 @@ SUBSTEPS = 10
 TARGET_S = 1.0  # s of timed work per size and mode (0.1 with --quick)
 
 
-def bench_ours(n: int, device: torch.device, compiled: bool, quick: bool) -> dict:
-    """Median env-steps/s of one ``Quadrotor.step`` over N envs (hovering with a roll command)."""
-    cfg = SimCfg(compile=compiled, rotor_init=RotorInit.HOVER, substeps=SUBSTEPS)
+def bench_ours(n: int, device: torch.device, mode: str, quick: bool) -> dict:
+    """Median env-steps/s of one ``Quadrotor.step`` over N envs (hovering with a roll command).
+
+    mode: 'eager', 'compiled' (torch.compile) or 'warp' (backend warp, ``torch.get_num_threads()``
+    CPU threads). ``first_call_s`` includes building the Quadrotor (Warp: loading its kernel).
+    """
+    cfg = SimCfg(compile=mode == "compiled", rotor_init=RotorInit.HOVER, substeps=SUBSTEPS,
+                 backend=Backend.WARP if mode == "warp" else Backend.TORCH, warp_cpu_threads=torch.get_num_threads())
+    t0 = time.perf_counter()
     quad = Quadrotor(cfg, n, device, torch.Generator(device=device).manual_seed(0))
     quat = torch.zeros(n, 4, device=device)
     quat[:, 0] = 1.0
@@ -53,15 +61,14 @@ def bench_ours(n: int, device: torch.device, compiled: bool, quick: bool) -> dic
     quad.reset(torch.arange(n, device=device), zeros, quat, zeros, zeros)
     act = torch.tensor([[0.1, 0.0, hover_throttle(cfg), 0.0]], device=device).repeat(n, 1)
     sync = torch.cuda.synchronize if device.type == "cuda" else None
-    t0 = time.perf_counter()
     with torch.no_grad():
         trace = quad.step(act)
         if sync:
             sync()
         first_s = time.perf_counter() - t0
         diff = None
-        if compiled:  # the compiled step must reproduce the eager one
-            ref = Quadrotor(replace(cfg, compile=False), n, device)
+        if mode != "eager":  # compiled and warp must reproduce the eager step
+            ref = Quadrotor(replace(cfg, compile=False, backend=Backend.TORCH), n, device)
             ref.reset(torch.arange(n, device=device), zeros, quat, zeros, zeros)
             diff = (ref.step(act).pos_w - trace.pos_w).abs().max().item()
         one = median_time(lambda: quad.step(act), repeats=3, warmup=1, sync=sync)
@@ -151,7 +158,7 @@ def main() -> None:
     parser.add_argument("--compile", action="store_true", help="also measure torch.compile (slow first call)")
     parser.add_argument("--quick", action="store_true", help="small sizes, short timings: checks the script")
     parser.add_argument("--no-crazyflow", action="store_true")
-    parser.add_argument("--threads", type=int, default=2, help="torch threads (default 2)")
+    parser.add_argument("--threads", type=int, default=2, help="torch threads and warp_cpu_threads (default 2)")
     parser.add_argument("--crazyflow-worker", default=None, help=argparse.SUPPRESS)
     parser.add_argument("--markdown-only", action="store_true", help="re-render BENCHMARKS.md from the saved JSON")
     args = parser.parse_args()
@@ -167,9 +174,10 @@ def main() -> None:
     load_before = os.getloadavg()[0]
     rows = []
     for n in sizes:
-        row = {"n": n, "eager": bench_ours(n, device, False, args.quick)}
+        row = {"n": n, "warp": bench_ours(n, device, "warp", args.quick),
+               "eager": bench_ours(n, device, "eager", args.quick)}
         if args.compile:
-            row["compiled"] = bench_ours(n, device, True, args.quick)
+            row["compiled"] = bench_ours(n, device, "compiled", args.quick)
         rows.append(row)
         print(json.dumps(row), flush=True)
     cf = {"error": "not run (--no-crazyflow)"} if args.no_crazyflow else bench_crazyflow(sizes, args.quick)
@@ -193,20 +201,34 @@ def _markdown(p: dict) -> str:
         "## physics",
         "",
         "`python benchmarks/physics.py --compile`: one env step = 10 physics substeps of 4 ms incl. the rate "
-        "controller. crazyflow column: its physics steps/s (500 Hz sim step, body-rate control, first-principles "
-        "dynamics, Euler); ratio = our substeps/s (compiled if measured, else eager) / crazyflow steps/s at the same N.",
+        "controller. Backends: torch eager, torch compiled (`compile: true`), warp (`backend: warp`, one Warp "
+        "kernel per env step, `warp_cpu_threads` = torch threads). crazyflow column: its physics steps/s (500 Hz "
+        "sim step, body-rate control, first-principles dynamics, Euler); ratios = our substeps/s / crazyflow "
+        "steps/s at the same N (torch: compiled if measured, else eager).",
         "",
-        "| N | eager env-steps/s | compiled env-steps/s | our substeps/s | crazyflow steps/s | ratio |",
-        "|---|---|---|---|---|---|",
+        "| N | eager env-steps/s | compiled env-steps/s | warp env-steps/s | crazyflow steps/s | torch ratio "
+        "| warp ratio |",
+        "|---|---|---|---|---|---|---|",
     ]
     for r in p["rows"]:
         n = r["n"]
         eager = r["eager"]["env_steps_per_s"]
         comp = r.get("compiled", {}).get("env_steps_per_s")
-        ours = (comp or eager) * p["substeps"]
+        warp = r.get("warp", {}).get("env_steps_per_s")
         theirs = cf.get(str(n), {}).get("steps_per_s") if "error" not in cf else None
-        lines.append(f"| {n} | {eager:,.0f} | {f'{comp:,.0f}' if comp else '-'} | {ours:,.0f} | "
-                     f"{f'{theirs:,.0f}' if theirs else '-'} | {f'{ours / theirs:.2f}' if theirs else '-'} |")
+
+        def ratio(env_steps: float | None) -> str:
+            return f"{env_steps * p['substeps'] / theirs:.2f}" if env_steps and theirs else "-"
+
+        lines.append(f"| {n} | {eager:,.0f} | {f'{comp:,.0f}' if comp else '-'} | {f'{warp:,.0f}' if warp else '-'} | "
+                     f"{f'{theirs:,.0f}' if theirs else '-'} | {ratio(comp or eager)} | {ratio(warp)} |")
+    warp_rows = [r for r in p["rows"] if "warp" in r]
+    if warp_rows:
+        first = warp_rows[0]["warp"]
+        diff = max(r["warp"]["max_abs_pos_diff_vs_eager_m"] for r in warp_rows)
+        lines += ["", f"warp: building the Quadrotor and its first step took {first['first_call_s']:.2f} s at "
+                  f"N = {warp_rows[0]['n']} (kernel loaded from Warp's on-disk cache; no per-process compile); "
+                  f"max |warp - eager| of the positions {diff:g} m."]
     lines.append("")
     if "error" in cf:
         lines.append(f"crazyflow: {cf['error']}")

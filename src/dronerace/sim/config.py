@@ -22,6 +22,16 @@ class Integrator(str, enum.Enum):
     """Classical Runge-Kutta 4 on (p, q, v, w) with the actuator wrench held over the substep."""
 
 
+class Backend(str, enum.Enum):
+    """Implementation of the env step (both compute the same model; they agree to float32 round-off)."""
+
+    TORCH = "torch"
+    """PyTorch ops (:mod:`dronerace.sim.pipeline`), eager or ``compile: true``: the reference."""
+    WARP = "warp"
+    """One Warp kernel per env step, one thread per env (:mod:`dronerace.sim.step_warp`): no
+    per-op overhead and no compile warm-up per process (Warp caches the kernel on disk)."""
+
+
 class RotorInit(str, enum.Enum):
     """Rotor speed after :meth:`Quadrotor.reset` when no explicit ``rotor_rpm`` is given."""
 
@@ -158,7 +168,12 @@ class SimCfg:
     safe_action: tuple[float, float, float, float] = bounded((0.0, 0.0, -1.0, 0.0), -1.0, 1.0)
     """AETR that replaces NaN/inf action elements (default: zero rates, idle throttle), in [-1, 1]."""
     compile: bool = False
-    """True: run the step through torch.compile (first call compiles for many seconds)."""
+    """True: run the step through torch.compile (first call compiles for many seconds); backend torch only."""
+    backend: Backend = Backend.TORCH
+    """Step implementation: torch (default, the reference) or warp (fastest for small N; see
+    docs/simulator.md, performance notes)."""
+    warp_cpu_threads: int = bounded(1, 1, 64)
+    """OS threads that share the envs of a CPU warp step, in [1, 64] (backend warp only)."""
     body: BodyCfg = field(default_factory=BodyCfg)
     rotors: RotorCfg = field(default_factory=RotorCfg)
     drag: DragCfg = field(default_factory=DragCfg)
@@ -175,6 +190,8 @@ def validate(cfg: SimCfg, source: str = "SimCfg") -> None:
         if m < c:
             raise ConfigError(f"{source}: controller.max_rate_dps[{axis}]: {m:g} is below "
                               f"center_rate_dps[{axis}] = {c:g}")
+    if cfg.compile and cfg.backend is Backend.WARP:
+        raise ConfigError(f"{source}: compile: true applies to backend torch only (backend warp needs no compile)")
     r = cfg.randomization
     for name, (lo, hi) in (("mass_scale", r.mass_scale), ("inertia_scale", r.inertia_scale),
                            ("thrust_scale", r.thrust_scale), ("motor_tau_scale", r.motor_tau_scale)):

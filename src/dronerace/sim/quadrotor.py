@@ -8,7 +8,7 @@ import torch
 from torch import Tensor
 
 from dronerace.errors import DroneraceError
-from dronerace.sim.config import RotorInit, SimCfg, validate
+from dronerace.sim.config import Backend, RotorInit, SimCfg, validate
 from dronerace.sim.device import resolve_device
 from dronerace.sim.frames import FLU_TO_FRD
 from dronerace.sim.pipeline import make_step_fn
@@ -21,7 +21,8 @@ class Quadrotor:
 
     Actions are AETR in [-1, 1]: aileron -> roll rate, elevator -> pitch rate (+ = nose up),
     throttle, rudder -> yaw rate (+ = nose right). Each :meth:`step` holds the action for
-    ``cfg.substeps`` physics substeps of ``cfg.dt``.
+    ``cfg.substeps`` physics substeps of ``cfg.dt``. ``cfg.backend`` picks the step's implementation:
+    torch ops (:mod:`dronerace.sim.pipeline`) or one Warp kernel (:mod:`dronerace.sim.step_warp`).
     """
 
     def __init__(self, cfg: SimCfg, num_envs: int, device: str | torch.device = "cpu",
@@ -44,8 +45,15 @@ class Quadrotor:
         self._dr_ranges = torch.tensor((r.mass_scale, r.inertia_scale, r.thrust_scale, r.motor_tau_scale),
                                        device=self.device)  # (4, 2) lo, hi of each scale
         self._inertia = torch.tensor(cfg.body.inertia, device=self.device)
-        fn = make_step_fn(cfg, self.device)
-        self._step_fn = torch.compile(fn, dynamic=False) if cfg.compile else fn
+        if cfg.backend is Backend.WARP:
+            from dronerace.sim.step_warp import WarpStep  # imports warp only when asked for
+
+            warp_step = WarpStep(cfg, num_envs, self.device)
+            self.params = warp_step.adopt_params(self.params)  # randomize_params writes into its buffer
+            self._step_fn = warp_step
+        else:
+            fn = make_step_fn(cfg, self.device)
+            self._step_fn = torch.compile(fn, dynamic=False) if cfg.compile else fn
 
     @property
     def bad_action_count(self) -> Tensor:
