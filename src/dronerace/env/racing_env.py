@@ -22,7 +22,7 @@ from dronerace.env.resets import safe_init
 from dronerace.env.rewards import TERMS, RewardInputs, weighted_terms
 from dronerace.env.terminations import Terminations, first_substep, resolve, valid_segments
 from dronerace.errors import DroneraceError
-from dronerace.sensors.camera import DepthCamera
+from dronerace.sensors.camera import DepthCamera, render_depth
 from dronerace.sensors.pinhole import camera_pose_w, sample_mounts
 from dronerace.sim.device import resolve_device
 from dronerace.sim.frames import quat_rotate_inv
@@ -41,11 +41,18 @@ class RacingEnv:
 
     Attributes read by the adapters: ``num_envs``, ``num_actions`` (4), ``max_episode_length``,
     ``episode_length_buf`` (N,) long, ``device``, ``cfg``.
+
+    Two switches serve the Gymnasium and Stable-Baselines3 adapters (both off for rsl_rl training):
+    ``world_per_episode`` gives an env whose episode ends inside :meth:`step` a new world, camera
+    mount and (if enabled) dynamics, as :meth:`randomize` does, instead of a re-spawn on its current
+    track (a Gymnasium ``reset`` is a new track); ``keep_final_obs`` stores the ended envs' last
+    observations, taken before their reset, in ``final_obs``.
     """
 
     num_actions = obs.ACTION_DIM
 
-    def __init__(self, cfg: EnvCfg, num_envs: int, device: str | torch.device = "cpu", seed: int = 0):
+    def __init__(self, cfg: EnvCfg, num_envs: int, device: str | torch.device = "cpu", seed: int = 0, *,
+                 world_per_episode: bool = False, keep_final_obs: bool = False):
         if not isinstance(cfg, EnvCfg):
             raise DroneraceError(f"RacingEnv: cfg must be an EnvCfg, got {type(cfg).__name__}")
         if isinstance(num_envs, bool) or not isinstance(num_envs, int) or num_envs < 1:
@@ -54,6 +61,8 @@ class RacingEnv:
             raise DroneraceError(f"RacingEnv: seed must be an integer, got {seed!r}")
         self.cfg = cfg
         self.num_envs = num_envs
+        self.world_per_episode = world_per_episode
+        self.keep_final_obs = keep_final_obs
         self.device = resolve_device(device)
         self.max_episode_length = cfg.episode.max_steps
         self.generator = torch.Generator(device=self.device).manual_seed(seed)
@@ -81,6 +90,9 @@ class RacingEnv:
         """(N,) waypoints passed in the latest step (before the reset of ended envs)."""
         self.last_terminations: Terminations | None = None
         """Why each env ended in the latest step."""
+        self.final_obs: TensorDict | None = None
+        """With ``keep_final_obs``: the observations of the envs that ended in the latest step, before
+        their reset, batch [K] in ascending env order (``done.nonzero()``); None when none ended."""
         self._all = torch.arange(n, device=dev)
         self._corners_w = self.world.waypoints.corners_w()
         self._solid = _has_solids(self.world)
@@ -135,10 +147,13 @@ class RacingEnv:
         self.target, self.target_dist, self.last_action = target, inputs.target_dist, act
         self.last_trace, self.last_passed, self.last_terminations = trace, passed, terms
         done = terms.done
+        ended = done.nonzero().squeeze(-1)  # the one host sync per step
+        self.final_obs = self._observe(ended) if self.keep_final_obs and ended.numel() else None
         with self._timed("reset"):
-            ended = done.nonzero().squeeze(-1)  # the one host sync per step
             log = self._episode_log(ended, terms)
             if ended.numel():
+                if self.world_per_episode:
+                    self._draw_worlds(ended)
                 self._reset_envs(ended)
         self._obs = self._observe()
         return self._obs, reward, done, {"time_outs": terms.timeout, "log": log}
@@ -159,17 +174,7 @@ class RacingEnv:
         stays; mounts, dynamics and spawns are re-drawn.
         """
         ids = self._check_ids(env_ids)
-        k = ids.shape[0]
-        fresh = new_worlds(self.cfg, k, self.generator, self.device)
-        self.world.assign(ids, fresh)
-        self._corners_w[ids] = fresh.waypoints.corners_w()
-        self._solid = _has_solids(self.world)
-        if self.camera is not None:
-            self.camera.scene_changed(ids)
-        pos_b, tilt = sample_mounts(self.cfg.camera, k, self.generator, self.device)
-        self.mount_pos_b[ids], self.mount_tilt[ids] = pos_b, tilt
-        if self.cfg.randomize_dynamics:
-            self.quad.randomize_params(ids)
+        self._draw_worlds(ids)
         return self.reset(ids)
 
     def set_obstacle_density(self, density_scale: tuple[float, float]) -> None:
@@ -236,6 +241,20 @@ class RacingEnv:
         log["Episode/length_steps"] = self.episode_length_buf[ended].float()
         return log
 
+    def _draw_worlds(self, ids: Tensor) -> None:
+        """New worlds, camera mounts and (if enabled) dynamics for ``ids`` (K,) long; no re-spawn."""
+        k = ids.shape[0]
+        fresh = new_worlds(self.cfg, k, self.generator, self.device)
+        self.world.assign(ids, fresh)
+        self._corners_w[ids] = fresh.waypoints.corners_w()
+        self._solid = _has_solids(self.world)
+        if self.camera is not None:
+            self.camera.scene_changed(ids)
+        pos_b, tilt = sample_mounts(self.cfg.camera, k, self.generator, self.device)
+        self.mount_pos_b[ids], self.mount_tilt[ids] = pos_b, tilt
+        if self.cfg.randomize_dynamics:
+            self.quad.randomize_params(ids)
+
     def _reset_envs(self, ids: Tensor) -> None:
         if not ids.numel():
             return
@@ -261,22 +280,31 @@ class RacingEnv:
         for total in self.episode_sums.values():
             total[ids] = 0.0
 
-    def _observe(self) -> TensorDict:
+    def _observe(self, ids: Tensor | None = None) -> TensorDict:
+        """The observation groups of all envs, or of ``ids`` ((K,) long) only: batch [N] or [K].
+
+        A subset's depth is rendered by a one-off camera on its sub-scene, so the env's camera keeps
+        its packed primitives.
+        """
         s, wps, o = self.quad.state, self.world.waypoints, self.cfg.obs
+        sel = slice(None) if ids is None else ids
+        pos_w, quat_w, last_action = s.pos_w[sel], s.quat_w[sel], self.last_action[sel]
+        scene = self.world.scene if ids is None else self.world.scene.select(ids)
         with self._timed("observation"):
-            state = obs.drone_state(s.pos_w, self.spawn_pos_w, s.quat_w, s.vel_w, s.ang_vel_b, o)
-            waypoints = obs.observed_waypoints(s.pos_w, s.quat_w, wps.pos_w, wps.quat_w, self._corners_w,
-                                               self.target, o)
-            policy = torch.cat((state, waypoints, self.last_action), dim=-1)  # 18 + 34 + 4 = 56
-            groups = {"policy": policy, "state": state, "waypoints": waypoints, "last_action": self.last_action.clone()}
+            state = obs.drone_state(pos_w, self.spawn_pos_w[sel], quat_w, s.vel_w[sel], s.ang_vel_b[sel], o)
+            waypoints = obs.observed_waypoints(pos_w, quat_w, wps.pos_w[sel], wps.quat_w[sel], self._corners_w[sel],
+                                               self.target[sel], o)
+            policy = torch.cat((state, waypoints, last_action), dim=-1)  # 18 + 34 + 4 = 56
+            groups = {"policy": policy, "state": state, "waypoints": waypoints, "last_action": last_action.clone()}
             if o.critic:
-                clear = drone_clearance(self.world.scene, s.pos_w, s.quat_w, ground=True)
+                clear = drone_clearance(scene, pos_w, quat_w, ground=True)
                 groups["critic"] = torch.cat((policy, obs.clearance(clear, o)), dim=-1)
         if self.camera is not None:
             with self._timed("render"):
-                cam_pos, cam_quat = camera_pose_w(s.pos_w, s.quat_w, self.mount_pos_b, self.mount_tilt)
-                groups["depth"] = self.camera.render(self.world.scene, cam_pos, cam_quat)
-        return TensorDict(groups, batch_size=[self.num_envs], device=self.device)
+                cam_pos, cam_quat = camera_pose_w(pos_w, quat_w, self.mount_pos_b[sel], self.mount_tilt[sel])
+                groups["depth"] = (self.camera.render(scene, cam_pos, cam_quat) if ids is None
+                                   else render_depth(scene, cam_pos, cam_quat, self.camera.cfg))
+        return TensorDict(groups, batch_size=[policy.shape[0]], device=self.device)
 
     @contextmanager
     def _timed(self, section: str):

@@ -1,0 +1,52 @@
+"""Frames for the Gymnasium adapters' ``render()``: the chase view beside the depth image, or the depth.
+
+``rgb_array``: :func:`dronerace.sensors.chase.chase_view` of each env (drone red, its next two
+gates' centres green), with the env's own depth image (if the camera is on) scaled to the same
+height by nearest neighbour, grey (near = bright), to its right. ``depth``: the depth image.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import torch
+import torch.nn.functional as F
+
+from dronerace.env.observations import gather_waypoint
+from dronerace.env.racing_env import RacingEnv
+from dronerace.errors import DroneraceError
+from dronerace.sensors.chase import ChaseCfg, chase_view
+
+RENDER_MODES = ("rgb_array", "depth")
+"""The render modes of :class:`RacingGymEnv` and :class:`RacingVectorEnv`."""
+
+
+def check_render_mode(render_mode: str | None, camera: bool) -> None:
+    """Raise a DroneraceError for an unknown mode, or ``depth`` without the camera (``obs.camera``)."""
+    if render_mode is not None and render_mode not in RENDER_MODES:
+        raise DroneraceError(f"render_mode must be one of {', '.join(RENDER_MODES)} or None, got {render_mode!r}")
+    if render_mode == "depth" and not camera:
+        raise DroneraceError("render_mode='depth' needs the depth camera (obs.camera=true, e.g. preset 'cpu')")
+
+
+@torch.no_grad()
+def render_frames(env: RacingEnv, render_mode: str, chase: ChaseCfg) -> np.ndarray:
+    """Every env's current frame.
+
+    Returns:
+        ``rgb_array``: (N, H, W', 3) uint8, W' = chase width + the scaled depth width (0 without camera);
+        ``depth``: (N, H_d, W_d) float32 in [0, 1], min(depth / max_depth, 1).
+    """
+    obs = env.get_observations()
+    if render_mode == "depth":
+        return obs["depth"][:, 0].cpu().numpy()
+    s, wps = env.quad.state, env.world.waypoints
+    last = wps.num_waypoints - 1
+    marks = torch.stack([gather_waypoint(wps.pos_w, (env.target + k).clamp(max=last)) for k in (0, 1)], dim=1)
+    image = chase_view(env.world.scene, s.pos_w, s.quat_w, chase, marks_w=marks)
+    if "depth" in obs.keys():
+        depth = obs["depth"]
+        width = max(1, round(depth.shape[-1] * chase.height / depth.shape[-2]))
+        grey = F.interpolate(depth, size=(chase.height, width), mode="nearest")[:, 0]
+        grey = ((1 - grey) * 255).round().to(torch.uint8).unsqueeze(-1).expand(-1, -1, -1, 3)
+        image = torch.cat((image, grey), dim=2)
+    return image.cpu().numpy()
