@@ -164,7 +164,7 @@ env:
     generator:
       num_waypoints: 6
       size_range:
-      - 1.4
+      - 1.0
       - 2.0
       init_roll_range:
       - -0.3
@@ -188,7 +188,7 @@ env:
       - 0.0
       - 0.3
       r_range:
-      - 6.0
+      - 3.0
       - 18.0
       gate_flag: 1
       gate_bar_width: 0.225
@@ -252,7 +252,7 @@ env:
       tree_density: 1.0
       wall_density: 1.0
       orbit_density: 1.0
-      extra_clearance: 1.0
+      extra_clearance: 0.0
       wall_dist_scale: 1.0
       std_dev_scale: 1.0
       density_scale:
@@ -346,7 +346,7 @@ policy:
   init_log_std: -1.2
   separate_critic: false
   privileged_critic: false
-  warm_start: runs/depth-std/checkpoints/model_000356.pt
+  warm_start: policies/depth_stage3.pt
   warm_start_std: true
 ppo:
   num_steps_per_env: 200
@@ -371,7 +371,7 @@ ppo:
   normalize_advantage: true
   bootstrap_time_outs: false
 run:
-  iterations: 140
+  iterations: 45
   save_interval: 5
   keep_checkpoints: 1000
   naive: false

@@ -48,3 +48,12 @@ def test_preset_file_errors(tmp_path) -> None:
         load_train_cfg("state", ["ppo.lr_min=0.1"])
     with pytest.raises(ConfigError, match="policy.activation: 'gelu' is not one of elu, relu, tanh"):
         load_train_cfg("state", ["policy.activation=gelu"])
+
+
+def test_every_shipped_preset_loads_and_the_close_stage_differs_from_long_only_in_its_worlds() -> None:
+    cfgs = {name: load_train_cfg(name) for name in preset_names()}
+    assert {"depth", "depth_long", "depth_close"} <= set(cfgs)
+    long, close = cfgs["depth_long"], cfgs["depth_close"]
+    assert close.env.world.obstacles.extra_clearance == 0.0 and long.env.world.obstacles.extra_clearance == 1.0
+    assert close.env.world.generator.r_range == (3.0, 18.0) and close.env.world.generator.size_range == (1.0, 2.0)
+    assert (close.ppo, close.curriculum, close.env.episode) == (long.ppo, long.curriculum, long.env.episode)
