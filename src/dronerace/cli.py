@@ -88,6 +88,12 @@ def _cmd_replay(args: argparse.Namespace) -> None:
 
         print(format_listing(args.run_dir))
         return
+    if args.video is not None:
+        from dronerace.evaluate.replay_video import export_video
+
+        print(f"wrote {export_video(args.run_dir, args.episode, args.video)}")
+        if args.out is None:
+            return
     from dronerace.evaluate.replay_html import export_replay
 
     print(f"wrote {export_replay(args.run_dir, args.episode, args.out)}")
@@ -198,6 +204,9 @@ def build_parser() -> argparse.ArgumentParser:
     rp.add_argument("--episode", default=None, metavar="ID", help="episode id (default: the first one of --list)")
     rp.add_argument("--out", type=Path, default=None, help="output HTML (default RUN_DIR/replays/<ID>.html)")
     rp.add_argument("--list", action="store_true", help="list the recorded episodes: id, case, outcome")
+    rp.add_argument("--video", type=Path, default=None, metavar="FILE",
+                    help="write a chase-view video beside the depth frames instead of the HTML (.mp4 needs "
+                         "the 'video' extra, .gif nothing extra); with --out too, both")
     rp.set_defaults(func=_cmd_replay)
     return parser
 

@@ -188,6 +188,50 @@ def test_negative_record_is_refused(capsys) -> None:
         evaluate(policy="scripted", record=-1)
 
 
+# ---------------------------------------------------------------- videos
+
+
+def test_gif_has_one_frame_per_step_with_the_drone_and_the_depth(depth_run: Path, tmp_path: Path, capsys) -> None:
+    from PIL import Image
+
+    from dronerace.sensors.chase import DRONE_RGB, ChaseCfg
+
+    out = tmp_path / "ep.gif"
+    assert main(["replay", str(depth_run), "--episode", "custom-tiny-env1-ep0", "--video", str(out)]) == 0
+    assert capsys.readouterr().out.strip() == f"wrote {out}"
+    assert not (tmp_path / "ep.html").exists()
+    steps = load_replay(depth_run / REPLAY_DIR / "custom-tiny-env1-ep0.npz").actions.shape[0]
+    chase = ChaseCfg()
+    with Image.open(out) as im:
+        assert im.n_frames == steps
+        assert im.size == (chase.width + round(W * chase.height / H), chase.height)  # 256 + 16 * 144 / 9
+        frame = np.asarray(im.convert("RGB"))
+    assert (frame[:, : chase.width] == DRONE_RGB).all(-1).sum() >= 9  # the drone's 5x5 marker, in view
+
+
+def test_mp4_video(depth_run: Path, tmp_path: Path) -> None:
+    ffmpeg = pytest.importorskip("imageio_ffmpeg")
+    from dronerace.evaluate.replay_video import export_video
+
+    out = export_video(depth_run, "custom-tiny-env0-ep0", tmp_path / "ep.mp4")
+    frames, _ = ffmpeg.count_frames_and_secs(str(out))
+    assert frames == load_replay(depth_run / REPLAY_DIR / "custom-tiny-env0-ep0.npz").actions.shape[0]
+
+
+def test_video_errors(depth_run: Path, tmp_path: Path, monkeypatch, capsys) -> None:
+    import sys
+
+    from dronerace.evaluate.replay_video import export_video
+
+    with pytest.raises(DroneraceError, match="must end in .mp4 or .gif"):
+        export_video(depth_run, None, tmp_path / "ep.avi")
+    assert main(["replay", str(depth_run), "--video", str(tmp_path / "no" / "ep.gif")]) == 2
+    assert "is not a directory" in capsys.readouterr().err
+    monkeypatch.setitem(sys.modules, "imageio_ffmpeg", None)  # as if the video extra were not installed
+    with pytest.raises(DroneraceError, match=r"needs imageio-ffmpeg \(pip install 'dronerace\[video\]'\)"):
+        export_video(depth_run, None, tmp_path / "ep.mp4")
+
+
 # ---------------------------------------------------------------- a real browser
 
 

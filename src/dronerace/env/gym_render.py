@@ -9,12 +9,11 @@ from __future__ import annotations
 
 import numpy as np
 import torch
-import torch.nn.functional as F
 
 from dronerace.env.observations import gather_waypoint
 from dronerace.env.racing_env import RacingEnv
 from dronerace.errors import DroneraceError
-from dronerace.sensors.chase import ChaseCfg, chase_view
+from dronerace.sensors.chase import ChaseCfg, beside_depth, chase_view
 
 RENDER_MODES = ("rgb_array", "depth")
 """The render modes of :class:`RacingGymEnv` and :class:`RacingVectorEnv`."""
@@ -44,9 +43,5 @@ def render_frames(env: RacingEnv, render_mode: str, chase: ChaseCfg) -> np.ndarr
     marks = torch.stack([gather_waypoint(wps.pos_w, (env.target + k).clamp(max=last)) for k in (0, 1)], dim=1)
     image = chase_view(env.world.scene, s.pos_w, s.quat_w, chase, marks_w=marks)
     if "depth" in obs.keys():
-        depth = obs["depth"]
-        width = max(1, round(depth.shape[-1] * chase.height / depth.shape[-2]))
-        grey = F.interpolate(depth, size=(chase.height, width), mode="nearest")[:, 0]
-        grey = ((1 - grey) * 255).round().to(torch.uint8).unsqueeze(-1).expand(-1, -1, -1, 3)
-        image = torch.cat((image, grey), dim=2)
+        image = beside_depth(image, obs["depth"])
     return image.cpu().numpy()

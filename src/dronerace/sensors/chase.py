@@ -13,6 +13,7 @@ import math
 from dataclasses import dataclass, replace
 
 import torch
+import torch.nn.functional as F
 from torch import Tensor
 
 from dronerace.cfg import bounded
@@ -103,6 +104,23 @@ def chase_view(scene: Scene, drone_pos_w: Tensor, drone_quat_w: Tensor, cfg: Cha
         _draw_points(image, marks_w.float(), cam_pos, cam_quat, focal, cfg.marker_px, MARK_RGB)
     _draw_points(image, drone_pos_w.float().unsqueeze(1), cam_pos, cam_quat, focal, cfg.marker_px, DRONE_RGB)
     return image
+
+
+def beside_depth(image: Tensor, depth: Tensor) -> Tensor:
+    """The chase view with a depth image to its right, scaled to its height by nearest neighbour.
+
+    Args:
+        image: (N, H, W, 3) uint8 RGB (:func:`chase_view`).
+        depth: (N, 1, H_d, W_d) in [0, 1], min(depth / max_depth, 1) (the depth camera's output).
+
+    Returns:
+        (N, H, W + W', 3) uint8, the depth in grey (near = bright), W' = round(W_d * H / H_d).
+    """
+    height = image.shape[1]
+    width = max(1, round(depth.shape[-1] * height / depth.shape[-2]))
+    grey = F.interpolate(depth.float(), size=(height, width), mode="nearest")[:, 0]
+    grey = ((1 - grey) * 255).round().to(torch.uint8).unsqueeze(-1).expand(-1, -1, -1, 3)
+    return torch.cat((image, grey.to(image.device)), dim=2)
 
 
 def _draw_points(image: Tensor, points_w: Tensor, cam_pos_w: Tensor, cam_quat_w: Tensor, focal: float,

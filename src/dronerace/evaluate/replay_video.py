@@ -1,0 +1,117 @@
+"""Replay videos: a recorded episode as MP4 or GIF, the chase view beside the depth frame the policy saw.
+
+One frame per env step (the policy rate, 25 fps for the shipped configs): the chase view
+(:func:`dronerace.sensors.chase.chase_view`, the drone red, its next two gates green) of the
+drone's pose after the step, re-rendered from the recorded scene, and to its right the recorded
+depth frame (``eval --record`` keeps it as uint8, at most 64 px wide). GIFs are written with
+Pillow (always installed, through matplotlib); MP4 needs ``imageio-ffmpeg`` (``pip install
+dronerace[video]``), which ships its own ffmpeg binary.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import torch
+
+from dronerace.errors import DroneraceError
+from dronerace.evaluate.replays import Replay, load_replay, replay_path
+from dronerace.sensors.chase import ChaseCfg, beside_depth, chase_view
+from dronerace.world.scene import Scene
+
+VIDEO_SUFFIXES = (".mp4", ".gif")
+"""The video formats, by file suffix."""
+FRAMES_PER_BATCH = 128
+"""Frames ray-cast together (bounds the memory of long episodes)."""
+
+
+def export_video(run_dir: Path, episode: str | None, out: Path, chase: ChaseCfg | None = None) -> Path:
+    """Write the video of one recorded episode of an eval run directory.
+
+    Args:
+        run_dir: an eval run directory with ``replays/*.npz`` (``dronerace eval --record N``).
+        episode: episode id (``dronerace replay RUN_DIR --list``); None = the first one listed.
+        out: the video file, ``.mp4`` or ``.gif``.
+        chase: the chase camera (default :class:`ChaseCfg`).
+
+    Raises:
+        DroneraceError: an unknown suffix, no recordings, unknown episode, MP4 without
+            imageio-ffmpeg, unwritable output.
+    """
+    out = Path(out)
+    if out.suffix.lower() not in VIDEO_SUFFIXES:
+        raise DroneraceError(f"replay: --video {out}: the file must end in {' or '.join(VIDEO_SUFFIXES)}")
+    if not out.parent.is_dir():
+        raise DroneraceError(f"replay: cannot write {out}: {out.parent} is not a directory")
+    replay = load_replay(replay_path(Path(run_dir), episode))
+    writer = _write_gif if out.suffix.lower() == ".gif" else _write_mp4
+    try:
+        writer(out, replay_frames(replay, chase or ChaseCfg()), 1.0 / replay.step_dt)
+    except OSError as exc:
+        raise DroneraceError(f"replay: cannot write {out}: {exc.strerror or exc}") from None
+    return out
+
+
+def replay_scene(replay: Replay, copies: int) -> Scene:
+    """The recorded episode's primitives and ground as a scene of ``copies`` identical envs."""
+    def rows(x: np.ndarray, dtype: torch.dtype = torch.float32) -> torch.Tensor:
+        t = torch.from_numpy(np.ascontiguousarray(x)).to(dtype)
+        return t.unsqueeze(0).expand(copies, *t.shape).contiguous()
+
+    p = replay.prim_kind.shape[0]
+    return Scene(kind=rows(replay.prim_kind, torch.long), pos_w=rows(replay.prim_pos_w),
+                 quat_w=rows(replay.prim_quat_w), size=rows(replay.prim_size),
+                 active=torch.ones(copies, p, dtype=torch.bool), tag=rows(replay.prim_tag, torch.long),
+                 ground_z=torch.full((copies,), replay.ground_z))
+
+
+def replay_frames(replay: Replay, chase: ChaseCfg) -> np.ndarray:
+    """Every env step's frame of a recorded episode.
+
+    Returns:
+        (T, H, W', 3) uint8 RGB: the chase view (H x chase.width) and, with a depth camera, the
+        recorded depth frame scaled to height H beside it.
+    """
+    steps = replay.pos_w.shape[0]
+    pos = torch.from_numpy(replay.pos_w[:, -1]).float()  # (T, 3) m, world: after each step
+    quat = torch.from_numpy(replay.quat_w[:, -1]).float()
+    wps = torch.from_numpy(replay.wp_pos_w).float()
+    nxt = torch.from_numpy(replay.gates).long() + 1  # waypoint 0 is the start: the target after g gates is g + 1
+    last = wps.shape[0] - 1
+    marks = torch.stack((wps[nxt.clamp(max=last)], wps[(nxt + 1).clamp(max=last)]), dim=1)  # (T, 2, 3)
+    frames = []
+    for lo in range(0, steps, FRAMES_PER_BATCH):
+        sel = slice(lo, min(lo + FRAMES_PER_BATCH, steps))
+        k = sel.stop - sel.start
+        image = chase_view(replay_scene(replay, k), pos[sel], quat[sel], chase, marks_w=marks[sel])
+        if replay.depth is not None:
+            depth = torch.from_numpy(replay.depth[sel]).float().div(255.0).unsqueeze(1)
+            image = beside_depth(image, depth)
+        frames.append(image.numpy())
+    return np.concatenate(frames)
+
+
+def _write_gif(out: Path, frames: np.ndarray, fps: float) -> None:
+    from PIL import Image
+
+    images = [Image.fromarray(f) for f in frames]
+    images[0].save(out, save_all=True, append_images=images[1:], duration=round(1000.0 / fps), loop=0)
+
+
+def _write_mp4(out: Path, frames: np.ndarray, fps: float) -> None:
+    try:
+        import imageio_ffmpeg
+    except ImportError:
+        raise DroneraceError("replay: --video *.mp4 needs imageio-ffmpeg (pip install 'dronerace[video]'); "
+                             "a .gif needs nothing extra") from None
+    h, w = frames.shape[1:3]
+    frames = np.pad(frames, ((0, 0), (0, h % 2), (0, w % 2), (0, 0)), mode="edge")  # yuv420p: even sizes
+    writer = imageio_ffmpeg.write_frames(str(out), (frames.shape[2], frames.shape[1]), fps=fps,
+                                         codec="libx264", macro_block_size=1, ffmpeg_log_level="error")
+    writer.send(None)
+    try:
+        for frame in frames:
+            writer.send(np.ascontiguousarray(frame))
+    finally:
+        writer.close()
