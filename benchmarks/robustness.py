@@ -7,7 +7,7 @@ accepted, refused, defects (any other exception; the first traceback of each kin
 
     .venv/bin/python benchmarks/robustness.py [--cases 10000] [--seed 0]
 
-Not done yet: the 1e9-step physics soak the issue also asks for.
+The 1e9-step physics soak is `benchmarks/soak.py` (its own BENCHMARKS.md section).
 """
 
 from __future__ import annotations
@@ -57,7 +57,7 @@ def main() -> None:
     lines = ["## robustness", "",
              f"`benchmarks/robustness.py --cases {args.cases} --seed {args.seed}`: {sum(r['cases'] for r in rows)} "
              f"generated hostile inputs in {wall:.0f} s; a defect is any exception other than a DroneraceError "
-             "(ConfigError included) or argparse's usage exit. The physics soak is not done yet.", "",
+             "(ConfigError included) or argparse's usage exit. The physics soak: section soak (benchmarks/soak.py).", "",
              "| kind | cases | defects |", "|---|---|---|"]
     lines += [f"| {r['kind']} | {r['cases']} | {r['defects']} |" for r in rows]
     print(write_results("robustness", {"machine": machine_info("cpu"), "seed": args.seed, "wall_s": wall,

@@ -56,6 +56,7 @@ def measure(preset: str, iterations: int, device: str, quick: bool, encoder: str
 def success_rate(checkpoint: Path, env_cfg, episodes: int, seed: int) -> dict:
     """First-episode outcome of each of ``episodes`` envs under the deterministic policy."""
     from dronerace.env.racing_env import RacingEnv
+    from dronerace.env.terminations import Termination
     from dronerace.learn.policy import load_policy
 
     policy = load_policy(checkpoint)
@@ -64,9 +65,9 @@ def success_rate(checkpoint: Path, env_cfg, episodes: int, seed: int) -> dict:
     outcome = torch.full((episodes,), -1)  # -1 running, 0 finish, 1 crash, 2 timeout
     with torch.inference_mode():
         for _ in range(env.max_episode_length):
-            obs, _, done, _ = env.step(policy(obs))
-            t = env.last_terminations
-            code = torch.where(t.finish, 0, torch.where(t.timeout, 2, 1))
+            obs, _, done, extras = env.step(policy(obs))
+            t = extras["step"]
+            code = torch.where(t.termination == Termination.FINISH, 0, torch.where(t.timed_out, 2, 1))
             outcome = torch.where((outcome < 0) & done, code, outcome)
             if bool((outcome >= 0).all()):
                 break

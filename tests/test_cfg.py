@@ -1,5 +1,6 @@
 """The config loader: coercion, ranges, unknown keys, overrides, YAML errors."""
 
+import dataclasses
 from dataclasses import dataclass, field
 
 import pytest
@@ -95,3 +96,56 @@ def test_a_removed_field_of_an_older_config_is_ignored_with_a_note(capsys):
     assert "old/config.yaml: camera.bvh_update is ignored" in capsys.readouterr().err
     with pytest.raises(ConfigError, match="camera.bvh_updates: unknown field"):
         cfgmod.update(CameraCfg(), {"bvh_updates": "refit"}, "old/config.yaml", "camera.")
+
+
+@dataclass
+class PairCfg(cfgmod.Validated):
+    lo: float = cfgmod.bounded(0.0, -10.0, 10.0)
+    """m"""
+    hi: float = cfgmod.bounded(1.0, -10.0, 10.0)
+    """m"""
+
+    def check(self, source: str, prefix: str) -> None:
+        if self.lo > self.hi:
+            raise ConfigError(f"{source}: {prefix}lo: {self.lo:g} exceeds hi ({self.hi:g})")
+
+
+@dataclass(frozen=True)
+class FrozenCfg(cfgmod.Validated):
+    size: tuple[float, float] = cfgmod.bounded((1.0, 2.0), 0.0, 5.0)
+    """m"""
+
+
+@dataclass
+class TreeOfCfg(cfgmod.Validated):
+    pair: PairCfg = field(default_factory=PairCfg)
+
+
+def test_validated_configs_check_ranges_and_rules_when_built_in_code():
+    with pytest.raises(ConfigError, match=r"^PairCfg: lo: 11.0 is out of range \[-10, 10\]$"):
+        PairCfg(lo=11)
+    with pytest.raises(ConfigError, match=r"^PairCfg: lo: 2 exceeds hi \(1\)$"):
+        PairCfg(lo=2.0)
+    with pytest.raises(ConfigError, match=r"^PairCfg: lo: 3 exceeds hi"):
+        dataclasses.replace(PairCfg(), lo=3.0)
+    with pytest.raises(ConfigError, match=r"^PairCfg: lo: expected a number, got 'x'$"):
+        PairCfg(lo="x")
+    assert FrozenCfg(size=[1, 3]).size == (1.0, 3.0)  # coerced like a YAML value, frozen or not
+    with pytest.raises(ConfigError, match=r"^FrozenCfg: size\[1\]: 6.0 is out of range"):
+        FrozenCfg(size=(1.0, 6.0))
+
+
+def test_update_checks_rules_once_on_the_result_and_names_the_file():
+    # lo = 2, then hi = 3 in one mapping: the intermediate state (lo > hi) is never checked
+    assert cfgmod.update(TreeOfCfg(), {"pair": {"lo": 2, "hi": 3}}, "a.yaml").pair == PairCfg(2.0, 3.0)
+    with pytest.raises(ConfigError, match=r"^a\.yaml: pair\.lo: 2 exceeds hi \(1\)$"):
+        cfgmod.update(TreeOfCfg(), {"pair": {"lo": 2}}, "a.yaml")
+    # a later layer repairs what an earlier one leaves inconsistent
+    layers = [({"pair": {"lo": 5}}, "a.yaml"), ({"pair": {"hi": 6}}, "command line")]
+    assert cfgmod.update_layers(TreeOfCfg(), layers).pair == PairCfg(5.0, 6.0)
+    with pytest.raises(ConfigError, match=r"^a\.yaml \+ command line: pair\.lo: 5 exceeds hi \(4\)$"):
+        cfgmod.update_layers(TreeOfCfg(), [({"pair": {"lo": 5}}, "a.yaml"), ({"pair": {"hi": 4}}, "command line")])
+    with pytest.raises(ConfigError, match=r"^a\.yaml: pair\.hi: 11\.0 is out of range"):
+        cfgmod.update_layers(TreeOfCfg(), [({"pair": {"hi": 11}}, "a.yaml"), ({}, "command line")])
+    with pytest.raises(ConfigError, match=r"^command line: pair\.lo: 7 exceeds hi \(1\)$"):
+        cfgmod.update_layers(TreeOfCfg(), [({"pair": {"lo": 7}}, "command line"), ({"pair": {}}, "command line")])

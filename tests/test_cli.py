@@ -39,3 +39,21 @@ def test_out_of_range_seeds_are_usage_errors(argv, capsys):
     assert exc.value.code == 2
     err = capsys.readouterr().err
     assert "--seed" in err and ("out of range [0, 2^62]" in err or "not an integer" in err)
+
+
+def test_pretrain_flags_set_the_config_fields(monkeypatch, capsys, tmp_path):
+    """The old flags map to PretrainCfg fields: preset, then flags, then dotted overrides."""
+    from dronerace.learn import pretrain
+    from dronerace.learn.config import PretrainCfg
+
+    seen = []
+    monkeypatch.setattr(pretrain, "pretrain_encoder",
+                        lambda cfg, out_dir, device: seen.append((cfg, out_dir, device)) or out_dir / "encoder.pt")
+    argv = ["pretrain-encoder", "--config", "dce_cpu_36x64", "--epochs", "3", "--beta", "2", "--seed", "7",
+            "--num-images", "100", "--profile", "paper", "--out", str(tmp_path), "epochs=4"]
+    assert main(argv) == 0
+    cfg, out_dir, device = seen[0]
+    assert cfg == PretrainCfg(profile="paper", num_images=100, epochs=4, beta=2.0, robot_radius=0.22, seed=7)
+    assert (out_dir, device) == (tmp_path, "cpu")
+    assert main(["pretrain-encoder", "robot_radius=9"]) == 2
+    assert "command line: robot_radius: 9.0 is out of range [0, 5]" in capsys.readouterr().err

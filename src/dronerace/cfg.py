@@ -5,18 +5,31 @@ Every ``*Cfg`` in the package is a dataclass whose fields have defaults. A field
 (from a YAML preset or from ``key.sub=value`` overrides) into a config, coercing each value by
 its annotation and rejecting unknown keys and out-of-range values with a :class:`ConfigError`
 that names the source, the dotted field and the allowed range.
+
+A config class that derives from :class:`Validated` is checked whenever it is built: in code
+(``__post_init__``, so ``dataclasses.replace`` too), its ``bounded`` fields and its cross-field
+rules (:meth:`Validated.check`) raise a ``ConfigError`` naming the class; :func:`update` defers
+the checks while it merges and runs them once on the result, naming the file.
+
+Field docstrings give the unit (SI unless the name says otherwise) and the meaning, e.g.
+``m: gate bar width in the waypoint plane.``; the allowed range is written once, in the
+``bounded(...)`` call, and every error message prints it.
 """
 
 from __future__ import annotations
 
 import dataclasses
 import difflib
+import functools
 import enum
 import math
 import re
 import sys
 import types
 import typing
+from collections.abc import Iterator, Sequence
+from contextlib import contextmanager
+from contextvars import ContextVar
 from importlib import resources
 from pathlib import Path
 from typing import Any, TypeVar
@@ -30,6 +43,7 @@ T = TypeVar("T")
 _RANGE = "dronerace_range"
 _EXP_NUMBER = re.compile(r"[+-]?(\d+\.?\d*|\.\d+)[eE][+-]?\d+")
 _CHOICES = "dronerace_choices"
+_DEFERRED: ContextVar[bool] = ContextVar("dronerace_cfg_deferred", default=False)
 
 
 def bounded(default: Any, lo: float | None = None, hi: float | None = None, *,
@@ -127,12 +141,79 @@ def _number_or_self(value: Any) -> Any:
     return value
 
 
+class Validated:
+    """Base of the config dataclasses: every construction validates the whole tree.
+
+    Subclasses state their cross-field rules in :meth:`check`. The class attributes
+    ``REMOVED_FIELDS`` (name -> why it is gone) and ``MERGED_FIELDS`` (retired dotted field ->
+    the dotted field that replaced it) let :func:`update` read older config files.
+    """
+
+    def __post_init__(self) -> None:
+        if not _DEFERRED.get():
+            validate(self)
+
+    def check(self, source: str, prefix: str) -> None:
+        """Cross-field rules that ``bounded`` cannot express: raise a ConfigError whose message
+        starts with ``f"{source}: {prefix}<field>: "``. Nested configs check their own."""
+
+
+def validate(cfg: Any, source: str | None = None, prefix: str = "") -> None:
+    """Check every ``bounded`` field of a config tree (values are coerced in place, lists to
+    tuples) and every :meth:`Validated.check`, innermost first; errors name ``source`` (default:
+    the class name) and the dotted field under ``prefix``."""
+    source = source or type(cfg).__name__
+    hints = _hints(type(cfg))
+    for f in dataclasses.fields(cfg):
+        value = getattr(cfg, f.name)
+        if dataclasses.is_dataclass(value):
+            validate(value, source, f"{prefix}{f.name}.")
+        elif _RANGE in f.metadata:
+            object.__setattr__(cfg, f.name, _coerce(value, hints[f.name], f, source, f"{prefix}{f.name}"))
+    if isinstance(cfg, Validated):
+        cfg.check(source, prefix)
+
+
+@functools.cache
+def _hints(cls: type) -> dict[str, Any]:
+    return typing.get_type_hints(cls)
+
+
+@contextmanager
+def _deferred() -> Iterator[None]:
+    token = _DEFERRED.set(True)
+    try:
+        yield
+    finally:
+        _DEFERRED.reset(token)
+
+
 def update(cfg: T, data: dict, source: str, prefix: str = "") -> T:
     """Return a copy of dataclass ``cfg`` with ``data`` (nested dict) merged in, validated."""
+    return update_layers(cfg, [(data, source)], prefix)
+
+
+def update_layers(cfg: T, layers: Sequence[tuple[dict, str]], prefix: str = "") -> T:
+    """:func:`update` with each ``(data, source)`` in turn (e.g. a preset, then overrides), validated
+    once at the end, so that a later layer may repair what an earlier one leaves inconsistent.
+
+    A value error names its own source; a failed cross-field check names every source merged.
+    """
+    with _deferred():
+        for data, source in layers:
+            cfg = _merge(cfg, data, source, prefix)
+    if not _DEFERRED.get():  # the outermost call checks the whole result once
+        sources = dict.fromkeys(source for data, source in layers if data)  # ordered, once each
+        validate(cfg, " + ".join(sources) or layers[-1][1], prefix)
+    return cfg
+
+
+def _merge(cfg: T, data: dict, source: str, prefix: str) -> T:
     if not isinstance(data, dict):
         raise ConfigError(f"{source}: {prefix.rstrip('.') or 'config'}: expected a mapping, got {data!r}")
     fields = {f.name: f for f in dataclasses.fields(cfg)}
-    hints = typing.get_type_hints(type(cfg))
+    hints = _hints(type(cfg))
+    data = _retire_merged(cfg, data, source, prefix)
     changes = {}
     removed = getattr(type(cfg), "REMOVED_FIELDS", {})
     for key, value in data.items():
@@ -146,10 +227,52 @@ def update(cfg: T, data: dict, source: str, prefix: str = "") -> T:
             raise ConfigError(f"{source}: {name}: unknown field{hint}")
         current = getattr(cfg, key)
         if dataclasses.is_dataclass(current):
-            changes[key] = update(current, value, source, f"{name}.")
+            changes[key] = _merge(current, value, source, f"{name}.")
         else:
             changes[key] = _coerce(value, hints[key], fields[key], source, name)
     return dataclasses.replace(cfg, **changes)
+
+
+def _retire_merged(cfg: Any, data: dict, source: str, prefix: str) -> dict:
+    """``data`` without the retired fields of ``cfg``'s ``MERGED_FIELDS``: one that repeats the value
+    of the field that replaced it is ignored with a note; one that differs would change meaning
+    silently, so it is an error."""
+    merged = getattr(type(cfg), "MERGED_FIELDS", {})
+    if not merged:
+        return data
+    data = _copy_mappings(data)
+    for old, new in merged.items():
+        *parents, leaf = old.split(".")
+        node = data
+        for part in parents:
+            node = node.get(part) if isinstance(node, dict) else None
+        if not isinstance(node, dict) or leaf not in node:
+            continue
+        value = node.pop(leaf)
+        kept = _lookup(data, new.split("."), _lookup_attr(cfg, new.split(".")))
+        if value != kept:
+            raise ConfigError(f"{source}: {prefix}{old}: {value!r} differs from {prefix}{new} ({kept!r}); the two "
+                              f"are one field now ({prefix}{new}): set only that one")
+        _note_removed(f"{source}: {prefix}{old}", f"it is {prefix}{new} now, which has the same value")
+    return data
+
+
+def _copy_mappings(data: Any) -> Any:
+    return {k: _copy_mappings(v) for k, v in data.items()} if isinstance(data, dict) else data
+
+
+def _lookup(data: Any, path: list[str], default: Any) -> Any:
+    for part in path:
+        if not isinstance(data, dict) or part not in data:
+            return default
+        data = data[part]
+    return data
+
+
+def _lookup_attr(cfg: Any, path: list[str]) -> Any:
+    for part in path:
+        cfg = getattr(cfg, part)
+    return cfg
 
 
 _NOTED: set[str] = set()

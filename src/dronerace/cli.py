@@ -32,10 +32,7 @@ def _cmd_fly(args: argparse.Namespace) -> None:
             if base is None:
                 raise DroneraceError(f"--policy {args.policy}: fly needs a dronerace training checkpoint "
                                      "(its env config sets the camera) or 'scripted'")
-            policy = resolve_policy(args.policy, None, args.device)
-
-            def act(env, obs):
-                return policy(obs)
+            act = resolve_policy(args.policy, None, args.device)
         print(fly_track(track=args.track, policy=args.policy, plot_path=args.plot,
                         device=args.device, seed=args.seed, act=act, base=base))
 
@@ -57,12 +54,17 @@ def _cmd_train(args: argparse.Namespace) -> None:
     print(f"run directory: {run_dir}")
 
 
+PRETRAIN_FLAGS = ("profile", "num_images", "epochs", "beta", "seed")
+"""``pretrain-encoder`` flags that set the PretrainCfg field of the same name."""
+
+
 def _cmd_pretrain(args: argparse.Namespace) -> None:
+    from dronerace.learn.config import load_pretrain_cfg
     from dronerace.learn.pretrain import pretrain_encoder
 
-    out = pretrain_encoder(profile=args.profile, out_dir=args.out, num_images=args.num_images,
-                           epochs=args.epochs, beta=args.beta, device=args.device, seed=args.seed)
-    print(f"encoder weights: {out}")
+    flags = {name: getattr(args, name) for name in PRETRAIN_FLAGS if getattr(args, name) is not None}
+    cfg = load_pretrain_cfg(args.config, args.overrides, flags)
+    print(f"encoder weights: {pretrain_encoder(cfg, out_dir=args.out, device=args.device)}")
 
 
 def _cmd_export(args: argparse.Namespace) -> None:
@@ -165,13 +167,17 @@ def build_parser() -> argparse.ArgumentParser:
     train.set_defaults(func=_cmd_train)
 
     pre = sub.add_parser("pretrain-encoder", help="pretrain the depth (collision) encoder on random scenes")
-    pre.add_argument("--profile", default="cpu", help="resolution profile: cpu or paper (default cpu)")
+    pre.add_argument("--config", default=None,
+                     help=f"pretrain preset ({', '.join(shipped_presets('pretrain'))}) or a YAML file "
+                          "(default: the PretrainCfg defaults)")
+    pre.add_argument("overrides", nargs="*", metavar="key=value", help="config overrides, e.g. robot_radius=0.25")
     pre.add_argument("--out", type=Path, default=Path("runs/encoder"), help="output directory")
-    pre.add_argument("--num-images", type=int, default=20000, help="training images (default 20000)")
-    pre.add_argument("--epochs", type=int, default=20)
-    pre.add_argument("--beta", type=float, default=3.0, help="KL weight beta (default 3)")
     pre.add_argument("--device", default="cpu")
-    pre.add_argument("--seed", type=_seed, default=0)
+    pre.add_argument("--profile", default=None, help="= profile=NAME: env preset of camera and drone box")
+    pre.add_argument("--num-images", type=int, default=None, help="= num_images=N")
+    pre.add_argument("--epochs", type=int, default=None, help="= epochs=N")
+    pre.add_argument("--beta", type=float, default=None, help="= beta=X, the KL weight")
+    pre.add_argument("--seed", type=_seed, default=None, help="= seed=N")
     pre.set_defaults(func=_cmd_pretrain)
 
     exp = sub.add_parser("export", help="write a policy checkpoint as ONNX, with its input/output contract")

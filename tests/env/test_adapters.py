@@ -65,7 +65,7 @@ def test_randomize_tells_the_warp_camera_which_scenes_changed():
     env = RacingEnv(load_env_cfg("cpu", TINY_CAMERA), 3, "cpu", 0)
     env.randomize(torch.tensor([1]))
     s = env.quad.state
-    cam_pos, cam_quat = camera_pose_w(s.pos_w, s.quat_w, env.mount_pos_b, env.mount_tilt)
+    cam_pos, cam_quat = camera_pose_w(s.pos_w, s.quat_w, env.state.mount_pos_b, env.state.mount_tilt)
     expected = render_depth(env.world.scene, cam_pos, cam_quat,
                             load_env_cfg("cpu", [*TINY_CAMERA, "camera.backend=torch"]).camera)
     torch.testing.assert_close(env.get_observations()["depth"], expected, atol=1e-3, rtol=0)

@@ -47,3 +47,22 @@ def test_bad_preset_file_names_the_file(tmp_path):
     with pytest.raises(ConfigError) as err:
         load_env_cfg(str(path))
     assert str(path) in str(err.value) and "obs.pos_max" in str(err.value)
+
+
+def test_the_drone_box_is_an_env_config_field():
+    cfg = load_env_cfg("cpu", ["drone_box.size=[0.3, 0.3, 0.1]"])
+    assert cfg.drone_box.size == (0.3, 0.3, 0.1) and cfg.drone_box.center_b == (0.0, 0.0, 0.015)
+    with pytest.raises(ConfigError, match=r"command line: drone_box\.size: expected 3 values, got 2"):
+        load_env_cfg("cpu", ["drone_box.size=[0.3, 0.3]"])
+
+
+def test_env_configs_are_checked_when_built_in_code():
+    from dronerace.env.config import InitCfg
+    from dronerace.world.config import DroneBox
+
+    with pytest.raises(ConfigError, match=r"^InitCfg: lateral_max: -1.0 is out of range \[0, 20\]$"):
+        InitCfg(lateral_max=-1.0)
+    with pytest.raises(ConfigError, match=r"^DroneBox: size\[2\]: 0.0 is out of range \[0.001, 5\]$"):
+        DroneBox(size=(0.3, 0.3, 0.0))
+    with pytest.raises(ConfigError, match=r"cpu\.yaml \+ command line: world\.bounds_lo\[0\]: 30 must be below bounds_hi\[0\]"):
+        load_env_cfg("cpu", ["world.bounds_lo=[30, -20, -40]"])

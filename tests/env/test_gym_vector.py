@@ -142,10 +142,11 @@ def test_final_obs_equals_the_observation_the_env_would_have_shown_without_the_r
     going = RacingEnv(load_env_cfg("cpu", [*TINY_CAMERA, "episode.max_steps=3"]), 4)
     for _ in range(2):
         actions = torch.zeros(4, 4)
-        _, _, done, _ = ended.step(actions)
+        _, _, done, extras = ended.step(actions)
         obs, _, going_done, _ = going.step(actions)
-    assert done.all() and ended.final_obs.batch_size == torch.Size([4])
+    final_obs = extras["step"].final_obs
+    assert done.all() and final_obs.batch_size == torch.Size([4])
     keep = ~going_done  # envs that crashed in both runs were re-spawned in the reference too
     assert keep.any()
     for key in ("policy", "depth"):
-        torch.testing.assert_close(ended.final_obs[key][keep], obs[key][keep])
+        torch.testing.assert_close(final_obs[key][keep], obs[key][keep])

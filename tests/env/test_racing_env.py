@@ -9,7 +9,9 @@ from dronerace.env.config import load_env_cfg
 from dronerace.env.observations import POLICY_DIM
 from dronerace.env.racing_env import RacingEnv
 from dronerace.env.rewards import TERMS
+from dronerace.env.terminations import Termination
 from dronerace.errors import DroneraceError
+from dronerace.world.collision import GROUND, NO_HIT, collides_along
 from dronerace.world.scene import Tag
 
 N = 4
@@ -31,8 +33,8 @@ def place(env: RacingEnv, i: int, pos, vel, target: int) -> None:
     ids = torch.tensor([i])
     quat = torch.tensor([[1.0, 0.0, 0.0, 0.0]])
     env.quad.reset(ids, torch.tensor([pos]), quat, torch.tensor([vel]), torch.zeros(1, 3))
-    env.target[i] = target
-    env.target_dist[i] = (env.world.waypoints.pos_w[i, target] - torch.tensor(pos)).norm()
+    env.state.target[i] = target
+    env.state.target_dist[i] = (env.world.waypoints.pos_w[i, target] - torch.tensor(pos)).norm()
 
 
 def facing_gate(env: RacingEnv, i: int, k: int, back: float, speed: float):
@@ -60,8 +62,8 @@ def test_last_action_is_the_applied_action_and_clamped():
     env = make_env()
     a = hover_actions()
     a[:, 0] = 3.0
-    obs, *_ = env.step(a)
-    alive = ~env.last_terminations.done
+    obs, _, done, _ = env.step(a)
+    alive = ~done
     assert torch.equal(obs["last_action"][alive], a.clamp(-1, 1)[alive])
 
 
@@ -71,14 +73,14 @@ def test_partial_reset_leaves_other_envs_bit_identical():
         env.step(hover_actions())
     before_obs = env.get_observations().clone()
     before = {k: v.clone() for k, v in vars(env.quad.state).items()}
-    buffers = {k: getattr(env, k).clone() for k in ("target", "target_dist", "last_action", "spawn_pos_w",
+    buffers = {k: getattr(env.state, k).clone() for k in ("target", "target_dist", "last_action", "spawn_pos_w",
                                                     "episode_length_buf")}
     env.reset(torch.tensor([1, 3]))
     keep = torch.tensor([0, 2])
     for k, v in vars(env.quad.state).items():
         assert torch.equal(v[keep], before[k][keep]), k
     for k, v in buffers.items():
-        assert torch.equal(getattr(env, k)[keep], v[keep]), k
+        assert torch.equal(getattr(env.state, k)[keep], v[keep]), k
     for k in before_obs.keys():
         assert torch.equal(env.get_observations()[k][keep], before_obs[k][keep]), k
     assert (env.episode_length_buf[torch.tensor([1, 3])] == 0).all()
@@ -89,12 +91,12 @@ def test_randomize_changes_tracks_and_keeps_obstacle_origins_out_of_free_spheres
     old = env.world.waypoints.pos_w.clone()
     old_scene = env.world.scene.pos_w.clone()
     old_state = {k: v.clone() for k, v in vars(env.quad.state).items()}
-    old_mount = env.mount_tilt.clone()
+    old_mount = env.state.mount_tilt.clone()
     env.randomize(torch.tensor([0, 1, 2]))
     wps = env.world.waypoints
-    assert not torch.equal(wps.pos_w[:3], old[:3]) and not torch.equal(env.mount_tilt[:3], old_mount[:3])
+    assert not torch.equal(wps.pos_w[:3], old[:3]) and not torch.equal(env.state.mount_tilt[:3], old_mount[:3])
     assert torch.equal(wps.pos_w[3:], old[3:]) and torch.equal(env.world.scene.pos_w[3:], old_scene[3:])
-    assert torch.equal(env.mount_tilt[3:], old_mount[3:])
+    assert torch.equal(env.state.mount_tilt[3:], old_mount[3:])
     for k, v in vars(env.quad.state).items():
         assert torch.equal(v[3:], old_state[k][3:]), k
     env.randomize()
@@ -126,9 +128,9 @@ def test_passing_a_waypoint_pays_and_advances_the_target():
     pos, vel = facing_gate(env, 0, 1, back=0.2, speed=10.0)
     place(env, 0, pos, vel, target=1)
     obs, reward, done, extras = env.step(hover_actions())
-    assert env.last_passed.tolist()[0] == 1 and int(env.target[0]) == 2 and not bool(done[0])
-    assert env.episode_sums["waypoint"][0] == pytest.approx(5.0)
-    assert env.episode_sums["progress"][0] == 0.0  # zero on the passing step
+    assert extras["step"].passed.tolist()[0] == 1 and int(env.state.target[0]) == 2 and not bool(done[0])
+    assert env.state.episode_sums["waypoint"][0] == pytest.approx(5.0)
+    assert env.state.episode_sums["progress"][0] == 0.0  # zero on the passing step
 
 
 def test_finishing_ends_the_episode_and_logs_it():
@@ -143,7 +145,7 @@ def test_finishing_ends_the_episode_and_logs_it():
     assert log["Episode_Termination/collision"].tolist() == [0.0]
     assert log["Episode_Reward/waypoint"].tolist() == [5.0]  # the episode's sum, logged before the reset
     assert log["Episode/length_steps"].tolist() == [1.0]
-    assert int(env.target[1]) == 1 and int(env.episode_length_buf[1]) == 0  # re-spawned
+    assert int(env.state.target[1]) == 1 and int(env.episode_length_buf[1]) == 0  # re-spawned
 
 
 def test_ground_contact_is_a_collision():
@@ -152,7 +154,7 @@ def test_ground_contact_is_a_collision():
     place(env, 2, [0.0, 0.0, ground + 0.05], [0.0, 0.0, -3.0], target=1)
     _, reward, done, extras = env.step(hover_actions())
     assert bool(done[2]) and extras["log"]["Episode_Termination/collision"].sum() >= 1
-    assert bool(env.last_terminations.collision[2])
+    assert extras["step"].termination[2] == Termination.COLLISION and extras["step"].contact_prim[2] == GROUND
     assert reward[2] < -9.0
 
 
@@ -160,7 +162,7 @@ def test_timeout_is_a_truncation():
     env = make_env("state", "episode.max_steps=2")
     env.step(hover_actions())
     _, _, done, extras = env.step(hover_actions())
-    alive = ~(env.last_terminations.crashed | env.last_terminations.finish)
+    alive = ~(extras["step"].crashed | (extras["step"].termination == Termination.FINISH))
     assert torch.equal(extras["time_outs"], alive) and torch.equal(done, torch.ones(N, dtype=torch.bool))
 
 
@@ -171,8 +173,8 @@ def test_nan_action_ends_only_that_env():
     bad = a.clone()
     bad[0, 1] = math.nan
     _, _, done, extras = env.step(bad)
-    assert bool(env.last_terminations.invalid_action[0]) and bool(done[0])
-    assert not env.last_terminations.invalid_action[1:].any()
+    invalid = extras["step"].termination == Termination.INVALID_ACTION
+    assert bool(invalid[0]) and bool(done[0]) and not invalid[1:].any()
     for k, v in vars(env.quad.state).items():
         if k != "bad_action_count":
             assert torch.equal(v[1:], vars(ref.quad.state)[k][1:]), k
@@ -244,9 +246,10 @@ def test_diverged_pose_ends_the_episode_in_an_empty_world():
     nan = torch.full((1, 3), math.nan)
     env.quad.reset(torch.tensor([0]), nan, torch.tensor([[1.0, 0.0, 0.0, 0.0]]), torch.zeros(1, 3),
                    torch.zeros(1, 3), check=False)
-    _, _, done, _ = env.step(hover_actions())
-    assert bool(env.last_terminations.collision[0]) and bool(done[0])
-    assert not env.last_terminations.collision[1:].any()
+    _, _, done, extras = env.step(hover_actions())
+    collided = extras["step"].termination == Termination.COLLISION
+    assert bool(collided[0]) and bool(done[0]) and not collided[1:].any()
+    assert extras["step"].contact_prim[0] == NO_HIT and extras["step"].contact_substep[0] == 0
     assert torch.isfinite(env.get_observations()["policy"]).all()  # env 0 was re-spawned
 
 
@@ -265,3 +268,50 @@ def test_track_obstacles_can_be_hidden_keeping_the_gate_frames():
     tags = [env.world.scene.tag[env.world.scene.active] for env in (with_obs, without)]
     assert (tags[0] == int(Tag.TRACK)).any() and not (tags[1] == int(Tag.TRACK)).any()
     assert (tags[0] == int(Tag.GATE)).sum() == (tags[1] == int(Tag.GATE)).sum() > 0
+
+
+def test_crash_step_rewards_are_taken_at_the_crash_substep():
+    # level, rotors off, 10 m/s along +x from 0.21 m inside the +x wall, straight away from the
+    # target waypoint (same y, z): the first pose outside is substep 5 (t = 24 ms, x = +0.03 m out);
+    # progress counts the 10 m/s x 24 ms = 0.24 m flown away up to it, not the 0.40 m of the whole
+    # step (drag takes < 1 mm, gravity's 3 mm drop is perpendicular to the line to the target)
+    off = ["perception", "command", "guidance", "waypoint", "timeout", "lin_vel"]
+    env = make_env("state", *(f"rewards.weights.{w}=0.0" for w in off), n=1)
+    target = env.world.waypoints.pos_w[0, 1]
+    pos = [float(env.world.bounds_hi_w[0, 0]) - 0.21, float(target[1]), float(target[2])]
+    place(env, 0, pos, [10.0, 0.0, 0.0], target=1)
+    _, reward, done, extras = env.step(torch.tensor([[0.0, 0.0, -1.0, 0.0]]))
+    info = extras["step"]
+    assert info.termination.tolist() == [Termination.OUT_OF_BOUNDS] and bool(done[0])
+    assert info.end_substep.tolist() == [5] and info.contact_substep.tolist() == [-1]
+    assert float(reward[0]) == pytest.approx(-10.0 - 0.24, abs=1e-3)  # collision -10 + progress -0.24 m
+
+
+def test_step_info_names_the_primitive_hit_as_the_collision_query_does():
+    env = make_env("default", "obs.camera=false", n=2)
+    scene = env.world.scene
+    prim = int(scene.active[0].nonzero()[-1])
+    place(env, 0, scene.pos_w[0, prim].tolist(), [0.0, 0.0, 0.0], target=1)  # at rest inside it
+    _, _, done, extras = env.step(hover_actions(2))
+    info = extras["step"]
+    assert bool(done[0]) and info.termination[0] == Termination.COLLISION and info.contact_substep[0] == 0
+    t = info.trace
+    hit = collides_along(scene.select(torch.tensor([0])), t.pos_w[:1], t.quat_w[:1], t.prev_pos_w[:1],
+                         t.prev_quat_w[:1])
+    assert info.contact_prim[0] == hit.prim[0] and bool(scene.active[0, info.contact_prim[0]])
+
+
+def test_contacts_use_the_configured_drone_box():
+    # at rest 0.2 m above the ground under waypoint 0: the default box (bottom 0.01 m below the body
+    # origin) stays clear for a step (it sinks < 8 mm); a box 0.6 m tall (bottom 0.285 m below) is in
+    # the ground from substep 0
+    hits = []
+    for box in ([], ["drone_box.size=[0.2869, 0.3238, 0.6]"]):
+        env = make_env("default", "obs.camera=false", *box, n=1)
+        xy = env.world.waypoints.pos_w[0, 0, :2].tolist()
+        place(env, 0, [*xy, float(env.world.scene.ground_z[0]) + 0.2], [0.0, 0.0, 0.0], target=1)
+        _, _, _, extras = env.step(hover_actions(1))
+        hits.append((int(extras["step"].termination[0]), int(extras["step"].contact_prim[0]),
+                     int(extras["step"].contact_substep[0])))
+    assert hits[0][0] != Termination.COLLISION
+    assert hits[1] == (Termination.COLLISION, GROUND, 0)

@@ -117,8 +117,8 @@ def test_env_computes_clearance_only_when_proximity_is_weighted():
                                                                             ground=True)), on.rewards)
     crashed_or_reset = env.episode_length_buf == 0
     assert (expected[~crashed_or_reset] > 0).all()
-    got = env.episode_sums["proximity"]
+    got = env.state.episode_sums["proximity"]
     assert_close(got[~crashed_or_reset], -expected[~crashed_or_reset])
     off = RacingEnv(replace(on, rewards=CFG), 4, "cpu", seed=0)
     off.step(torch.zeros(4, 4))
-    assert torch.equal(off.episode_sums["proximity"], torch.zeros(4))
+    assert torch.equal(off.state.episode_sums["proximity"], torch.zeros(4))

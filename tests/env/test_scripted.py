@@ -3,7 +3,7 @@
 import pytest
 import torch
 
-from dronerace.env.fly import fly_scripted, fly_track, track_cfg
+from dronerace.env.fly import fly, fly_track, track_cfg
 from dronerace.env.scripted import PursuitCfg, PursuitPilot
 from dronerace.errors import DroneraceError
 from dronerace.sim.config import SimCfg
@@ -13,7 +13,7 @@ from dronerace.sim.controller import hover_throttle
 @pytest.mark.slow
 def test_scripted_pilot_finishes_the_circle():
     # kebab is flown by test_fly_track_summary_and_plot
-    flight = fly_scripted(track_cfg("circle", obstacles=False))
+    flight = fly(track_cfg("circle", obstacles=False), "scripted")
     assert flight.reason == ["finish"]
     assert flight.gates_passed.tolist() == [8] and flight.num_gates == 8
     assert 0.0 < float(flight.duration_s[0]) < 60.0
@@ -57,7 +57,7 @@ def test_fly_track_with_a_policy_callable_sees_its_camera():
 
     seen = []
 
-    def act(env, obs):
+    def act(obs):
         seen.append(tuple(obs["depth"].shape))
         return torch.tensor([[0.0, 0.0, -1.0, 0.0]])  # throttle off: falls to the ground
 

@@ -2,7 +2,7 @@
 
 import torch
 
-from dronerace.env.terminations import first_substep, resolve, valid_segments
+from dronerace.env.terminations import ENDINGS, Termination, first_substep, is_crash, resolve, valid_segments
 
 S = 10
 
@@ -17,32 +17,33 @@ def test_first_substep_and_valid_segments():
     assert valid.sum(1).tolist() == [4, 0, S]
 
 
-def run(coll=S, oob=S, invalid=False, finished=False, steps=1, max_steps=150):
-    t = resolve(torch.tensor([coll]), torch.tensor([oob]), torch.tensor([invalid]), torch.tensor([finished]),
-                torch.tensor([steps]), max_steps, S)
-    return {k: bool(v[0]) for k, v in t.as_dict().items()}, t
+def run(coll=S, oob=S, invalid=False, finished=False, steps=1, max_steps=150) -> Termination:
+    code = resolve(torch.tensor([coll]), torch.tensor([oob]), torch.tensor([invalid]), torch.tensor([finished]),
+                   torch.tensor([steps]), max_steps, S)
+    return Termination(int(code[0]))
 
 
 def test_each_reason_alone():
-    assert run()[0] == dict.fromkeys(["collision", "out_of_bounds", "invalid_action", "finish", "timeout"], False)
-    assert run(coll=3)[0]["collision"]
-    assert run(oob=9)[0]["out_of_bounds"]
-    assert run(finished=True)[0]["finish"]
-    assert run(steps=150)[0]["timeout"]
-    assert not run(steps=149)[0]["timeout"]
-    assert run(invalid=True)[0]["invalid_action"]
+    assert run() is Termination.RUNNING
+    assert run(coll=3) is Termination.COLLISION
+    assert run(oob=9) is Termination.OUT_OF_BOUNDS
+    assert run(finished=True) is Termination.FINISH
+    assert run(steps=150) is Termination.TIMEOUT
+    assert run(steps=149) is Termination.RUNNING
+    assert run(invalid=True) is Termination.INVALID_ACTION
 
 
 def test_reasons_are_exclusive_and_ordered():
-    flags, t = run(coll=5, oob=2, steps=150)
-    assert flags["out_of_bounds"] and not flags["collision"] and not flags["timeout"]
-    assert bool(t.crashed[0]) and bool(t.done[0])
-    flags, _ = run(coll=2, oob=5)
-    assert flags["collision"] and not flags["out_of_bounds"]
+    assert run(coll=5, oob=2, steps=150) is Termination.OUT_OF_BOUNDS
+    assert run(coll=2, oob=5) is Termination.COLLISION
+    assert run(coll=2, oob=2) is Termination.COLLISION  # a contact wins a tie with the walls
     # a finish (its crossing was before the crash substep) wins over the later contact
-    flags, _ = run(coll=6, finished=True, steps=150)
-    assert flags["finish"] and not flags["collision"] and not flags["timeout"]
-    flags, _ = run(coll=3, steps=150)
-    assert flags["collision"] and not flags["timeout"]
-    flags, _ = run(coll=3, invalid=True, finished=True)
-    assert sum(flags.values()) == 1 and flags["invalid_action"]
+    assert run(coll=6, finished=True, steps=150) is Termination.FINISH
+    assert run(coll=3, steps=150) is Termination.COLLISION
+    assert run(coll=3, invalid=True, finished=True) is Termination.INVALID_ACTION
+
+
+def test_crashes_and_endings():
+    code = torch.tensor([int(t) for t in Termination])
+    assert is_crash(code).tolist() == [t in (Termination.COLLISION, Termination.OUT_OF_BOUNDS) for t in Termination]
+    assert Termination.RUNNING not in ENDINGS and len(ENDINGS) == len(Termination) - 1

@@ -5,7 +5,8 @@ from pathlib import Path
 import pytest
 import torch
 
-from dronerace.evaluate.metrics import CRASH_GROUND, CRASH_NONE, EPISODE_METRICS, Termination
+from dronerace.env.terminations import Termination
+from dronerace.evaluate.metrics import CRASH_GROUND, CRASH_NONE, EPISODE_METRICS
 from dronerace.evaluate.recording import EpisodeTable
 
 
@@ -15,7 +16,7 @@ def _make_table(terminations: list[Termination], steps: list[int]) -> EpisodeTab
     n = len(terminations)
     return EpisodeTable(
         env=torch.arange(n), index=torch.zeros(n, dtype=torch.long), termination=term,
-        crash_with=torch.where(term == Termination.CRASHED, CRASH_GROUND, CRASH_NONE),
+        crash_with=torch.where(term == Termination.COLLISION, CRASH_GROUND, CRASH_NONE),
         gates_passed=torch.full((n,), 3), steps=torch.tensor(steps))
 
 

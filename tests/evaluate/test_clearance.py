@@ -7,6 +7,7 @@ import torch
 
 from dronerace.evaluate.clearance import body_clearance, step_centre_clearance
 from dronerace.evaluate.recording import episode_index
+from dronerace.world.config import DroneBox
 from dronerace.world.distance import drone_clearance, signed_distance
 from dronerace.world.scene import Kind, Scene, Tag
 
@@ -52,7 +53,7 @@ def test_body_clearance_gives_exact_episode_minimum(seed: int) -> None:
     done[:, 2] = done[:, 5] = True
     ids, active = episode_index(done, 2)
     centre = torch.stack([step_centre_clearance(scene, pos[:, k]) for k in range(t)], 1)
-    body = body_clearance(scene, pos, quat, centre, ids, active)
+    body = body_clearance(scene, pos, quat, centre, ids, active, DroneBox())
     per_pose = scene.select(torch.arange(n).repeat_interleave(t * s))
     brute = drone_clearance(per_pose, pos.reshape(-1, 3), quat.reshape(-1, 4), ground=True).view(n, t, s).amin(2)
     for e in range(2 * n):
@@ -72,7 +73,7 @@ def test_straight_line_past_a_box() -> None:
     quat = torch.tensor([1.0, 0, 0, 0]).expand(1, 1, 7, 4)
     centre = step_centre_clearance(scene, pos[:, 0], nearest=2).view(1, 1)
     ids, active = episode_index(torch.ones(1, 1, dtype=torch.bool), 1)
-    body = body_clearance(scene, pos, quat, centre, ids, active)
+    body = body_clearance(scene, pos, quat, centre, ids, active, DroneBox())
     # closest approach at x = 0: centre 2 - 0.5 = 1.5 m; the box reaches 0.3238 / 2 m sideways
     assert float(centre) == pytest.approx(1.5, abs=1e-5)
     assert float(body) == pytest.approx(1.5 - 0.3238 / 2, abs=1e-5)

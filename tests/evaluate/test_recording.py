@@ -3,7 +3,8 @@
 import pytest
 import torch
 
-from dronerace.evaluate.metrics import CRASH_GROUND, CRASH_NONE, Termination
+from dronerace.env.terminations import Termination
+from dronerace.evaluate.metrics import CRASH_GROUND, CRASH_NONE
 from dronerace.evaluate.recording import Recorder, StepRecord, episode_index, split_episodes
 
 N, T, S = 2, 5, 2
@@ -27,7 +28,7 @@ def _record() -> Recorder:
             pos_w=torch.full((N, S, 3), float(t)), quat_w=torch.zeros(N, S, 4),
             done=DONE[:, t], termination=TERM[:, t],
             crash_with=torch.full((N,), CRASH_GROUND),
-            crash_substep=torch.full((N,), -1), gates_passed=torch.tensor([t, 2 * t])))
+            crash_substep=torch.full((N,), -1), end_substep=torch.full((N,), S - 1), gates_passed=torch.tensor([t, 2 * t])))
     return rec
 
 
@@ -36,8 +37,8 @@ def test_split_counts_steps_and_ignores_episodes_past_quota() -> None:
     assert table.env.tolist() == [0, 0, 1, 1]
     assert table.index.tolist() == [0, 1, 0, 1]
     assert table.steps.tolist() == [2, 2, 3, 2]
-    assert table.termination.tolist() == [Termination.CRASHED, Termination.FINISHED,
-                                          Termination.TIMEOUT, Termination.CRASHED]
+    assert table.termination.tolist() == [Termination.COLLISION, Termination.FINISH,
+                                          Termination.TIMEOUT, Termination.COLLISION]
     assert table.crash_with.tolist() == [CRASH_GROUND, CRASH_NONE, CRASH_NONE, CRASH_GROUND]
     assert table.gates_passed.tolist() == [1, 3, 4, 8]
     # env 0 flies 4 active steps, env 1 all 5: 9 steps x 2 substeps

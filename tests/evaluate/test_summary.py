@@ -5,12 +5,12 @@ import math
 
 import pytest
 
-from dronerace.evaluate.metrics import Termination
+from dronerace.env.terminations import Termination
 from dronerace.evaluate.report import format_summary_table
 from dronerace.evaluate.summary import (EPISODE_COLUMNS, episode_rows, summarize_case, summarize_pool,
                                         write_episodes_csv)
 
-F, C, T = Termination.FINISHED, Termination.CRASHED, Termination.TIMEOUT
+F, C, T = Termination.FINISH, Termination.COLLISION, Termination.TIMEOUT
 CASE = {"suite": "levels", "case": "level-1", "level": 1, "track": None, "obstacles": True, "seed": 7}
 
 

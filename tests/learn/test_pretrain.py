@@ -4,12 +4,16 @@ from __future__ import annotations
 
 import json
 import math
+from dataclasses import replace
+from pathlib import Path
 
 import pytest
 import torch
 
+from dronerace.env.config import load_env_cfg
 from dronerace.errors import ConfigError
 from dronerace.learn.collision_image import inflate_scene
+from dronerace.learn.config import PretrainCfg, load_pretrain_cfg
 from dronerace.learn.encoder import load_dce
 from dronerace.learn.pretrain import camera_poses, dce_loss, pretrain_encoder
 from dronerace.sensors.camera import render_depth
@@ -73,26 +77,47 @@ def test_cameras_look_along_the_track() -> None:
 
 
 def test_tiny_pretraining_run(tmp_path) -> None:
-    out = pretrain_encoder("cpu", tmp_path / "enc", num_images=12, epochs=1, beta=3.0, device="cpu", seed=0,
-                           batch_size=6, scenes_per_batch=8)
+    out = pretrain_encoder(PretrainCfg(num_images=12, epochs=1, batch_size=6, scenes_per_batch=8), tmp_path / "enc")
     vae = load_dce(out)
     assert vae.resolution == (36, 64)
     metrics = json.loads((tmp_path / "enc" / "metrics.json").read_text())
     assert metrics["num_images"] == 12 and metrics["num_holdout"] == 2
     assert 0.0 <= metrics["heldout_mse_masked"] <= 1.0
     assert metrics["kl_weight"] == pytest.approx(3.0 * 64 / (36 * 64))
+    assert metrics["robot_radius"] == pytest.approx(load_env_cfg("cpu").drone_box.radius) == pytest.approx(0.2178, abs=1e-4)
     assert (tmp_path / "enc" / "samples.png").stat().st_size > 1000
 
 
-def test_bad_arguments(tmp_path) -> None:
-    with pytest.raises(ConfigError, match="num-images: 0 must be >= 1"):
-        pretrain_encoder("cpu", tmp_path, num_images=0, epochs=1, beta=3.0, device="cpu", seed=0)
-    with pytest.raises(ConfigError, match="beta: -1.0 must be in"):
-        pretrain_encoder("cpu", tmp_path, num_images=4, epochs=1, beta=-1.0, device="cpu", seed=0)
+@pytest.mark.parametrize("build, message", [
+    (lambda: PretrainCfg(num_images=0), r"PretrainCfg: num_images: 0 is out of range \[1, 1e\+07\]"),
+    (lambda: PretrainCfg(beta=-1.0), r"PretrainCfg: beta: -1.0 is out of range \[0, unbounded\]"),
+    (lambda: PretrainCfg(robot_radius=6.0), r"PretrainCfg: robot_radius: 6.0 is out of range \[0, 5\]"),
+    (lambda: load_pretrain_cfg(None, ["epochs=0"]), r"command line: epochs: 0 is out of range"),
+    (lambda: load_pretrain_cfg(None, ["epoch=3"]), r"command line: epoch: unknown field; did you mean 'epochs'"),
+    (lambda: load_pretrain_cfg(None, [], {"learning_rate": 2.0}), r"command line: learning_rate: 2.0 is out of range"),
+    (lambda: load_pretrain_cfg("nope"), r"unknown pretrain config 'nope'; shipped: dce_cpu_36x64"),
+])
+def test_bad_settings_are_config_errors(build, message) -> None:
+    with pytest.raises(ConfigError, match=message):
+        build()
+
+
+def test_bad_profiles(tmp_path) -> None:
     with pytest.raises(ConfigError, match="renders no depth"):
-        pretrain_encoder("state", tmp_path, num_images=4, epochs=1, beta=3.0, device="cpu", seed=0)
-    with pytest.raises(ConfigError, match="unknown env preset 'nope'"):
-        pretrain_encoder("nope", tmp_path, num_images=4, epochs=1, beta=3.0, device="cpu", seed=0)
+        pretrain_encoder(PretrainCfg(profile="state", num_images=4, epochs=1), tmp_path)
+    with pytest.raises(ConfigError, match="^PretrainCfg: profile: unknown env preset 'nope'; shipped: default, "):
+        PretrainCfg(profile="nope")
+    with pytest.raises(ConfigError, match="^command line: profile: unknown env preset 'nope'"):
+        load_pretrain_cfg(None, ["profile=nope"])
+
+
+def test_the_shipped_preset_is_the_shipped_encoders_recipe() -> None:
+    """docs/encoder/dce_cpu_36x64.json records the settings the shipped encoder was trained with."""
+    recorded = json.loads((Path(__file__).parents[2] / "docs" / "encoder" / "dce_cpu_36x64.json").read_text())
+    cfg = load_pretrain_cfg("dce_cpu_36x64")
+    for key in ("profile", "num_images", "epochs", "beta", "robot_radius", "learning_rate", "seed"):
+        assert getattr(cfg, key) == recorded[key], key
+    assert load_pretrain_cfg("dce_cpu_36x64", ["epochs=2"], {"epochs": 5, "seed": 3}) == replace(cfg, epochs=2, seed=3)
 
 
 def test_a_diverging_pretraining_writes_nothing(tmp_path) -> None:
@@ -100,8 +125,8 @@ def test_a_diverging_pretraining_writes_nothing(tmp_path) -> None:
     from dronerace.errors import DroneraceError
 
     with pytest.raises(DroneraceError, match=r"pretrain-encoder diverged at step 1: the loss is (inf|nan) \(beta 1e\+308"):
-        pretrain_encoder("cpu", tmp_path / "enc", num_images=12, epochs=1, beta=1e308, device="cpu", seed=0,
-                         batch_size=6, scenes_per_batch=8)
+        pretrain_encoder(PretrainCfg(num_images=12, epochs=1, beta=1e308, batch_size=6, scenes_per_batch=8),
+                         tmp_path / "enc")
     assert not (tmp_path / "enc").exists()
 
 
@@ -110,4 +135,11 @@ def test_an_output_that_is_a_file_is_a_clear_error(tmp_path) -> None:
 
     (tmp_path / "taken").write_text("not a folder")
     with pytest.raises(DroneraceError, match="taken: exists and is not a folder"):
-        pretrain_encoder("cpu", tmp_path / "taken", num_images=12, epochs=1, beta=3.0, device="cpu", seed=0)
+        pretrain_encoder(PretrainCfg(num_images=12, epochs=1), tmp_path / "taken")
+
+
+def test_every_env_preset_is_a_profile() -> None:
+    from dronerace.env.config import preset_names
+
+    for name in ["default", *preset_names()]:
+        assert PretrainCfg(profile=name).profile == name

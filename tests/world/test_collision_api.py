@@ -16,13 +16,13 @@ from collision_scenes import (
 
 from dronerace.world.collision import (
     NO_HIT,
-    DroneBox,
     collides_along,
     collision_info,
     drone_box_collides,
     out_of_bounds,
     sweep_resolution,
 )
+from dronerace.world.config import DroneBox
 from dronerace.world.scene import Kind, Scene
 
 TOUCHING_BALL = (Kind.SPHERE, (0.0, 0.0, 0.1), IDENTITY, (0.1, 0.0, 0.0))

@@ -21,7 +21,8 @@ from collision_scenes import random_one_prim_scene, random_quat
 
 from dronerace.sim.frames import quat_rotate, quat_rotate_inv
 from dronerace.world._geom import point_box_sd
-from dronerace.world.collision import DroneBox, collision_info
+from dronerace.world.collision import collision_info
+from dronerace.world.config import DroneBox
 from dronerace.world.distance import drone_clearance, signed_distance
 from dronerace.world.scene import Scene
 

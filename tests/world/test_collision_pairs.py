@@ -13,7 +13,8 @@ import torch
 from collision_scenes import IDENTITY, euler_quat, poses, prim_scene
 
 from dronerace.sim.frames import quat_from_axis_angle, rotmat_to_quat
-from dronerace.world.collision import NO_HIT, DroneBox, collision_info
+from dronerace.world.collision import NO_HIT, collision_info
+from dronerace.world.config import DroneBox
 from dronerace.world.distance import drone_clearance
 from dronerace.world.scene import Kind
 

@@ -17,11 +17,11 @@ from dronerace.sim.frames import (
 from dronerace.world.collision import (
     GROUND,
     NO_HIT,
-    DroneBox,
     collides_along,
     collision_info,
     sweep_resolution,
 )
+from dronerace.world.config import DroneBox
 from dronerace.world.scene import Kind, Scene
 
 DT, SUBSTEPS, SPEED = 0.004, 10, 30.0

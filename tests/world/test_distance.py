@@ -19,7 +19,8 @@ from collision_scenes import (
     random_quat,
 )
 
-from dronerace.world.collision import DroneBox, box_pose, collision_info
+from dronerace.world.collision import box_pose, collision_info
+from dronerace.world.config import DroneBox
 from dronerace.world.distance import drone_clearance, signed_distance
 from dronerace.world.scene import Kind, Scene
 

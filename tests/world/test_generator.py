@@ -13,9 +13,11 @@ from torch.testing import assert_close
 
 from dronerace.errors import ConfigError
 from dronerace.sim.frames import quat_rotate
-from dronerace.world.generator import WaypointGenCfg, chain_poses, clearance_radius, generate_waypoints
+from dronerace.world.config import ObstacleCfg, WaypointGenCfg
+from dronerace.world.generator import chain_poses, clearance_radius, generate_waypoints
 
 N = 128
+BAR_WIDTH = ObstacleCfg().gate_bar_width
 
 
 def test_chain_hand_computed():
@@ -52,13 +54,13 @@ def _angle(a: torch.Tensor, b: torch.Tensor) -> torch.Tensor:
 def test_generated_tracks_respect_ranges(seed, psi, theta, gamma, r_min, r_span):
     cfg = WaypointGenCfg(psi_range=(-psi, psi), theta_range=(-theta, theta), gamma_range=(0.0, gamma),
                          r_range=(r_min, r_min + r_span))
-    wp, p = generate_waypoints(cfg, N, torch.Generator().manual_seed(seed), "cpu")
+    wp, p = generate_waypoints(cfg, N, torch.Generator().manual_seed(seed), "cpu", gate_bar_width=BAR_WIDTH)
     assert wp.pos_w.shape == (N, 4, 3) and p["r"].shape == (N, 3)
     lo, hi = cfg.size_range
     for s in (wp.width, wp.height):
         assert (s >= lo).all() and (s <= hi).all()
     # r in [r_lb, r_ub] and equal to the centre distance
-    rho = clearance_radius(wp.width, wp.height, wp.gate, cfg.gate_bar_width)
+    rho = clearance_radius(wp.width, wp.height, wp.gate, BAR_WIDTH)
     r_lb = torch.clamp_min(rho[:, :-1] + rho[:, 1:], r_min)
     r_ub = torch.clamp_min(r_lb, r_min + r_span)
     eps = 1e-4
@@ -80,7 +82,7 @@ def test_generated_tracks_respect_ranges(seed, psi, theta, gamma, r_min, r_span)
 
 
 def test_training_defaults_lower_bound_is_six():
-    wp, p = generate_waypoints(WaypointGenCfg(), 512, torch.Generator().manual_seed(0), "cpu")
+    wp, p = generate_waypoints(WaypointGenCfg(), 512, torch.Generator().manual_seed(0), "cpu", gate_bar_width=BAR_WIDTH)
     assert p["r"].min() >= 6.0 and p["r"].max() <= 18.0
     assert (p["alpha"].min() < -2.5) and (p["alpha"].max() > 2.5)  # symmetric alpha as in the code
 
@@ -88,7 +90,7 @@ def test_training_defaults_lower_bound_is_six():
 def test_initial_attitude_ranges():
     from dronerace.sim.frames import quat_to_euler
 
-    wp, _ = generate_waypoints(WaypointGenCfg(), 512, torch.Generator().manual_seed(1), "cpu")
+    wp, _ = generate_waypoints(WaypointGenCfg(), 512, torch.Generator().manual_seed(1), "cpu", gate_bar_width=BAR_WIDTH)
     rpy = quat_to_euler(wp.quat_w[:, 0])
     assert (rpy[:, :2].abs() <= 0.2 + 1e-5).all()
     assert (rpy[:, 2].abs() <= 3.14 + 1e-5).all()
@@ -97,25 +99,25 @@ def test_initial_attitude_ranges():
 def test_r_lower_bound_from_gate_sizes():
     # 10 m gates with bars: rho = 0.5 * sqrt(200) + sqrt(2) * 0.225 = 7.389 -> r >= 14.78 > r_min
     cfg = WaypointGenCfg(size_range=(10.0, 10.0), gate_flag=1, r_range=(1.0, 2.0))
-    _, p = generate_waypoints(cfg, 16, torch.Generator().manual_seed(0), "cpu")
+    _, p = generate_waypoints(cfg, 16, torch.Generator().manual_seed(0), "cpu", gate_bar_width=BAR_WIDTH)
     rho = 0.5 * math.sqrt(200.0) + math.sqrt(2.0) * 0.225
     assert_close(p["r"], torch.full_like(p["r"], 2 * rho))
 
 
 def test_anchor_and_gate_flag_forcing():
     cfg = WaypointGenCfg(anchor_id=0, anchor_pos=(1.0, 2.0, 3.0), gate_flag=0, num_waypoints=6)
-    wp, p = generate_waypoints(cfg, 8, torch.Generator().manual_seed(0), "cpu")
+    wp, p = generate_waypoints(cfg, 8, torch.Generator().manual_seed(0), "cpu", gate_bar_width=BAR_WIDTH)
     assert wp.num_waypoints == 6 and p["psi"].shape == (8, 5)
     assert_close(wp.pos_w[:, 0], torch.tensor([1.0, 2.0, 3.0]).expand(8, 3))
     assert not wp.gate.any()
-    wp1, _ = generate_waypoints(dataclasses.replace(cfg, gate_flag=1), 8, torch.Generator().manual_seed(0), "cpu")
+    wp1, _ = generate_waypoints(dataclasses.replace(cfg, gate_flag=1), 8, torch.Generator().manual_seed(0), "cpu", gate_bar_width=BAR_WIDTH)
     assert wp1.gate.all()
 
 
 def test_deterministic_with_seed(device):
-    a, pa = generate_waypoints(WaypointGenCfg(), 32, torch.Generator().manual_seed(5), device)
-    b, pb = generate_waypoints(WaypointGenCfg(), 32, torch.Generator().manual_seed(5), device)
-    c, _ = generate_waypoints(WaypointGenCfg(), 32, torch.Generator().manual_seed(6), device)
+    a, pa = generate_waypoints(WaypointGenCfg(), 32, torch.Generator().manual_seed(5), device, gate_bar_width=BAR_WIDTH)
+    b, pb = generate_waypoints(WaypointGenCfg(), 32, torch.Generator().manual_seed(5), device, gate_bar_width=BAR_WIDTH)
+    c, _ = generate_waypoints(WaypointGenCfg(), 32, torch.Generator().manual_seed(6), device, gate_bar_width=BAR_WIDTH)
     assert a.pos_w.device.type == torch.device(device).type
     assert torch.equal(a.pos_w, b.pos_w) and torch.equal(a.quat_w, b.quat_w) and torch.equal(pa["r"], pb["r"])
     assert not torch.equal(a.pos_w, c.pos_w)
@@ -126,6 +128,9 @@ def test_deterministic_with_seed(device):
     (dict(r_range=(18.0, 6.0)), "r_range: lower bound 18 exceeds"),
     (dict(anchor_id=4), "anchor_id: 4 must be below num_waypoints (4)"),
 ])
-def test_bad_config_is_rejected(change, message):
-    with pytest.raises(ConfigError, match=message.replace("(", r"\(").replace(")", r"\)")):
-        generate_waypoints(dataclasses.replace(WaypointGenCfg(), **change), 2, torch.Generator(), "cpu")
+def test_bad_config_is_rejected_when_built(change, message):
+    pattern = message.replace("(", r"\(").replace(")", r"\)")
+    with pytest.raises(ConfigError, match="WaypointGenCfg: " + pattern):
+        WaypointGenCfg(**change)
+    with pytest.raises(ConfigError, match="WaypointGenCfg: " + pattern):
+        dataclasses.replace(WaypointGenCfg(), **change)

@@ -7,8 +7,10 @@ import dataclasses
 import pytest
 import torch
 
+from dronerace.cfg import update
 from dronerace.errors import ConfigError, DroneraceError
-from dronerace.world.levels import LEVELS, WorldCfg, load_level, random_world
+from dronerace.world.config import WaypointGenCfg, WorldCfg
+from dronerace.world.levels import LEVELS, load_level, random_world
 from dronerace.world.obstacles import num_prims
 from dronerace.world.scene import Tag
 
@@ -70,14 +72,13 @@ def test_world_assign_leaves_other_envs_untouched():
     assert torch.equal(world.obstacle_free_radius[[0, 2]], before.obstacle_free_radius)
 
 
-def test_bad_world_cfg():
-    with pytest.raises(ConfigError, match="bounds_lo\\[2\\]"):
-        random_world(WorldCfg(bounds_lo=(-20.0, -20.0, 50.0)), 1, torch.Generator(), "cpu")
-    cfg = WorldCfg()
-    cfg.generator.num_waypoints = 2
-    cfg.generator.anchor_id = 0
-    with pytest.raises(ConfigError, match="too few for obstacles"):
-        random_world(cfg, 1, torch.Generator(), "cpu")
+def test_bad_world_cfg_is_rejected_when_built():
+    with pytest.raises(ConfigError, match=r"WorldCfg: bounds_lo\[2\]: 50 must be below bounds_hi\[2\] \(40\)"):
+        WorldCfg(bounds_lo=(-20.0, -20.0, 50.0))
+    with pytest.raises(ConfigError, match="WorldCfg: generator.num_waypoints: 2 is too few for obstacles"):
+        WorldCfg(generator=WaypointGenCfg(num_waypoints=2, anchor_id=0))
+    with pytest.raises(ConfigError, match=r"x\.yaml: generator\.num_waypoints: 2 is too few"):
+        update(WorldCfg(), {"generator": {"num_waypoints": 2, "anchor_id": 0}}, "x.yaml")
 
 
 def test_preset_typos_and_ranges_are_rejected():
@@ -96,3 +97,35 @@ def test_assign_rejects_a_different_scene_size():
     b = random_world(load_level(2), 1, torch.Generator(), "cpu")
     with pytest.raises(ValueError, match="primitives"):
         a.assign(torch.tensor([0]), b)
+
+
+def test_an_old_config_with_two_bar_widths_loads_when_they_agree(capsys):
+    """Configs saved before the merge (policies/*.config.yaml) hold generator.gate_bar_width too."""
+    data = {"generator": {"gate_bar_width": 0.225, "num_waypoints": 5}, "obstacles": {"num_trees": 2}}
+    cfg = update(WorldCfg(), data, "old.yaml")
+    assert cfg.obstacles.gate_bar_width == 0.225 and cfg.generator.num_waypoints == 5
+    assert "gate_bar_width" in data["generator"]  # the caller's mapping is left as it was
+    assert "old.yaml: generator.gate_bar_width is ignored (it is obstacles.gate_bar_width now" in capsys.readouterr().err
+    both = update(WorldCfg(), {"generator": {"gate_bar_width": 0.3}, "obstacles": {"gate_bar_width": 0.3}}, "old2.yaml")
+    assert both.obstacles.gate_bar_width == 0.3
+
+
+@pytest.mark.parametrize("data, message", [
+    ({"generator": {"gate_bar_width": 0.3}},
+     r"old\.yaml: generator\.gate_bar_width: 0\.3 differs from obstacles\.gate_bar_width \(0\.225\)"),
+    ({"generator": {"gate_bar_width": 0.3}, "obstacles": {"gate_bar_width": 0.4}},
+     r"old\.yaml: generator\.gate_bar_width: 0\.3 differs from obstacles\.gate_bar_width \(0\.4\)"),
+])
+def test_an_old_config_whose_bar_widths_differ_is_an_error(data, message):
+    with pytest.raises(ConfigError, match=message):
+        update(WorldCfg(), data, "old.yaml")
+
+
+def test_the_merged_field_is_found_under_a_prefix():
+    from dronerace.env.config import EnvCfg
+
+    with pytest.raises(ConfigError, match=r"run\.yaml: world\.generator\.gate_bar_width: 0\.5 differs from "
+                                          r"world\.obstacles\.gate_bar_width \(0\.225\)"):
+        update(EnvCfg(), {"world": {"generator": {"gate_bar_width": 0.5}}}, "run.yaml")
+    with pytest.raises(ConfigError, match=r"x\.yaml: generator\.gate_bar_width: unknown field"):
+        update(WaypointGenCfg(), {"gate_bar_width": 0.225}, "x.yaml", "generator.")

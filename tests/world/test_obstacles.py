@@ -9,15 +9,17 @@ import pytest
 import torch
 from torch.testing import assert_close
 
+from dronerace.cfg import update
 from dronerace.sim.frames import quat_rotate
-from dronerace.world.generator import WaypointGenCfg, generate_waypoints
-from dronerace.world.obstacles import (ObstacleCfg, OrbitPoolCfg, num_prims, obstacle_counts, place_obstacles,
-                                       segment_ranges)
+from dronerace.world.config import ObstacleCfg, OrbitPoolCfg, ShapeSizeCfg, WaypointGenCfg, WorldCfg
+from dronerace.world.generator import generate_waypoints
+from dronerace.world.obstacles import num_prims, obstacle_counts, place_obstacles, segment_ranges
 from dronerace.world.scene import Kind, Tag
 from dronerace.world.waypoints import Waypoints
 
 DIAG = math.sqrt(2 * 1.5**2)  # 1.5 m square waypoints
 RHO = DIAG + 1.4
+BAR_WIDTH = ObstacleCfg().gate_bar_width
 
 
 def _line_track(n: int = 2) -> tuple[Waypoints, dict]:
@@ -92,7 +94,7 @@ def test_no_active_obstacle_origin_in_free_spheres(level_like):
     cfg = ObstacleCfg(num_trees=6, num_walls=12, num_orbit=pools, orbit_density=1.0,
                       extra_clearance=1.0 if level_like else 1.4)
     gen = torch.Generator().manual_seed(3)
-    wp, params = generate_waypoints(WaypointGenCfg(), 64, gen, "cpu")
+    wp, params = generate_waypoints(WaypointGenCfg(), 64, gen, "cpu", gate_bar_width=BAR_WIDTH)
     scene, rho = place_obstacles(cfg, wp, params, gen)
     assert scene.num_prims == num_prims(cfg, 4)
     origin, active = _origins(scene, cfg, 4)
@@ -104,7 +106,7 @@ def test_no_active_obstacle_origin_in_free_spheres(level_like):
 
 def test_hidden_slots_are_inactive_and_gate_bars_follow_flags():
     gen = torch.Generator().manual_seed(0)
-    wp, params = generate_waypoints(WaypointGenCfg(), 16, gen, "cpu")
+    wp, params = generate_waypoints(WaypointGenCfg(), 16, gen, "cpu", gate_bar_width=BAR_WIDTH)
     cfg = ObstacleCfg(num_trees=3, tree_density=0.0, num_walls=5, wall_density=0.0,
                       num_orbit=OrbitPoolCfg(sphere=4), orbit_density=0.0, ground=False)
     scene, _ = place_obstacles(cfg, wp, params, gen)
@@ -116,7 +118,7 @@ def test_hidden_slots_are_inactive_and_gate_bars_follow_flags():
 
 def _sizes(cfg: ObstacleCfg, seed: int):
     gen = torch.Generator().manual_seed(seed)
-    wp, params = generate_waypoints(WaypointGenCfg(), 4, gen, "cpu")
+    wp, params = generate_waypoints(WaypointGenCfg(), 4, gen, "cpu", gate_bar_width=BAR_WIDTH)
     scene, _ = place_obstacles(cfg, wp, params, gen)
     return scene.size[:, 8:], scene.pos_w[:, 8:]
 
@@ -145,7 +147,7 @@ def test_deterministic_and_sizes_in_range():
 
 def test_ground_below_lowest_free_sphere():
     gen = torch.Generator().manual_seed(4)
-    wp, params = generate_waypoints(WaypointGenCfg(), 128, gen, "cpu")
+    wp, params = generate_waypoints(WaypointGenCfg(), 128, gen, "cpu", gate_bar_width=BAR_WIDTH)
     scene, rho = place_obstacles(ObstacleCfg(), wp, params, gen)
     low = (wp.pos_w[..., 2] - rho).min(-1).values
     gap = low - scene.ground_z
@@ -162,22 +164,24 @@ def test_gate_bars_sit_around_waypoint():
 
 
 def test_too_few_waypoints_is_an_error():
-    wp, params = generate_waypoints(WaypointGenCfg(num_waypoints=2, anchor_id=0), 2, torch.Generator(), "cpu")
+    wp, params = generate_waypoints(WaypointGenCfg(num_waypoints=2, anchor_id=0), 2, torch.Generator(), "cpu", gate_bar_width=BAR_WIDTH)
     with pytest.raises(ValueError, match="at least 3 waypoints"):
         place_obstacles(ObstacleCfg(), wp, params, torch.Generator())
 
 
 def test_bad_ranges_are_config_errors():
     from dronerace.errors import ConfigError
-    from dronerace.world.obstacles import ShapeSizeCfg
 
-    wp, params = _line_track(1)
-    bad = ObstacleCfg(sizes=ShapeSizeCfg(box=(2.0, 0.3)))
-    with pytest.raises(ConfigError, match=r"sizes\.box: lower bound 2 exceeds upper bound 0\.3"):
-        place_obstacles(bad, wp, params, torch.Generator())
-    bad = ObstacleCfg(sizes=ShapeSizeCfg(wall_lo=(0.2, 3.0, 1.5)))
-    with pytest.raises(ConfigError, match=r"sizes\.wall_lo\[1\] / wall_hi\[1\]: lower bound 3 exceeds"):
-        place_obstacles(bad, wp, params, torch.Generator())
+    with pytest.raises(ConfigError, match=r"ShapeSizeCfg: box: lower bound 2 exceeds upper bound 0\.3"):
+        ShapeSizeCfg(box=(2.0, 0.3))
+    with pytest.raises(ConfigError, match=r"ShapeSizeCfg: wall_lo\[1\] / wall_hi\[1\]: lower bound 3 exceeds"):
+        ShapeSizeCfg(wall_lo=(0.2, 3.0, 1.5))
+    with pytest.raises(ConfigError, match=r"x\.yaml: obstacles\.sizes\.box: lower bound 2 exceeds"):
+        update(WorldCfg(), {"obstacles": {"sizes": {"box": [2.0, 0.3]}}}, "x.yaml")
+    with pytest.raises(ConfigError, match=r"x\.yaml: obstacles\.tree\.trunk_radius: lower bound 0\.3 exceeds"):
+        update(WorldCfg(), {"obstacles": {"tree": {"trunk_radius": [0.3, 0.2]}}}, "x.yaml")
+    with pytest.raises(ConfigError, match=r"ObstacleCfg: gate_bar_width: 0\.0 is out of range \[0\.01, 2\]"):
+        ObstacleCfg(gate_bar_width=0.0)
 
 
 def test_density_scale_spreads_clutter_per_env():
@@ -205,6 +209,5 @@ def test_density_scale_spreads_clutter_per_env():
 def test_density_scale_range_must_be_ordered():
     from dronerace.errors import ConfigError
 
-    wp, params = _line_track(1)
-    with pytest.raises(ConfigError, match="density_scale"):
-        place_obstacles(ObstacleCfg(density_scale=(0.8, 0.2)), wp, params, torch.Generator().manual_seed(0))
+    with pytest.raises(ConfigError, match="ObstacleCfg: density_scale: lower bound 0.8 exceeds"):
+        ObstacleCfg(density_scale=(0.8, 0.2))

@@ -9,6 +9,7 @@ from torch.testing import assert_close
 
 from dronerace.sim.frames import quat_rotate, rot_z
 from dronerace.world import shapes
+from dronerace.world.config import TreeCfg
 from dronerace.world.scene import Kind
 
 
@@ -60,7 +61,7 @@ def test_transform_moves_and_rotates():
 
 
 def test_tree_statistics():
-    cfg = shapes.TreeCfg()
+    cfg = TreeCfg()
     t = shapes.tree(cfg, (200,), torch.Generator().manual_seed(0), "cpu")
     assert t.kind.shape == (200, 13) and (t.kind == Kind.CAPSULE).all()
     radius, length = t.size[..., 0], 2 * t.size[..., 1]

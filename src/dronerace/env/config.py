@@ -1,8 +1,9 @@
 """Configuration tree of the racing environment: ``EnvCfg`` and its env-owned parts.
 
-Every field has a default (the paper training run, reference §2.4) and a one-line docstring with
-unit and range. Presets in ``dronerace/data/configs/env/*.yaml`` list only what differs;
-:func:`load_env_cfg` merges defaults, preset and ``key.sub=value`` overrides.
+Every field has a default (the paper training run, reference §2.4) and a docstring with unit and
+meaning; the range is in its ``bounded(...)`` call (see :mod:`dronerace.cfg`). Presets in
+``dronerace/data/configs/env/*.yaml`` list only what differs; :func:`load_env_cfg` merges defaults,
+preset and ``key.sub=value`` overrides.
 """
 
 from __future__ import annotations
@@ -12,16 +13,17 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 from dronerace.cfg import (
+    Validated,
     bounded,
     find_preset,
     load_yaml,
     parse_overrides,
     shipped_presets,
-    update,
+    update_layers,
 )
 from dronerace.sensors.config import CameraCfg
 from dronerace.sim.config import SimCfg
-from dronerace.world.levels import WorldCfg
+from dronerace.world.config import DroneBox, WorldCfg
 
 
 class Mode(enum.Enum):
@@ -34,7 +36,7 @@ class Mode(enum.Enum):
 
 
 @dataclass
-class EpisodeCfg:
+class EpisodeCfg(Validated):
     """Episode length and task mode."""
 
     mode: Mode = Mode.SEGMENT
@@ -42,38 +44,38 @@ class EpisodeCfg:
     track: str = "kebab"
     """Track name or YAML file, used when mode = track."""
     max_steps: int = bounded(150, 1, 10_000_000)
-    """Policy steps until timeout (150 = 6 s at 25 Hz), 1..1e7."""
+    """Policy steps until timeout (150 = 6 s at 25 Hz)."""
     append_dummy_dist: float = bounded(10.0, 0.0, 100.0)
-    """m, 0..100: distance of the gate-less dummy waypoint after a track's last waypoint."""
+    """m: distance of the gate-less dummy waypoint after a track's last waypoint."""
     obstacles: bool = True
     """Keep a track file's obstacles (False: only its gates); mode = track only."""
     collision_samples: int = bounded(4, 1, 16)
-    """1..16: drone-box poses tested per physics substep by the swept collision check (4: no miss of
-    any obstacle up to ~48 m/s, see docs/collision.md; fewer is faster and coarser)."""
+    """drone-box poses tested per physics substep by the swept collision check (4: no miss of any
+    obstacle up to ~48 m/s, see docs/collision.md; fewer is faster and coarser)."""
 
 
 @dataclass
-class ObsCfg:
+class ObsCfg(Validated):
     """Observation normalization and optional groups (reference §6)."""
 
     pos_max: float = bounded(40.0, 1e-3, 1e4)
-    """m, > 0: position relative to the spawn point is divided by this, then clamped to [-1, 1]."""
+    """m: position relative to the spawn point is divided by this, then clamped to [-1, 1]."""
     vel_max: float = bounded(20.0, 1e-3, 1e4)
-    """m/s, > 0: world linear velocity scale."""
+    """m/s: world linear velocity scale."""
     ang_vel_max: float = bounded(12.0, 1e-3, 1e4)
-    """rad/s, > 0: body-rate scale (the controller's max rate is 11.7 rad/s)."""
+    """rad/s: body-rate scale (the controller's max rate is 11.7 rad/s)."""
     corner_dist_max: float = bounded(20.0, 1e-3, 1e4)
-    """m, > 0: gate-corner distances are divided by this, then clamped to [0, 1]."""
+    """m: gate-corner distances are divided by this, then clamped to [0, 1]."""
     camera: bool = True
     """Render the depth group (False: state-only, 56-d policy input)."""
     critic: bool = False
     """Add the privileged ``critic`` group (state, waypoints, last action, clearance)."""
     clearance_max: float = bounded(5.0, 1e-3, 100.0)
-    """m, > 0: scale of the critic's exact obstacle clearance (clamped to [-1, 1])."""
+    """m: scale of the critic's exact obstacle clearance (clamped to [-1, 1])."""
 
 
 @dataclass
-class RewardWeights:
+class RewardWeights(Validated):
     """Weight of each reward term, per policy step; 0 switches a term off. Names equal the term names."""
 
     progress: float = bounded(1.0, -1e3, 1e3)
@@ -98,55 +100,55 @@ class RewardWeights:
 
 
 @dataclass
-class RewardCfg:
+class RewardCfg(Validated):
     """Reward weights and the constants inside the terms (reference §2.1, §7)."""
 
     weights: RewardWeights = field(default_factory=RewardWeights)
     """One weight per term."""
     k_cam: float = bounded(-10.0, -1e3, 0.0)
-    """1/rad^4, <= 0: perception = exp(k_cam * angle^4)."""
+    """1/rad^4: perception = exp(k_cam * angle^4)."""
     k_cmd_rate: float = bounded(-4e-4, -1.0, 0.0)
-    """per unit, <= 0: coefficient of ||a_AER||."""
+    """per unit: coefficient of ||a_AER||."""
     k_cmd_diff: float = bounded(-2e-4, -1.0, 0.0)
-    """per unit, <= 0: coefficient of ||a_t - a_t-1||."""
+    """per unit: coefficient of ||a_t - a_t-1||."""
     guidance_x_thresh: float = bounded(3.0, 1e-3, 100.0)
-    """m, k0 > 0: guidance acts within this distance of the gate plane."""
+    """m, k0: guidance acts within this distance of the gate plane."""
     guidance_rejection: float = bounded(2.0, 0.0, 100.0)
-    """k1 >= 0: peak penalty on the exit (wrong) side of the target gate."""
+    """k1: peak penalty on the exit (wrong) side of the target gate."""
     guidance_width_front: float = bounded(0.5, 1e-3, 100.0)
-    """m, k2 > 0 on the exit side (x > 0)."""
+    """m: k2 on the exit side (x > 0)."""
     guidance_width_back: float = bounded(0.2, 1e-3, 100.0)
-    """m, k2 > 0 on the approach side (x <= 0)."""
+    """m: k2 on the approach side (x <= 0)."""
     k_vel_lateral: float = bounded(-1e-3, -1.0, 0.0)
-    """s^2/m^2, k3 <= 0: coefficient of the body lateral velocity squared."""
+    """s^2/m^2, k3: coefficient of the body lateral velocity squared."""
     k_vel_backward: float = bounded(-5e-3, -1.0, 0.0)
-    """s^2/m^2, k4 <= 0: coefficient of the body backward velocity squared."""
+    """s^2/m^2, k4: coefficient of the body backward velocity squared."""
     proximity_dist: float = bounded(1.0, 1e-3, 100.0)
-    """m, > 0: the proximity term grows from 0 at this clearance to 1 at contact."""
+    """m: the proximity term grows from 0 at this clearance to 1 at contact."""
 
 
 @dataclass
-class InitCfg:
+class InitCfg(Validated):
     """Random agent initialization at every episode reset (reference §11)."""
 
     along_line: tuple[float, float] = bounded((0.0, 0.25), 0.0, 1.0)
-    """fraction of the segment waypoint 0 -> 1 where the spawn sits, [lo, hi] in 0..1."""
+    """fraction of the segment waypoint 0 -> 1 where the spawn sits, [lo, hi]."""
     lateral_max: float = bounded(2.0, 0.0, 20.0)
-    """m, 0..20: spawn offset from the segment line, uniform in radius and direction."""
+    """m: spawn offset from the segment line, uniform in radius and direction."""
     roll_max: float = bounded(1.0, 0.0, 3.1416)
-    """rad, 0..pi: roll about the segment line in the line-aligned attitude mode."""
+    """rad: roll about the segment line in the line-aligned attitude mode."""
     line_attitude_prob: float = bounded(0.5, 0.0, 1.0)
-    """0..1: chance of the line-aligned attitude (else waypoint 0's attitude)."""
+    """chance of the line-aligned attitude (else waypoint 0's attitude)."""
     lin_vel_max: float = bounded(1.0, 0.0, 50.0)
-    """m/s, 0..50: body linear velocity uniform in +-this per axis."""
+    """m/s: body linear velocity uniform in +-this per axis."""
     ang_vel_max: float = bounded(1.0, 0.0, 20.0)
-    """rad/s, 0..20: body rates uniform in +-this per axis (body frame, fixing quirk 13)."""
+    """rad/s: body rates uniform in +-this per axis (body frame, fixing quirk 13)."""
     aer_max: float = bounded(0.2, 0.0, 1.0)
-    """0..1: initial A, E, R command uniform in +-this (seeds last_action only)."""
+    """initial A, E, R command uniform in +-this (seeds last_action only)."""
     throttle: tuple[float, float] = bounded((-1.0, -0.5), -1.0, 1.0)
-    """initial T command range [lo, hi] in -1..1."""
+    """initial T command range [lo, hi]."""
     spawn_tries: int = bounded(4, 1, 64)
-    """1..64: draws per env before falling back to waypoint 0's centre when a spawn collides."""
+    """draws per env before falling back to waypoint 0's centre when a spawn collides."""
 
 
 STRESS_INIT = InitCfg(along_line=(0.0, 0.1), lateral_max=0.0, roll_max=1.57, lin_vel_max=2.0,
@@ -155,7 +157,7 @@ STRESS_INIT = InitCfg(along_line=(0.0, 0.1), lateral_max=0.0, roll_max=1.57, lin
 
 
 @dataclass
-class EnvCfg:
+class EnvCfg(Validated):
     """The whole racing environment."""
 
     episode: EpisodeCfg = field(default_factory=EpisodeCfg)
@@ -172,6 +174,10 @@ class EnvCfg:
     """Random waypoints and obstacles (mode = segment)."""
     camera: CameraCfg = field(default_factory=CameraCfg)
     """Depth camera (used when obs.camera)."""
+    drone_box: DroneBox = field(default_factory=DroneBox)
+    """The drone's collision box: the env step's contact, spawn-safety and clearance queries, the
+    evaluator's safety margins, and the encoder pretraining (which inflates scenes by its
+    bounding-sphere radius) all read it here."""
     randomize_dynamics: bool = False
     """Re-draw the simulator's dynamics parameters in ``randomize()``."""
 
@@ -182,11 +188,11 @@ def load_env_cfg(preset: str = "default", overrides: list[str] | None = None) ->
     Raises:
         ConfigError: unknown preset, unknown field or out-of-range value (names file and field).
     """
-    cfg = EnvCfg()
-    if preset != "default":
-        path = _preset_path(preset)
-        cfg = update(cfg, load_yaml(path), str(path))
-    return update(cfg, parse_overrides(list(overrides or [])), "command line")
+    layers = [(parse_overrides(list(overrides or [])), "command line")]
+    path = env_preset_path(preset)
+    if path is not None:
+        layers.insert(0, (load_yaml(path), str(path)))
+    return update_layers(EnvCfg(), layers)
 
 
 def preset_names() -> list[str]:
@@ -194,5 +200,10 @@ def preset_names() -> list[str]:
     return shipped_presets("env")
 
 
-def _preset_path(preset: str) -> Path:
-    return find_preset("env", preset, "env preset", also=("default",))
+def env_preset_path(preset: str) -> Path | None:
+    """The YAML file of an env preset (a shipped name or a YAML path); None for ``default``.
+
+    Raises:
+        ConfigError: an unknown preset name (lists the shipped ones).
+    """
+    return None if preset == "default" else find_preset("env", preset, "env preset", also=("default",))

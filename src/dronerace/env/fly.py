@@ -1,12 +1,12 @@
 """``dronerace fly --track NAME --policy P``: fly a track in the env and summarize the flight.
 
 This layer knows only the scripted pilot; the command line resolves other policy strings
-(checkpoints) in the evaluation layer and hands a callable and its env config down.
+(checkpoints) in the evaluation layer and hands a policy (``policy(obs) -> actions``) and its env
+config down. The flight is the shared :func:`dronerace.env.rollout.rollout` loop.
 """
 
 from __future__ import annotations
 
-from collections.abc import Callable
 from dataclasses import dataclass, replace
 from pathlib import Path
 
@@ -14,16 +14,13 @@ import torch
 from torch import Tensor
 
 from dronerace.env.config import EnvCfg, InitCfg, Mode, load_env_cfg
-from dronerace.env.observations import gather_waypoint
 from dronerace.env.racing_env import RacingEnv
-from dronerace.env.scripted import PursuitCfg, PursuitPilot
+from dronerace.env.rollout import Policy, rollout
+from dronerace.env.scripted import SCRIPTED, ScriptedPolicy
+from dronerace.env.terminations import Termination
 from dronerace.errors import DroneraceError
 from dronerace.world.tracks import load_track
 
-POLICIES = ("scripted",)
-"""Policies ``fly_track`` knows by name; others come as a callable (``act``)."""
-Act = Callable[[RacingEnv, object], Tensor]
-"""(env, observation TensorDict) -> (N, 4) AETR actions."""
 MAX_FLIGHT_S = 120.0
 """s: a flight that neither finishes nor crashes ends after this long (timeout)."""
 
@@ -64,63 +61,58 @@ def track_cfg(track: str, obstacles: bool = True, camera: bool = False, base: En
     return cfg if base is not None else replace(cfg, obs=replace(cfg.obs, camera=camera))
 
 
-def fly_scripted(cfg: EnvCfg, num_envs: int = 1, device: str = "cpu", seed: int = 0,
-                 pilot_cfg: PursuitCfg | None = None) -> Flight:
-    """Fly one episode per env with the scripted pursuit pilot (an env stops counting once it ends)."""
-    pilot = PursuitPilot(cfg.sim, pilot_cfg or PursuitCfg(), torch.device(device))
+def fly(cfg: EnvCfg, policy: Policy | str = SCRIPTED, num_envs: int = 1, device: str = "cpu",
+        seed: int = 0) -> Flight:
+    """Fly one episode per env with ``policy`` (an env stops counting once it ends).
 
-    def act(env: RacingEnv, obs: object) -> Tensor:
-        s = env.quad.state
-        aim = gather_waypoint(env.world.waypoints.pos_w, env.target.clamp(max=env.num_tracked))
-        return pilot.actions(s.pos_w, s.vel_w, s.quat_w, aim)
-
-    return fly(cfg, act, num_envs, device, seed)
-
-
-def fly(cfg: EnvCfg, act: Act, num_envs: int = 1, device: str = "cpu", seed: int = 0) -> Flight:
-    """Fly one episode per env with ``act`` (an env stops counting once it ends)."""
+    Args:
+        policy: ``policy(obs) -> (N, 4) actions`` (:data:`dronerace.env.rollout.Policy`), or
+            ``"scripted"`` for the pursuit pilot bound to the flown env.
+    """
+    if isinstance(policy, str) and policy != SCRIPTED:
+        raise DroneraceError(f"unknown policy {policy!r}; available: {SCRIPTED}")
     env = RacingEnv(cfg, num_envs, device, seed)
-    obs = env.get_observations()
+    act = ScriptedPolicy(env) if isinstance(policy, str) else policy
     active = torch.ones(num_envs, dtype=torch.bool, device=env.device)
     passed = torch.zeros(num_envs, dtype=torch.long, device=env.device)
     steps = torch.zeros(num_envs, dtype=torch.long, device=env.device)
     max_speed = torch.zeros(num_envs, device=env.device)
-    reason = torch.zeros(num_envs, dtype=torch.long, device=env.device)
+    reason = torch.full((num_envs,), int(Termination.RUNNING), device=env.device)
     path = []
-    for _ in range(cfg.episode.max_steps):
-        with torch.inference_mode():
-            obs, _, done, _ = env.step(act(env, obs))
-        trace, flags = env.last_trace, env.last_terminations.as_dict()
-        path.append(trace.pos_w[0])
-        max_speed = torch.where(active, torch.maximum(max_speed, trace.vel_w.norm(dim=-1).amax(dim=1)), max_speed)
-        passed += torch.where(active, env.last_passed, 0)
-        steps += active.long()
-        reason = torch.where(active & done, torch.stack(list(flags.values()), -1).float().argmax(-1), reason)
-        active &= ~done
-        if not bool(active.any()):
-            break
-    env.close()
-    names = list(flags)  # every env has ended: the last step of max_steps times out the rest
-    return Flight(reason=[names[i] for i in reason.tolist()],
+    try:
+        for step in rollout(env, act, 1, cfg.episode.max_steps):
+            trace = step.info.trace
+            path.append(trace.pos_w[0])
+            max_speed = torch.where(active, torch.maximum(max_speed, trace.vel_w.norm(dim=-1).amax(dim=1)),
+                                    max_speed)
+            passed += torch.where(active, step.info.passed, 0)
+            steps += active.long()
+            reason = torch.where(active, step.info.termination, reason)
+            active &= ~step.info.done
+    finally:
+        env.close()
+    # every env has ended: the last step of max_steps times out the rest
+    return Flight(reason=[Termination(i).name.lower() for i in reason.tolist()],
                   gates_passed=passed, num_gates=env.num_tracked - 1,
                   duration_s=steps.float() * cfg.sim.dt * cfg.sim.substeps, max_speed=max_speed,
                   path_w=torch.stack(path, 0).reshape(1, -1, 3)[:, : int(steps[0]) * cfg.sim.substeps])
 
 
 def fly_track(track: str, policy: str, plot_path: Path | None, device: str, seed: int,
-              act: Act | None = None, base: EnvCfg | None = None) -> str:
+              act: Policy | None = None, base: EnvCfg | None = None) -> str:
     """Fly ``track`` (a shipped name or a track YAML) with ``policy`` and return a printable summary.
 
     Args:
         policy: ``scripted``, or the label of ``act``.
-        act: the policy as a callable (the command line builds it from a checkpoint); None for scripted.
+        act: the policy (``policy(obs) -> actions``; the command line builds it from a checkpoint);
+            None for scripted.
         base: the env config ``act`` was trained with (camera, observation settings).
     """
-    if act is None and policy not in POLICIES:
-        raise DroneraceError(f"unknown policy {policy!r}; available: {', '.join(POLICIES)}")
+    if act is None and policy != SCRIPTED:
+        raise DroneraceError(f"unknown policy {policy!r}; available: {SCRIPTED}")
     load_track(track)  # a clear DroneraceError for an unknown track before any work
     cfg = track_cfg(track, base=base)
-    flight = fly_scripted(cfg, 1, device, seed) if act is None else fly(cfg, act, 1, device, seed)
+    flight = fly(cfg, SCRIPTED if act is None else act, 1, device, seed)
     if plot_path is not None:
         _plot(cfg, flight, Path(plot_path), device)
     finished = flight.reason[0] == "finish"

@@ -106,7 +106,7 @@ class RacingGymEnv(gym.Env):
         truncated = bool(extras["time_outs"][0])
         info = {k: float(v[0]) for k, v in episode_info(extras["log"]).items()}
         self._next_episode_drawn = ended
-        obs = to_numpy(self.env.final_obs if ended else obs, self.observation_space)
+        obs = to_numpy(extras["step"].final_obs if ended else obs, self.observation_space)
         return {k: v[0] for k, v in obs.items()}, float(reward[0]), ended and not truncated, truncated, info
 
     def render(self) -> np.ndarray | None:

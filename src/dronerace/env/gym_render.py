@@ -40,7 +40,7 @@ def render_frames(env: RacingEnv, render_mode: str, chase: ChaseCfg) -> np.ndarr
         return obs["depth"][:, 0].cpu().numpy()
     s, wps = env.quad.state, env.world.waypoints
     last = wps.num_waypoints - 1
-    marks = torch.stack([gather_waypoint(wps.pos_w, (env.target + k).clamp(max=last)) for k in (0, 1)], dim=1)
+    marks = torch.stack([gather_waypoint(wps.pos_w, (env.state.target + k).clamp(max=last)) for k in (0, 1)], dim=1)
     image = chase_view(env.world.scene, s.pos_w, s.quat_w, chase, marks_w=marks)
     if "depth" in obs.keys():
         image = beside_depth(image, obs["depth"])

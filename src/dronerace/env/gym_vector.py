@@ -72,7 +72,7 @@ class RacingVectorEnv(VectorEnv):
         infos: dict[str, Any] = {}
         if done_np.any():
             ended = np.flatnonzero(done_np)
-            final = to_numpy(self.env.final_obs, self.single_observation_space)
+            final = to_numpy(extras["step"].final_obs, self.single_observation_space)
             final_obs = np.full(self.num_envs, None, dtype=object)
             for k, i in enumerate(ended):
                 final_obs[i] = {key: value[k] for key, value in final.items()}

@@ -2,7 +2,9 @@
 
 One env step holds the AETR action for ``cfg.sim.substeps`` physics substeps (10 x 4 ms = 25 Hz).
 Per step: physics -> exact collision and out-of-bounds at every substep -> waypoint passing on every
-substep segment -> terminations -> rewards -> reset of ended envs (same track) -> observations.
+substep segment -> terminations -> rewards (at the crash substep's pose on a crash step) -> reset of
+ended envs (same track) -> observations. The per-env mutable state is one :class:`EnvState`; what a
+step knows is one :class:`StepInfo` in ``extras["step"]``.
 """
 
 from __future__ import annotations
@@ -19,8 +21,10 @@ from dronerace.env.config import EnvCfg
 from dronerace.env.gates import advance_targets, path_segments, segment_crossings
 from dronerace.env.randomize import new_worlds
 from dronerace.env.resets import safe_init
-from dronerace.env.rewards import TERMS, RewardInputs, weighted_terms
-from dronerace.env.terminations import Terminations, first_substep, resolve, valid_segments
+from dronerace.env.rewards import RewardInputs, weighted_terms
+from dronerace.env.state import EnvState
+from dronerace.env.step_info import StepInfo
+from dronerace.env.terminations import ENDINGS, Termination, first_substep, is_crash, resolve, valid_segments
 from dronerace.errors import DroneraceError
 from dronerace.sensors.camera import DepthCamera, render_depth
 from dronerace.sensors.pinhole import camera_pose_w, sample_mounts
@@ -28,7 +32,7 @@ from dronerace.sim.device import resolve_device
 from dronerace.sim.frames import quat_rotate_inv
 from dronerace.sim.quadrotor import Quadrotor
 from dronerace.sim.state import StepTrace
-from dronerace.world.collision import collides_along, out_of_bounds
+from dronerace.world.collision import NO_HIT, collides_along, out_of_bounds
 from dronerace.world.distance import drone_clearance
 from dronerace.world.world import World
 
@@ -40,13 +44,15 @@ class RacingEnv:
     """N racing drones, each on its own track, stepped together on one device.
 
     Attributes read by the adapters: ``num_envs``, ``num_actions`` (4), ``max_episode_length``,
-    ``episode_length_buf`` (N,) long, ``device``, ``cfg``.
+    ``episode_length_buf`` (N,) long, ``device``, ``cfg``. The env's parts: ``quad`` (the drones and
+    their ``QuadState``), ``world`` (tracks and scenes), ``state`` (:class:`EnvState`: target,
+    spawn, last action, episode sums, camera mounts, ...).
 
     Two switches serve the Gymnasium and Stable-Baselines3 adapters (both off for rsl_rl training):
     ``world_per_episode`` gives an env whose episode ends inside :meth:`step` a new world, camera
     mount and (if enabled) dynamics, as :meth:`randomize` does, instead of a re-spawn on its current
-    track (a Gymnasium ``reset`` is a new track); ``keep_final_obs`` stores the ended envs' last
-    observations, taken before their reset, in ``final_obs``.
+    track (a Gymnasium ``reset`` is a new track); ``keep_final_obs`` puts the ended envs' last
+    observations, taken before their reset, in :attr:`StepInfo.final_obs`.
     """
 
     num_actions = obs.ACTION_DIM
@@ -70,37 +76,23 @@ class RacingEnv:
         self.world = new_worlds(cfg, num_envs, self.generator, self.device)
         self.num_tracked = self.world.waypoints.num_waypoints - 1
         self.camera = DepthCamera(cfg.camera) if cfg.obs.camera else None
-        self.mount_pos_b, self.mount_tilt = sample_mounts(cfg.camera, num_envs, self.generator, self.device)
+        self.state = EnvState.zeros(num_envs, *sample_mounts(cfg.camera, num_envs, self.generator, self.device))
         self.profile = False
         self.timings = dict.fromkeys(TIMED_SECTIONS, 0.0)
         """s, accumulated per section while ``profile`` is True."""
-
-        n, dev = num_envs, self.device
-        self.episode_length_buf = torch.zeros(n, dtype=torch.long, device=dev)
-        self.spawn_pos_w = torch.zeros(n, 3, device=dev)
-        self.target = torch.ones(n, dtype=torch.long, device=dev)
-        self.target_dist = torch.zeros(n, device=dev)
-        self.last_action = torch.zeros(n, obs.ACTION_DIM, device=dev)
-        self.episode_sums = {name: torch.zeros(n, device=dev) for name in TERMS}
-        self.spawn_fallbacks = torch.zeros(n, dtype=torch.long, device=dev)
-        """(N,) resets whose spawn collided on every draw and fell back to waypoint 0's centre."""
-        self.last_trace: StepTrace | None = None
-        """The physics substeps of the latest step (for recorders and plots)."""
-        self.last_passed = torch.zeros(n, dtype=torch.long, device=dev)
-        """(N,) waypoints passed in the latest step (before the reset of ended envs)."""
-        self.last_terminations: Terminations | None = None
-        """Why each env ended in the latest step."""
-        self.final_obs: TensorDict | None = None
-        """With ``keep_final_obs``: the observations of the envs that ended in the latest step, before
-        their reset, batch [K] in ascending env order (``done.nonzero()``); None when none ended."""
-        self._all = torch.arange(n, device=dev)
+        self._all = torch.arange(num_envs, device=self.device)
         self._corners_w = self.world.waypoints.corners_w()
         self._solid = _has_solids(self.world)
-        self._safe_action = torch.tensor(cfg.sim.safe_action, device=dev)
+        self._safe_action = torch.tensor(cfg.sim.safe_action, device=self.device)
         self._reset_envs(self._all)
         self._obs = self._observe()
 
     # ------------------------------------------------------------------ public API
+
+    @property
+    def episode_length_buf(self) -> Tensor:
+        """(N,) long: steps taken in the current episode (``state.episode_length_buf``, the buffer itself)."""
+        return self.state.episode_length_buf
 
     def get_observations(self) -> TensorDict:
         """The current observation groups, batch size [N] (see docs/env.md for the layout)."""
@@ -117,8 +109,8 @@ class RacingEnv:
 
         Returns:
             observations (TensorDict [N]), rewards (N,), dones (N,) bool, extras with
-            ``time_outs`` (N,) bool and ``log`` (Episode_Reward/<term> and
-            Episode_Termination/<reason> of the episodes that ended this step).
+            ``time_outs`` (N,) bool, ``log`` (Episode_Reward/<term> and Episode_Termination/<reason>
+            of the episodes that ended this step) and ``step`` (the :class:`StepInfo`).
         """
         self._check_actions(actions)
         finite = actions.isfinite().all(dim=-1)
@@ -126,37 +118,41 @@ class RacingEnv:
         wps = self.world.waypoints
         with self._timed("physics"):
             trace = self.quad.step(act)
+        st = self.state
         with self._timed("collision"):
-            hit_substep, oob_substep = self._crash_substeps(trace)
+            hit_substep, hit_prim, oob_substep = self._crash_substeps(trace)
         num_sub = trace.pos_w.shape[1]
+        crash_substep = torch.minimum(hit_substep, oob_substep)
         with self._timed("waypoints"):
             crossed = segment_crossings(*path_segments(trace.prev_pos_w, trace.pos_w), wps.pos_w, wps.quat_w,
                                         wps.width, wps.height)
-            valid = valid_segments(torch.minimum(hit_substep, oob_substep), num_sub)
-            target, passed = advance_targets(crossed, self.target, valid, self.num_tracked)
-        self.episode_length_buf += 1
-        terms = resolve(hit_substep, oob_substep, ~finite, target >= self.num_tracked,
-                        self.episode_length_buf, self.max_episode_length, num_sub)
+            target, passed = advance_targets(crossed, st.target, valid_segments(crash_substep, num_sub),
+                                             self.num_tracked)
+        st.episode_length_buf += 1
+        code = resolve(hit_substep, oob_substep, ~finite, target >= self.num_tracked,
+                       st.episode_length_buf, self.max_episode_length, num_sub)
+        collided = code == Termination.COLLISION
+        info = StepInfo(trace=trace, termination=code,
+                        end_substep=torch.where(is_crash(code), crash_substep, num_sub - 1),
+                        contact_substep=torch.where(collided, hit_substep, -1),
+                        contact_prim=torch.where(collided, hit_prim, NO_HIT), passed=passed)
         with self._timed("reward"):
-            inputs = self._reward_inputs(trace.pos_w[:, -1], trace.quat_w[:, -1], trace.vel_w[:, -1],
-                                         target, passed, act, terms)
+            inputs = self._reward_inputs(info, target, act)
             weighted = weighted_terms(inputs, self.cfg.rewards)
             reward = torch.stack(list(weighted.values())).sum(0)
             for name, value in weighted.items():
-                self.episode_sums[name] += value
-        self.target, self.target_dist, self.last_action = target, inputs.target_dist, act
-        self.last_trace, self.last_passed, self.last_terminations = trace, passed, terms
-        done = terms.done
-        ended = done.nonzero().squeeze(-1)  # the one host sync per step
-        self.final_obs = self._observe(ended) if self.keep_final_obs and ended.numel() else None
+                st.episode_sums[name] += value
+        st.target, st.target_dist, st.last_action = target, inputs.target_dist, act
+        ended = info.done.nonzero().squeeze(-1)  # the one host sync per step
+        info.final_obs = self._observe(ended) if self.keep_final_obs and ended.numel() else None
         with self._timed("reset"):
-            log = self._episode_log(ended, terms)
+            log = self._episode_log(ended, code)
             if ended.numel():
                 if self.world_per_episode:
                     self._draw_worlds(ended)
                 self._reset_envs(ended)
         self._obs = self._observe()
-        return self._obs, reward, done, {"time_outs": terms.timeout, "log": log}
+        return self._obs, reward, info.done, {"time_outs": info.timed_out, "log": log, "step": info}
 
     @torch.no_grad()
     def reset(self, env_ids: Tensor | None = None) -> TensorDict:
@@ -196,49 +192,64 @@ class RacingEnv:
 
     # ------------------------------------------------------------------ internals
 
-    def _crash_substeps(self, trace: StepTrace) -> tuple[Tensor, Tensor]:
-        """First substep in contact and first substep out of bounds, each (N,) long, S = none."""
+    def _crash_substeps(self, trace: StepTrace) -> tuple[Tensor, Tensor, Tensor]:
+        """First substep in contact (S = none), its primitive (``GROUND``; ``NO_HIT`` for none or a
+        non-finite pose) and the first substep out of bounds (S = none), each (N,) long."""
         n, num_sub = trace.pos_w.shape[:2]
         outside = out_of_bounds(trace.pos_w.reshape(-1, 3), self.world.bounds_lo_w.repeat_interleave(num_sub, 0),
                                 self.world.bounds_hi_w.repeat_interleave(num_sub, 0)).view(n, num_sub)
         if not self._solid:  # nothing to touch in any env (e.g. the obstacle-free state task)
             # a non-finite pose still ends the episode, as collides_along would report it
             bad = ~(trace.pos_w.isfinite().all(-1) & trace.quat_w.isfinite().all(-1))
-            return first_substep(bad), first_substep(outside)
-        hit, first, _ = collides_along(self.world.scene, trace.pos_w, trace.quat_w, trace.prev_pos_w,
-                                       trace.prev_quat_w, segments=self.cfg.episode.collision_samples)
-        return torch.where(hit, first, num_sub), first_substep(outside)
+            return first_substep(bad), torch.full((n,), NO_HIT, device=self.device), first_substep(outside)
+        hit, first, prim = collides_along(self.world.scene, trace.pos_w, trace.quat_w, trace.prev_pos_w,
+                                          trace.prev_quat_w, box=self.cfg.drone_box,
+                                          segments=self.cfg.episode.collision_samples)
+        return torch.where(hit, first, num_sub), prim, first_substep(outside)
 
-    def _reward_inputs(self, pos_w: Tensor, quat_w: Tensor, vel_w: Tensor, target: Tensor, passed: Tensor,
-                       act: Tensor, terms: Terminations) -> RewardInputs:
-        wps = self.world.waypoints
+    def _reward_inputs(self, info: StepInfo, target: Tensor, act: Tensor) -> RewardInputs:
+        """The reward inputs at the pose after substep ``info.end_substep``: the last substep, or the
+        crash substep on a crash step (the drone does not fly on through the obstacle).
+
+        Args:
+            target: (N,) long, the target waypoint after this step.
+            act: (N, 4) AETR, the applied action.
+        """
+        end = info.end_substep.view(-1, 1, 1)
+        pos_w, quat_w, vel_w = (x.gather(1, end.expand(-1, 1, x.shape[-1])).squeeze(1)
+                                for x in (info.trace.pos_w, info.trace.quat_w, info.trace.vel_w))
+        wps, st = self.world.waypoints, self.state
         idx = target.clamp(max=wps.num_waypoints - 1)
         tgt_pos = obs.gather_waypoint(wps.pos_w, idx)
         tgt_quat = obs.gather_waypoint(wps.quat_w, idx)
-        cam_pos, cam_quat = camera_pose_w(pos_w, quat_w, self.mount_pos_b, self.mount_tilt)
+        cam_pos, cam_quat = camera_pose_w(pos_w, quat_w, st.mount_pos_b, st.mount_tilt)
         # distance before this step to the same target; re-based when a waypoint was passed (progress is 0 then)
         return RewardInputs(
-            target_dist=(tgt_pos - pos_w).norm(dim=-1), prev_target_dist=self.target_dist, passed=passed,
+            target_dist=(tgt_pos - pos_w).norm(dim=-1), prev_target_dist=st.target_dist, passed=info.passed,
             cam_pos_w=cam_pos, cam_axis_w=obs.x_axis_w(cam_quat), target_pos_w=tgt_pos,
             target_pos_g=quat_rotate_inv(tgt_quat, pos_w - tgt_pos),
             target_width=obs.gather_waypoint(wps.width, idx), target_height=obs.gather_waypoint(wps.height, idx),
-            action=act, prev_action=self.last_action, vel_b=quat_rotate_inv(quat_w, vel_w),
-            crashed=terms.crashed, timed_out=terms.timeout, clearance=self._clearance(pos_w, quat_w),
+            action=act, prev_action=st.last_action, vel_b=quat_rotate_inv(quat_w, vel_w),
+            crashed=info.crashed, timed_out=info.timed_out, clearance=self._clearance(pos_w, quat_w),
         )
 
     def _clearance(self, pos_w: Tensor, quat_w: Tensor) -> Tensor:
         """(N,) m exact box clearance for the proximity term; +inf (not computed) while its weight is 0."""
         if self.cfg.rewards.weights.proximity == 0.0 or not self._solid:
             return torch.full((self.num_envs,), float("inf"), device=self.device)
-        return drone_clearance(self.world.scene, pos_w, quat_w, ground=True).nan_to_num(float("inf"))
+        return drone_clearance(self.world.scene, pos_w, quat_w, box=self.cfg.drone_box,
+                               ground=True).nan_to_num(float("inf"))
 
-    def _episode_log(self, ended: Tensor, terms: Terminations) -> dict[str, Tensor]:
-        """Per-episode reward sums and termination reasons of the envs that ended, each (K,)."""
+    def _episode_log(self, ended: Tensor, code: Tensor) -> dict[str, Tensor]:
+        """Per-episode reward sums and termination reasons of the envs that ended, each (K,).
+
+        ``code``: (N,) long :class:`Termination` of the step."""
         if not ended.numel():
             return {}
-        log = {f"Episode_Reward/{name}": total[ended].clone() for name, total in self.episode_sums.items()}
-        log.update({f"Episode_Termination/{name}": flag[ended].float() for name, flag in terms.as_dict().items()})
-        log["Episode/length_steps"] = self.episode_length_buf[ended].float()
+        st = self.state
+        log = {f"Episode_Reward/{name}": total[ended].clone() for name, total in st.episode_sums.items()}
+        log.update({f"Episode_Termination/{t.name.lower()}": (code[ended] == t).float() for t in ENDINGS})
+        log["Episode/length_steps"] = st.episode_length_buf[ended].float()
         return log
 
     def _draw_worlds(self, ids: Tensor) -> None:
@@ -251,7 +262,7 @@ class RacingEnv:
         if self.camera is not None:
             self.camera.scene_changed(ids)
         pos_b, tilt = sample_mounts(self.cfg.camera, k, self.generator, self.device)
-        self.mount_pos_b[ids], self.mount_tilt[ids] = pos_b, tilt
+        self.state.mount_pos_b[ids], self.state.mount_tilt[ids] = pos_b, tilt
         if self.cfg.randomize_dynamics:
             self.quad.randomize_params(ids)
 
@@ -266,19 +277,13 @@ class RacingEnv:
         def unsafe(pos: Tensor, quat: Tensor) -> Tensor:
             if not self._solid:
                 return out_of_bounds(pos, lo, hi)
-            hit, _, _ = collides_along(scene, pos.unsqueeze(1), quat.unsqueeze(1), pos, quat)
+            hit, _, _ = collides_along(scene, pos.unsqueeze(1), quat.unsqueeze(1), pos, quat, box=self.cfg.drone_box)
             return hit | out_of_bounds(pos, lo, hi)
 
         init, fallback = safe_init(p0, q0, p1, self.cfg.init, self.generator, unsafe)
-        self.spawn_fallbacks[ids] += fallback.long()
+        self.state.spawn_fallbacks[ids] += fallback.long()
         self.quad.reset(ids, init.pos_w, init.quat_w, init.vel_w, init.ang_vel_b, check=False)
-        self.spawn_pos_w[ids] = init.pos_w
-        self.target[ids] = 1
-        self.target_dist[ids] = (p1 - init.pos_w).norm(dim=-1)
-        self.last_action[ids] = init.action
-        self.episode_length_buf[ids] = 0
-        for total in self.episode_sums.values():
-            total[ids] = 0.0
+        self.state.begin_episode(ids, init.pos_w, (p1 - init.pos_w).norm(dim=-1), init.action)
 
     def _observe(self, ids: Tensor | None = None) -> TensorDict:
         """The observation groups of all envs, or of ``ids`` ((K,) long) only: batch [N] or [K].
@@ -286,22 +291,22 @@ class RacingEnv:
         A subset's depth is rendered by a one-off camera on its sub-scene, so the env's camera keeps
         its packed primitives.
         """
-        s, wps, o = self.quad.state, self.world.waypoints, self.cfg.obs
+        s, wps, o, st = self.quad.state, self.world.waypoints, self.cfg.obs, self.state
         sel = slice(None) if ids is None else ids
-        pos_w, quat_w, last_action = s.pos_w[sel], s.quat_w[sel], self.last_action[sel]
+        pos_w, quat_w, last_action = s.pos_w[sel], s.quat_w[sel], st.last_action[sel]
         scene = self.world.scene if ids is None else self.world.scene.select(ids)
         with self._timed("observation"):
-            state = obs.drone_state(pos_w, self.spawn_pos_w[sel], quat_w, s.vel_w[sel], s.ang_vel_b[sel], o)
+            state = obs.drone_state(pos_w, st.spawn_pos_w[sel], quat_w, s.vel_w[sel], s.ang_vel_b[sel], o)
             waypoints = obs.observed_waypoints(pos_w, quat_w, wps.pos_w[sel], wps.quat_w[sel], self._corners_w[sel],
-                                               self.target[sel], o)
+                                               st.target[sel], o)
             policy = torch.cat((state, waypoints, last_action), dim=-1)  # 18 + 34 + 4 = 56
             groups = {"policy": policy, "state": state, "waypoints": waypoints, "last_action": last_action.clone()}
             if o.critic:
-                clear = drone_clearance(scene, pos_w, quat_w, ground=True)
+                clear = drone_clearance(scene, pos_w, quat_w, box=self.cfg.drone_box, ground=True)
                 groups["critic"] = torch.cat((policy, obs.clearance(clear, o)), dim=-1)
         if self.camera is not None:
             with self._timed("render"):
-                cam_pos, cam_quat = camera_pose_w(pos_w, quat_w, self.mount_pos_b[sel], self.mount_tilt[sel])
+                cam_pos, cam_quat = camera_pose_w(pos_w, quat_w, st.mount_pos_b[sel], st.mount_tilt[sel])
                 groups["depth"] = (self.camera.render(scene, cam_pos, cam_quat) if ids is None
                                    else render_depth(scene, cam_pos, cam_quat, self.camera.cfg))
         return TensorDict(groups, batch_size=[policy.shape[0]], device=self.device)

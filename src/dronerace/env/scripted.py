@@ -4,23 +4,32 @@ Batched over envs, no learning. Per step: desired velocity toward the target gat
 desired acceleration (P on velocity plus gravity, tilt-limited) -> desired body z-axis and
 collective thrust -> attitude error -> body-rate set-point -> AETR through the inverse of the
 simulator's stick rate curve and throttle chain. It proves the env end to end and is a baseline.
+:class:`ScriptedPolicy` puts it behind the one policy interface (``policy(obs) -> actions``).
 """
 
 from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import torch
+from tensordict import TensorDict
 from torch import Tensor
 
 from dronerace.cfg import bounded
+from dronerace.env.observations import gather_waypoint
 from dronerace.sim.config import SimCfg
 from dronerace.sim.controller import ControllerConsts, mix, stick_for_rate, throttle_curve
 from dronerace.sim.frames import FLU_TO_FRD, quat_to_rotmat
 from dronerace.sim.rotors import steady_rpm, thrust
 
+if TYPE_CHECKING:  # the env imports nothing from here; only the annotation needs it
+    from dronerace.env.racing_env import RacingEnv
+
 _THROTTLE_GRID = 257
+SCRIPTED = "scripted"
+"""The policy string of the scripted pilot (``dronerace fly --policy``, ``dronerace eval --policy``)."""
 
 
 @dataclass
@@ -95,3 +104,22 @@ class PursuitPilot:
         frac = ((collective - lo) / (hi - lo)).clamp(0.0, 1.0)
         throttle = self.sticks[idx - 1] + frac * (self.sticks[idx] - self.sticks[idx - 1])
         return torch.stack((roll, pitch, throttle, yaw), dim=-1).clamp(-1.0, 1.0)
+
+
+class ScriptedPolicy:
+    """The pursuit pilot behind the policy interface ``policy(obs) -> (N, 4) actions``.
+
+    A privileged baseline bound to one env: it flies from the env's true drone state and target
+    waypoint, not from the observation it is handed.
+    """
+
+    def __init__(self, env: RacingEnv, cfg: PursuitCfg | None = None) -> None:
+        """``env``: the env it flies; ``cfg``: the pilot's gains (default :class:`PursuitCfg`)."""
+        self.env = env
+        self.pilot = PursuitPilot(env.cfg.sim, cfg or PursuitCfg(), env.device)
+
+    def __call__(self, obs: TensorDict) -> Tensor:
+        """(N, 4) AETR toward the target gate centre of each env; ``obs`` is not read."""
+        env, s = self.env, self.env.quad.state
+        aim_w = gather_waypoint(env.world.waypoints.pos_w, env.state.target.clamp(max=env.num_tracked))
+        return self.pilot.actions(s.pos_w, s.vel_w, s.quat_w, aim_w)

@@ -1,4 +1,5 @@
-"""Termination terms, each (N,) bool, resolved at physics-substep resolution (reference §7.2).
+"""Termination reasons, one :class:`Termination` code per env, resolved at physics-substep resolution
+(reference §7.2).
 
 The episode ends at the first event along the substeps: a crash (contact or leaving the bounds)
 at substep k cuts the path there, so waypoints behind k are not passed and a finish needs its
@@ -7,41 +8,40 @@ crossing before k. Timeout is a truncation (``extras["time_outs"]``), the others
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+import enum
 
 import torch
 from torch import Tensor
 
 
-@dataclass
-class Terminations:
-    """Why each env's episode ended this step; at most one flag is set per env."""
+class Termination(enum.IntEnum):
+    """How an env's episode ended in a step: the one termination enum of the project.
 
-    collision: Tensor
-    """(N,) bool: contact with an obstacle, a gate or the ground."""
-    out_of_bounds: Tensor
-    """(N,) bool: left the world box (virtual walls), checked at every substep."""
-    invalid_action: Tensor
-    """(N,) bool: the action had a NaN or inf entry (the env is ended, the others are untouched)."""
-    finish: Tensor
-    """(N,) bool: the last tracked waypoint was passed."""
-    timeout: Tensor
-    """(N,) bool: the time limit was reached (a truncation, not a terminal state)."""
+    The lower-case member name is the log key ``Episode_Termination/<name>``; the evaluation
+    writes its own label per member (``dronerace.evaluate.metrics.OUTCOME_NAMES``).
+    """
 
-    @property
-    def crashed(self) -> Tensor:
-        """(N,) bool: the crash events that earn the collision reward."""
-        return self.collision | self.out_of_bounds
+    RUNNING = -1
+    """The episode goes on."""
+    FINISH = 0
+    """The last tracked waypoint was passed (before any crash substep)."""
+    COLLISION = 1
+    """Contact of the drone box with an obstacle, a gate or the ground (or a non-finite pose)."""
+    TIMEOUT = 2
+    """The time limit was reached: a truncation, not a terminal state."""
+    OUT_OF_BOUNDS = 3
+    """Left the world box (virtual walls), checked at every substep."""
+    INVALID_ACTION = 4
+    """The action had a NaN or inf entry (that env is ended, the others are untouched)."""
 
-    @property
-    def done(self) -> Tensor:
-        """(N,) bool: the episode ended."""
-        return self.crashed | self.invalid_action | self.finish | self.timeout
 
-    def as_dict(self) -> dict[str, Tensor]:
-        """Name -> flag, for the ``Episode_Termination/<name>`` logs."""
-        return {"collision": self.collision, "out_of_bounds": self.out_of_bounds,
-                "invalid_action": self.invalid_action, "finish": self.finish, "timeout": self.timeout}
+ENDINGS = tuple(t for t in Termination if t is not Termination.RUNNING)
+"""Every way an episode ends, in code order."""
+
+
+def is_crash(code: Tensor) -> Tensor:
+    """The crash events that earn the collision reward. code: (N,) long Termination. Returns (N,) bool."""
+    return (code == Termination.COLLISION) | (code == Termination.OUT_OF_BOUNDS)
 
 
 def first_substep(flags: Tensor) -> Tensor:
@@ -57,8 +57,8 @@ def valid_segments(crash_substep: Tensor, num_substeps: int) -> Tensor:
 
 
 def resolve(collision_substep: Tensor, oob_substep: Tensor, invalid_action: Tensor, finished: Tensor,
-            episode_steps: Tensor, max_steps: int, num_substeps: int) -> Terminations:
-    """Combine the events of one step into exclusive termination reasons.
+            episode_steps: Tensor, max_steps: int, num_substeps: int) -> Tensor:
+    """Combine the events of one step into one exclusive termination reason per env.
 
     Args:
         collision_substep: (N,) long, first substep in contact, S = none.
@@ -68,12 +68,15 @@ def resolve(collision_substep: Tensor, oob_substep: Tensor, invalid_action: Tens
         episode_steps: (N,) long, steps taken in this episode including this one.
         max_steps: episode length in steps.
         num_substeps: S.
+
+    Returns:
+        (N,) long :class:`Termination` codes (``RUNNING`` where the episode goes on).
     """
     # A finish counts only when its crossing came before the crash (crossings after it are masked).
-    alive = ~invalid_action & ~finished
-    contact = (collision_substep < num_substeps) & (collision_substep <= oob_substep) & alive
-    oob = (oob_substep < num_substeps) & ~contact & alive
-    finish = finished & ~invalid_action
-    timeout = (episode_steps >= max_steps) & ~(contact | oob | finish | invalid_action)
-    return Terminations(collision=contact, out_of_bounds=oob, invalid_action=invalid_action,
-                        finish=finish, timeout=timeout)
+    code = torch.full_like(episode_steps, int(Termination.RUNNING))
+    code = torch.where(episode_steps >= max_steps, int(Termination.TIMEOUT), code)
+    code = torch.where(oob_substep < num_substeps, int(Termination.OUT_OF_BOUNDS), code)
+    contact = (collision_substep < num_substeps) & (collision_substep <= oob_substep)
+    code = torch.where(contact, int(Termination.COLLISION), code)
+    code = torch.where(finished, int(Termination.FINISH), code)
+    return torch.where(invalid_action, int(Termination.INVALID_ACTION), code)

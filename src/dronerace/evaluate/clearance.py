@@ -26,7 +26,8 @@ import math
 import torch
 from torch import Tensor
 
-from dronerace.world.collision import DroneBox, bounding_radius
+from dronerace.world.collision import bounding_radius
+from dronerace.world.config import DroneBox
 from dronerace.world.distance import drone_clearance, signed_distance
 from dronerace.world.scene import Scene
 
@@ -60,7 +61,7 @@ def step_centre_clearance(scene: Scene, pos_w: Tensor, nearest: int = NEAREST) -
 
 
 def body_clearance(scene: Scene, pos_w: Tensor, quat_w: Tensor, centre: Tensor, episode_id: Tensor,
-                   active: Tensor, box: DroneBox = DroneBox()) -> Tensor:
+                   active: Tensor, box: DroneBox) -> Tensor:
     """Minimum collision-box clearance of each step that can hold its episode's minimum.
 
     Args:

@@ -6,34 +6,24 @@ every episode at once (episodes have different lengths; nothing is padded).
 
 As in the original, the last env step of a crashed episode is dropped from the speed, angular
 speed and motor command metrics (its substeps run past the contact). The safety margin keeps
-every substep, so a crash shows as a margin near or below zero.
+every substep up to the crash substep (``StepInfo.end_substep``), so a crash shows as a margin
+near or below zero, without the poses flown through the obstacle after the contact.
 """
 
 from __future__ import annotations
 
-import enum
 from dataclasses import dataclass
 
 import torch
 from torch import Tensor
 
+from dronerace.env.terminations import Termination
 from dronerace.world.scene import Tag
 
-
-class Termination(enum.IntEnum):
-    """How an episode ended."""
-
-    FINISHED = 0
-    """Passed the last waypoint of the track."""
-    CRASHED = 1
-    """Touched the ground or a primitive of the scene."""
-    TIMEOUT = 2
-    """Reached the episode time limit."""
-    OUT_OF_BOUNDS = 3
-    """Left the virtual walls of the env."""
-    INVALID_ACTION = 4
-    """The policy returned a NaN or infinite action (the env ends that episode)."""
-
+OUTCOME_NAMES = {Termination.FINISH: "finished", Termination.COLLISION: "crashed", Termination.TIMEOUT: "timeout",
+                 Termination.OUT_OF_BOUNDS: "out_of_bounds", Termination.INVALID_ACTION: "invalid_action"}
+"""The evaluation's name of each :class:`~dronerace.env.terminations.Termination` of an episode
+(``episodes.csv``, ``summary.json``, the report, replays), in report order."""
 
 CRASH_NONE = 0
 CRASH_GROUND = 1

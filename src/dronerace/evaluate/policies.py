@@ -1,6 +1,7 @@
 """Which policy flies: the policy contract, the loader of a ``--policy`` string, its checks.
 
-The contract. A policy is a callable ``policy(obs) -> actions``:
+The contract (``dronerace.env.rollout.Policy``, the one policy interface of the evaluation, of
+``dronerace fly`` and of the scripted pilot). A policy is a callable ``policy(obs) -> actions``:
 
 * ``obs``: a :class:`tensordict.TensorDict` of batch size ``[N]`` holding the env's observation
   groups: ``policy`` (N, 56) = ``state`` (N, 18) + ``waypoints`` (N, 34) + ``last_action``
@@ -12,7 +13,7 @@ The contract. A policy is a callable ``policy(obs) -> actions``:
 * optional attribute ``obs_dims``: group name -> per-env shape (e.g. ``{"state": (18,)}``)
   the policy was built for; when present it is checked against the env before the first step.
 
-Policy strings: ``scripted`` (the env's pursuit pilot, :class:`ScriptedPolicy`), a training
+Policy strings: ``scripted`` (the env's pursuit pilot, ``dronerace.env.scripted.ScriptedPolicy``), a training
 checkpoint ``.pt`` (``dronerace.learn.policy.load_policy``: mean action, DCE latent mean; the
 env is built from the checkpoint's own env config), a TorchScript ``.pt`` exported from the
 flat ``policy`` group ((N, 56) -> (N, 4)), or ``package.module:function``.
@@ -25,16 +26,15 @@ from __future__ import annotations
 
 import importlib
 import warnings
-from collections.abc import Callable
 from pathlib import Path
 
 import torch
 from torch import Tensor
 
+from dronerace.env.rollout import Policy
+from dronerace.env.scripted import SCRIPTED, ScriptedPolicy
 from dronerace.errors import DroneraceError
 
-Policy = Callable[..., Tensor]
-SCRIPTED = "scripted"
 SHIPPED = Path("policies/shipped.pt")
 """The project's shipped policy, relative to the working directory; the default if it exists."""
 
@@ -117,27 +117,6 @@ def check_policy(policy: Policy, obs, num_envs: int) -> None:
         raise DroneraceError(f"policy must return a ({num_envs}, 4) AETR tensor, got {got}")
     if not actions.is_floating_point():
         raise DroneraceError(f"policy must return float actions, got {actions.dtype}")
-
-
-class ScriptedPolicy:
-    """The env's scripted pursuit pilot behind the policy contract.
-
-    A privileged baseline: it flies from the env's true state and target waypoint, not from the
-    observation it is handed.
-    """
-
-    def __init__(self, env) -> None:
-        from dronerace.env.scripted import PursuitCfg, PursuitPilot
-
-        self.env = env
-        self.pilot = PursuitPilot(env.cfg.sim, PursuitCfg(), env.device)
-
-    def __call__(self, obs) -> Tensor:
-        from dronerace.env.observations import gather_waypoint
-
-        env, s = self.env, self.env.quad.state
-        aim_w = gather_waypoint(env.world.waypoints.pos_w, env.target.clamp(max=env.num_tracked))
-        return self.pilot.actions(s.pos_w, s.vel_w, s.quat_w, aim_w)
 
 
 def _training_state(path: Path) -> dict | None:

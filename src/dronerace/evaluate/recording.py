@@ -14,7 +14,8 @@ from dataclasses import dataclass, fields
 import torch
 from torch import Tensor
 
-from dronerace.evaluate.metrics import CRASH_NONE, SampleTable, Termination
+from dronerace.env.terminations import Termination
+from dronerace.evaluate.metrics import CRASH_NONE, SampleTable
 
 
 @dataclass
@@ -28,7 +29,8 @@ class StepRecord:
     motor_cmd: Tensor
     """(N, S) in [0, 1]: average of the four motor commands at each substep."""
     clearance: Tensor
-    """(N,) m: minimum over the step's substeps of the body centre's signed distance to the scene."""
+    """(N,) m: minimum over the step's substeps up to ``end_substep`` of the body centre's signed
+    distance to the scene."""
     pos_w: Tensor
     """(N, S, 3) m, world frame: body origin after each substep."""
     quat_w: Tensor
@@ -36,11 +38,14 @@ class StepRecord:
     done: Tensor
     """(N,) bool: the episode ended in this step (the env has already re-spawned the drone)."""
     termination: Tensor
-    """(N,) long, a :class:`Termination`; read only where ``done``."""
+    """(N,) long, a :class:`Termination` (``RUNNING`` where not ``done``)."""
     crash_with: Tensor
     """(N,) long, a crash code (see :data:`CRASH_WITH_NAMES`); read only where ``done``."""
     crash_substep: Tensor
     """(N,) long: substep 0..S-1 of the first contact, -1 where there was none."""
+    end_substep: Tensor
+    """(N,) long: the last substep of the step that counts (the crash substep on a crash step, else
+    S-1; ``StepInfo.end_substep``): the safety margins ignore the substeps after it."""
     gates_passed: Tensor
     """(N,) long: waypoints passed in the episode so far, counted before any re-spawn."""
     actions: Tensor | None = None
@@ -66,6 +71,7 @@ class Recording:
     termination: Tensor
     crash_with: Tensor
     crash_substep: Tensor
+    end_substep: Tensor
     gates_passed: Tensor
     actions: Tensor | None = None
     """(K, T, 4) AETR of the replayed envs, or None."""
@@ -177,7 +183,7 @@ def split_episodes(rec: Recording, episodes_per_env: int, plot_envs: Tensor
     order = episode_id[env_idx, step_idx]
     assert torch.equal(order, torch.arange(n * episodes_per_env)), "episodes out of order"
     termination = rec.termination[env_idx, step_idx]
-    crashed = termination == Termination.CRASHED
+    crashed = termination == Termination.COLLISION
     steps = torch.zeros(n * episodes_per_env, dtype=torch.long).scatter_add(
         0, episode_id[active], torch.ones(int(active.sum()), dtype=torch.long))
     table = EpisodeTable(

@@ -22,7 +22,8 @@ import torch
 from torch import Tensor
 
 from dronerace.errors import DroneraceError
-from dronerace.evaluate.metrics import CRASH_WITH_NAMES, Termination
+from dronerace.env.terminations import Termination
+from dronerace.evaluate.metrics import CRASH_WITH_NAMES, OUTCOME_NAMES
 from dronerace.evaluate.recording import EpisodeTable, Recording, episode_index
 from dronerace.world.world import World
 
@@ -47,7 +48,7 @@ class Replay:
     """episode number within its env."""
     policy: str
     termination: str
-    """a :class:`Termination` name in lower case (``finished``, ``crashed``, ...)."""
+    """the evaluation's name of its :class:`Termination` (``finished``, ``crashed``, ...; ``OUTCOME_NAMES``)."""
     crash_with: str
     """what a crash touched first (``ground``, ``gate``, ...), ``none`` otherwise."""
     gates_passed: int
@@ -128,13 +129,13 @@ def cut_replays(rec: Recording, table: EpisodeTable, episodes_per_env: int, worl
         steps = (active[env] & (episode_id[env] == row)).nonzero().squeeze(-1)
         termination = Termination(int(table.termination[row]))
         crash = np.full(3, np.nan, dtype=np.float32)
-        if termination == Termination.CRASHED:
+        if termination == Termination.COLLISION:
             last = int(steps[-1])
             crash = rec.pos_w[env, last, max(int(rec.crash_substep[env, last]), 0)].numpy().astype(np.float32)
         scene, wps = world.scene, world.waypoints
         live = scene.active[env]
         out.append(Replay(
-            suite="", case="", env=env, index=index, policy="", termination=termination.name.lower(),
+            suite="", case="", env=env, index=index, policy="", termination=OUTCOME_NAMES[termination],
             crash_with=CRASH_WITH_NAMES[int(table.crash_with[row])], gates_passed=int(table.gates_passed[row]),
             step_dt=step_dt, pos_w=_f32(rec.pos_w[env, steps]), quat_w=_f32(rec.quat_w[env, steps]),
             speed=_f32(rec.speed[env, steps]), gates=rec.gates_passed[env, steps].numpy().astype(np.int32),

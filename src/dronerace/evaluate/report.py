@@ -9,7 +9,7 @@ from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
 
-from dronerace.evaluate.metrics import Termination
+from dronerace.evaluate.metrics import OUTCOME_NAMES
 
 
 @dataclass(frozen=True)
@@ -108,7 +108,7 @@ def _results_table(summary: dict) -> str:
 
 
 def _termination_table(summary: dict) -> str:
-    modes = [t.name.lower() for t in Termination]
+    modes = list(OUTCOME_NAMES.values())
     crash = list(summary["cases"][0]["crash_with"]) if summary["cases"] else []
     head = ("suite", "case", *modes, *(f"crash: {c}" for c in crash))
     rows = [[c["suite"], c["case"], *(c["terminations"][m] for m in modes), *(c["crash_with"][k] for k in crash)]

@@ -20,9 +20,10 @@ from tqdm import tqdm
 
 from dronerace.cfg import parse_overrides, update
 from dronerace.env.config import EnvCfg, load_env_cfg
+from dronerace.env.terminations import Termination
 from dronerace.errors import DroneraceError
 from dronerace.evaluate import figures
-from dronerace.evaluate.metrics import Termination, episode_metrics
+from dronerace.evaluate.metrics import episode_metrics
 from dronerace.evaluate.policies import checkpoint_env_cfg, default_policy, policy_label
 from dronerace.evaluate.replay_html import write_replay_html
 from dronerace.evaluate.replays import REPLAY_DIR, save_replay, slug
@@ -159,7 +160,7 @@ def _summarize(rollouts: list[CaseRollout], label: str, spec: str, device: str, 
                quick: bool) -> tuple[dict, list[dict]]:
     cases, all_rows = [], []
     for r in rollouts:
-        crashed = r.table.termination == Termination.CRASHED
+        crashed = r.table.termination == Termination.COLLISION
         rows = episode_rows(r.case.columns(), r.table, episode_metrics(r.samples, crashed), r.step_dt)
         all_rows.append(rows)
         cases.append(summarize_case(rows, r.case.columns()))

@@ -11,7 +11,8 @@ import numpy as np
 import torch
 from torch import Tensor
 
-from dronerace.evaluate.metrics import CRASH_WITH_NAMES, EPISODE_METRICS, Termination
+from dronerace.env.terminations import Termination
+from dronerace.evaluate.metrics import CRASH_WITH_NAMES, EPISODE_METRICS, OUTCOME_NAMES
 from dronerace.evaluate.recording import EpisodeTable
 from dronerace.evaluate.stats import clustered_interval, describe, wilson_interval
 
@@ -36,11 +37,11 @@ def episode_rows(case: dict, table: EpisodeTable, metrics: dict[str, Tensor], st
     """
     num = table.env.shape[0]
     time_s = table.steps.double() * step_dt
-    finished = table.termination == Termination.FINISHED
+    finished = table.termination == Termination.FINISH
     rows: Rows = {k: np.full(num, case[k], dtype=object) for k in CASE_COLUMNS}
     rows.update(
         env=table.env.numpy(), episode=table.index.numpy(),
-        termination=np.array([Termination(int(t)).name.lower() for t in table.termination], dtype=object),
+        termination=np.array([OUTCOME_NAMES[Termination(int(t))] for t in table.termination], dtype=object),
         crash_with=np.array([CRASH_WITH_NAMES[int(c)] for c in table.crash_with], dtype=object),
         gates_passed=table.gates_passed.numpy(), steps=table.steps.numpy(), time_s=time_s.numpy(),
         lap_time=torch.where(finished, time_s, torch.nan).numpy())
@@ -65,7 +66,7 @@ def summarize_case(rows: Rows, case: dict) -> dict:
         "episodes": len(term),
         "tracks": len(set(rows["env"].tolist())),
         "success": success.as_dict(),
-        "terminations": {t.name.lower(): int((term == t.name.lower()).sum()) for t in Termination},
+        "terminations": {name: int((term == name).sum()) for name in OUTCOME_NAMES.values()},
         "crash_with": {c: int((rows["crash_with"] == c).sum()) for c in CRASH_WITH_NAMES[1:]},
         "top_speed_kmh": _finite_max(rows["speed_max"]) * 3.6,
         **{k: describe(torch.as_tensor(rows[k].astype(float))) for k in DISTRIBUTIONS},

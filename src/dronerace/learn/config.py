@@ -12,14 +12,15 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 from dronerace.cfg import (
+    Validated,
     bounded,
     find_preset,
     load_yaml,
     parse_overrides,
     shipped_presets,
-    update,
+    update_layers,
 )
-from dronerace.env.config import EnvCfg, load_env_cfg
+from dronerace.env.config import EnvCfg, env_preset_path, load_env_cfg
 from dronerace.errors import ConfigError
 from dronerace.learn.curriculum import CurriculumCfg
 
@@ -51,7 +52,7 @@ class EncoderKind(enum.Enum):
 
 
 @dataclass
-class EncoderCfg:
+class EncoderCfg(Validated):
     """The depth features in front of the policy (frozen DCE or flat nearness); unused without a camera."""
 
     kind: EncoderKind = EncoderKind.DCE
@@ -70,7 +71,7 @@ class EncoderCfg:
 
 
 @dataclass
-class PolicyCfg:
+class PolicyCfg(Validated):
     """Actor-critic MLP (reference §12.2)."""
 
     hidden_dims: tuple[int, ...] = bounded((256, 128, 128, 64), 1, 4096)
@@ -93,7 +94,7 @@ class PolicyCfg:
 
 
 @dataclass
-class PPOCfg:
+class PPOCfg(Validated):
     """PPO hyperparameters; defaults are the paper's (reference §13)."""
 
     num_steps_per_env: int = bounded(1024, 1, 1 << 16)
@@ -142,7 +143,7 @@ class PPOCfg:
 
 
 @dataclass
-class RunCfg:
+class RunCfg(Validated):
     """The training loop."""
 
     iterations: int = bounded(1000, 1, 10_000_000)
@@ -162,7 +163,7 @@ class RunCfg:
 
 
 @dataclass
-class TrainCfg:
+class TrainCfg(Validated):
     """One training run."""
 
     env_preset: str = "paper"
@@ -182,6 +183,23 @@ class TrainCfg:
     curriculum: CurriculumCfg = field(default_factory=CurriculumCfg)
     """Obstacle-density curriculum (off by default)."""
 
+    def check(self, source: str, prefix: str) -> None:
+        samples = self.num_envs * self.ppo.num_steps_per_env
+        if samples % self.ppo.minibatch_size:
+            raise ConfigError(f"{source}: {prefix}ppo.minibatch_size: {self.ppo.minibatch_size} does not divide "
+                              f"num_envs * ppo.num_steps_per_env = {samples}")
+        if self.ppo.lr_min > self.ppo.lr_max:
+            raise ConfigError(f"{source}: {prefix}ppo.lr_min: {self.ppo.lr_min:g} is above ppo.lr_max "
+                              f"{self.ppo.lr_max:g}")
+        if self.curriculum.enabled and self.run.naive:
+            raise ConfigError(f"{source}: {prefix}curriculum.enabled: a naive run never draws new worlds; turn one "
+                              "of them off")
+        if self.curriculum.down > self.curriculum.up:
+            raise ConfigError(f"{source}: {prefix}curriculum.down: {self.curriculum.down:g} is above curriculum.up "
+                              f"{self.curriculum.up:g}")
+        if self.policy.privileged_critic and not self.policy.separate_critic:
+            raise ConfigError(f"{source}: {prefix}policy.privileged_critic: needs policy.separate_critic=true")
+
 
 def load_train_cfg(preset: str = "paper", overrides: list[str] | None = None) -> TrainCfg:
     """Defaults, the env preset, a train preset (shipped name or YAML path), then ``key.sub=value`` overrides.
@@ -199,27 +217,7 @@ def train_cfg_from_dict(data: dict, source: str, overrides: dict | None = None) 
     env_preset = overrides.get("env_preset", data.get("env_preset", TrainCfg.env_preset))
     if not isinstance(env_preset, str):
         raise ConfigError(f"{source}: env_preset: expected a preset name, got {env_preset!r}")
-    cfg = TrainCfg(env=load_env_cfg(env_preset))
-    cfg = update(update(cfg, data, source), overrides, "command line")
-    check_train_cfg(cfg, source)
-    return cfg
-
-
-def check_train_cfg(cfg: TrainCfg, source: str) -> None:
-    """Cross-field checks that single-field ranges cannot express."""
-    samples = cfg.num_envs * cfg.ppo.num_steps_per_env
-    if samples % cfg.ppo.minibatch_size:
-        raise ConfigError(f"{source}: ppo.minibatch_size: {cfg.ppo.minibatch_size} does not divide num_envs * "
-                          f"ppo.num_steps_per_env = {samples}")
-    if cfg.ppo.lr_min > cfg.ppo.lr_max:
-        raise ConfigError(f"{source}: ppo.lr_min: {cfg.ppo.lr_min:g} is above ppo.lr_max {cfg.ppo.lr_max:g}")
-    if cfg.curriculum.enabled and cfg.run.naive:
-        raise ConfigError(f"{source}: curriculum.enabled: a naive run never draws new worlds; turn one of them off")
-    if cfg.curriculum.down > cfg.curriculum.up:
-        raise ConfigError(f"{source}: curriculum.down: {cfg.curriculum.down:g} is above curriculum.up "
-                          f"{cfg.curriculum.up:g}")
-    if cfg.policy.privileged_critic and not cfg.policy.separate_critic:
-        raise ConfigError(f"{source}: policy.privileged_critic: needs policy.separate_critic=true")
+    return update_layers(TrainCfg(env=load_env_cfg(env_preset)), [(data, source), (overrides, "command line")])
 
 
 def preset_names() -> list[str]:
@@ -233,3 +231,52 @@ def preset_path(preset: str) -> Path:
     if not path.is_file():
         raise ConfigError(f"{path}: train config file not found")
     return path
+
+
+@dataclass
+class PretrainCfg(Validated):
+    """One depth-encoder pretraining run (``dronerace pretrain-encoder``)."""
+
+    profile: str = "cpu"
+    """Env preset (shipped name or YAML path) whose camera sets the resolution (``cpu``: 36x64,
+    ``paper``: 270x480) and whose ``drone_box`` sets the inflation of the collision images."""
+    num_images: int = bounded(20000, 1, 10_000_000)
+    """Training pairs (the held-out pairs come on top)."""
+    epochs: int = bounded(20, 1, 100_000)
+    """Passes over the training pairs."""
+    beta: float = bounded(3.0, 0.0, None)
+    """KL weight (the Aerial Gym file name suggests 3)."""
+    robot_radius: float | None = bounded(None, 0.0, 5.0)
+    """m: inflation of the collision image; null = the bounding-sphere radius of the profile's
+    ``drone_box`` (0.2178 m for the default box)."""
+    batch_size: int = bounded(64, 1, 1 << 20)
+    """Images per optimizer step."""
+    learning_rate: float = bounded(3e-4, 1e-8, 1.0)
+    """Adam learning rate."""
+    holdout_fraction: float = bounded(0.1, 1e-6, 1.0)
+    """Held-out pairs (from separate scenes) as a fraction of num_images."""
+    scenes_per_batch: int = bounded(64, 1, 1 << 16)
+    """Envs per generated world batch."""
+    seed: int = bounded(0, 0, 2**62)
+    """Seeds the scene, pose, init and minibatch generators."""
+
+    def check(self, source: str, prefix: str) -> None:
+        try:
+            env_preset_path(self.profile)
+        except ConfigError as exc:
+            raise ConfigError(f"{source}: {prefix}profile: {exc}") from None
+
+
+def load_pretrain_cfg(preset: str | None = None, overrides: list[str] | None = None,
+                      options: dict | None = None) -> PretrainCfg:
+    """Defaults, then a pretrain preset (shipped name or YAML path; none: the defaults alone), then
+    ``options`` (field -> value, e.g. from command-line flags), then ``key=value`` overrides.
+
+    Raises:
+        ConfigError: unknown preset, unknown field or out-of-range value (names file and field).
+    """
+    layers = [(dict(options or {}), "command line"), (parse_overrides(list(overrides or [])), "command line")]
+    if preset is not None:
+        path = find_preset("pretrain", preset, "pretrain config")
+        layers.insert(0, (load_yaml(path), str(path)))
+    return update_layers(PretrainCfg(), layers)

@@ -13,11 +13,11 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-from dronerace.cfg import bounded
+from dronerace.cfg import Validated, bounded
 
 
 @dataclass
-class CurriculumCfg:
+class CurriculumCfg(Validated):
     """The density curriculum (off by default: the paper has none)."""
 
     enabled: bool = False

@@ -20,8 +20,11 @@ import torch
 from torch import Tensor
 from tqdm import tqdm
 
+from dronerace.cfg import to_dict
+from dronerace.env.config import EnvCfg, load_env_cfg
 from dronerace.errors import ConfigError, DroneraceError
 from dronerace.learn.collision_image import inflate_scene
+from dronerace.learn.config import PretrainCfg
 from dronerace.learn.encoder import LATENT_DIM, VAE, save_dce
 from dronerace.learn.models import init_parameters
 from dronerace.sensors.camera import render_depth
@@ -31,50 +34,38 @@ from dronerace.sim.frames import quat_from_euler
 from dronerace.world.levels import load_level, random_world
 
 LEVELS = (1, 2, 3, 4)
-ROBOT_RADIUS = 0.22
-"""m: bounding-sphere radius of the Kingfisher collision box (0.2869 x 0.3238 x 0.05 m)."""
 
 
-def pretrain_encoder(profile: str, out_dir: Path, num_images: int, epochs: int, beta: float, device: str,
-                     seed: int, *, robot_radius: float = ROBOT_RADIUS, batch_size: int = 64,
-                     learning_rate: float = 3e-4, holdout_fraction: float = 0.1,
-                     scenes_per_batch: int = 64) -> Path:
-    """Train the DCE for the camera of an env preset; returns the path of the weight file.
+def pretrain_encoder(cfg: PretrainCfg, out_dir: Path, device: str = "cpu") -> Path:
+    """Train the DCE for the camera and drone of an env preset (``cfg.profile``); returns the path of
+    the weight file.
 
     Args:
-        profile: env preset whose camera sets the resolution (``cpu``: 36x64, ``paper``: 270x480).
+        cfg: the run's settings (:class:`~dronerace.learn.config.PretrainCfg`, validated when built).
         out_dir: gets ``encoder.pt`` (load with ``encoder.weights=...``), ``samples.png`` and ``metrics.json``.
-        num_images: training pairs (the held-out pairs come on top).
-        epochs: passes over the training pairs.
-        beta: KL weight (the Aerial Gym file name suggests 3).
         device: torch device.
-        seed: seeds the scene, pose, init and minibatch generators.
-        robot_radius: inflation of the collision image [m].
-        batch_size: images per optimizer step.
-        learning_rate: Adam learning rate.
-        holdout_fraction: held-out pairs (from separate scenes) as a fraction of num_images.
-        scenes_per_batch: envs per generated world batch.
     """
-    _check_args(num_images, epochs, beta, robot_radius, batch_size, learning_rate, holdout_fraction,
-                scenes_per_batch)
     out_dir = Path(out_dir)
     if out_dir.exists() and not out_dir.is_dir():
         raise DroneraceError(f"--out {out_dir}: exists and is not a folder")
     device = str(resolve_device(device))
-    camera = _profile_camera(profile)
-    gen = torch.Generator(device).manual_seed(seed)
-    num_holdout = max(1, math.ceil(holdout_fraction * num_images))
-    train_x, train_y = generate_pairs(num_images, camera, robot_radius, gen, device, scenes_per_batch, "train")
-    test_x, test_y = generate_pairs(num_holdout, camera, robot_radius, gen, device, scenes_per_batch, "held-out")
+    env = _profile_env(cfg.profile)
+    camera = env.camera
+    radius = env.drone_box.radius if cfg.robot_radius is None else cfg.robot_radius
+    gen = torch.Generator(device).manual_seed(cfg.seed)
+    num_holdout = max(1, math.ceil(cfg.holdout_fraction * cfg.num_images))
+    train_x, train_y = generate_pairs(cfg.num_images, camera, radius, gen, device, cfg.scenes_per_batch, "train")
+    test_x, test_y = generate_pairs(num_holdout, camera, radius, gen, device, cfg.scenes_per_batch, "held-out")
     vae = VAE(camera.height, camera.width).to(device)
     init_parameters(vae, gen)
-    optimizer = torch.optim.Adam(vae.parameters(), lr=learning_rate)
-    kl_weight = beta * LATENT_DIM / (camera.height * camera.width)
-    steps = epochs * math.ceil(num_images / batch_size)
+    optimizer = torch.optim.Adam(vae.parameters(), lr=cfg.learning_rate)
+    kl_weight = cfg.beta * LATENT_DIM / (camera.height * camera.width)
+    steps = cfg.epochs * math.ceil(cfg.num_images / cfg.batch_size)
+    settings = f"beta {cfg.beta:g}, learning rate {cfg.learning_rate:g}"
     bar = tqdm(total=steps, desc="pretrain-encoder", unit="step", dynamic_ncols=True)
-    for _ in range(epochs):
+    for _ in range(cfg.epochs):
         vae.train()
-        for idx in torch.randperm(num_images, generator=gen, device=device).split(batch_size):
+        for idx in torch.randperm(cfg.num_images, generator=gen, device=device).split(cfg.batch_size):
             x, y = train_x[idx].float(), train_y[idx].float()
             logits, mean, logvar = vae(x, gen)
             recon, kl = dce_loss(logits, y, mean, logvar)
@@ -82,8 +73,8 @@ def pretrain_encoder(profile: str, out_dir: Path, num_images: int, epochs: int, 
             if not bool(torch.isfinite(loss)):
                 bar.close()
                 raise DroneraceError(f"pretrain-encoder diverged at step {bar.n + 1}: the loss is {loss.item()} "
-                                     f"(beta {beta:g}, learning rate {learning_rate:g}); nothing was written "
-                                     f"to {out_dir}; lower --beta or the learning rate")
+                                     f"({settings}); nothing was written to {out_dir}; lower beta or "
+                                     "learning_rate")
             optimizer.zero_grad()
             loss.backward()
             optimizer.step()
@@ -91,15 +82,14 @@ def pretrain_encoder(profile: str, out_dir: Path, num_images: int, epochs: int, 
             bar.set_postfix(loss=f"{loss.item():.3f}", refresh=False)
     bar.close()
     if not all(bool(torch.isfinite(t).all()) for t in vae.parameters()):
-        raise DroneraceError(f"pretrain-encoder diverged: the weights are not finite (beta {beta:g}, learning rate "
-                             f"{learning_rate:g}); nothing was written to {out_dir}")
-    metrics = evaluate(vae, test_x, test_y, batch_size, float(train_y.float().mean()))
-    metrics |= {"profile": profile, "resolution": [camera.height, camera.width], "num_images": num_images,
-                "num_holdout": num_holdout, "epochs": epochs, "beta": beta, "kl_weight": kl_weight,
-                "robot_radius": robot_radius, "learning_rate": learning_rate, "seed": seed}
+        raise DroneraceError(f"pretrain-encoder diverged: the weights are not finite ({settings}); nothing was "
+                             f"written to {out_dir}")
+    metrics = evaluate(vae, test_x, test_y, cfg.batch_size, float(train_y.float().mean()))
+    metrics |= to_dict(cfg) | {"resolution": [camera.height, camera.width], "num_holdout": num_holdout,
+                               "kl_weight": kl_weight, "robot_radius": radius}
     try:
         out_dir.mkdir(parents=True, exist_ok=True)
-        path = save_dce(vae.cpu(), out_dir / "encoder.pt", {"beta": beta, "profile": profile})
+        path = save_dce(vae.cpu(), out_dir / "encoder.pt", {"beta": cfg.beta, "profile": cfg.profile})
         (out_dir / "metrics.json").write_text(json.dumps(metrics, indent=2) + "\n")
         save_sample_grid(vae, test_x[:6].float().cpu(), test_y[:6].float().cpu(), out_dir / "samples.png")
     except OSError as exc:
@@ -218,24 +208,8 @@ def save_sample_grid(vae: VAE, depth: Tensor, collision: Tensor, path: Path) -> 
     plt.close(fig)
 
 
-def _profile_camera(profile: str) -> CameraCfg:
-    from dronerace.env.config import load_env_cfg
-
+def _profile_env(profile: str) -> EnvCfg:
     cfg = load_env_cfg(profile)
     if not cfg.obs.camera:
         raise ConfigError(f"pretrain-encoder: profile {profile!r} renders no depth (obs.camera is false)")
-    return cfg.camera
-
-
-def _check_args(num_images: int, epochs: int, beta: float, robot_radius: float, batch_size: int,
-                learning_rate: float, holdout_fraction: float, scenes_per_batch: int) -> None:
-    checks = [("num-images", num_images, num_images >= 1 and float(num_images).is_integer(), ">= 1"),
-              ("epochs", epochs, epochs >= 1, ">= 1"), ("beta", beta, 0.0 <= beta < math.inf, "in [0, inf)"),
-              ("robot_radius", robot_radius, 0.0 <= robot_radius <= 5.0, "in [0, 5] m"),
-              ("batch_size", batch_size, batch_size >= 1, ">= 1"),
-              ("learning_rate", learning_rate, 0.0 < learning_rate <= 1.0, "in (0, 1]"),
-              ("holdout_fraction", holdout_fraction, 0.0 < holdout_fraction <= 1.0, "in (0, 1]"),
-              ("scenes_per_batch", scenes_per_batch, scenes_per_batch >= 1, ">= 1")]
-    for name, value, ok, allowed in checks:
-        if not ok:
-            raise ConfigError(f"pretrain-encoder: {name}: {value!r} must be {allowed}")
+    return cfg

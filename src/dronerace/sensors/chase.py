@@ -16,7 +16,7 @@ import torch
 import torch.nn.functional as F
 from torch import Tensor
 
-from dronerace.cfg import bounded
+from dronerace.cfg import Validated, bounded
 from dronerace.errors import DroneraceError
 from dronerace.sensors.camera import render_depth
 from dronerace.sensors.config import Backend, CameraCfg
@@ -33,7 +33,7 @@ MARK_RGB = (40, 200, 70)
 
 
 @dataclass
-class ChaseCfg:
+class ChaseCfg(Validated):
     """The chase camera: image size, placement behind the drone and depth shading."""
 
     width: int = bounded(256, 8, 4096)

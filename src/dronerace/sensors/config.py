@@ -6,7 +6,7 @@ import enum
 from dataclasses import dataclass
 from typing import ClassVar
 
-from dronerace.cfg import bounded
+from dronerace.cfg import Validated, bounded
 
 
 class Backend(enum.Enum):
@@ -19,7 +19,7 @@ class Backend(enum.Enum):
 
 
 @dataclass
-class CameraCfg:
+class CameraCfg(Validated):
     """Pinhole depth camera fixed to the drone body (defaults: the paper's 480x270 camera)."""
 
     REMOVED_FIELDS: ClassVar[dict[str, str]] = {

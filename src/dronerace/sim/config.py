@@ -9,7 +9,7 @@ from __future__ import annotations
 import enum
 from dataclasses import dataclass, field
 
-from dronerace.cfg import bounded
+from dronerace.cfg import Validated, bounded
 from dronerace.errors import ConfigError
 
 
@@ -42,7 +42,7 @@ class RotorInit(str, enum.Enum):
 
 
 @dataclass
-class BodyCfg:
+class BodyCfg(Validated):
     """Rigid body and Quad-X arm geometry."""
 
     mass: float = bounded(0.76, 0.01, 100.0)
@@ -56,7 +56,7 @@ class BodyCfg:
 
 
 @dataclass
-class RotorCfg:
+class RotorCfg(Validated):
     """Motor/propeller model: command -> steady RPM -> first-order lag -> thrust and drag torque."""
 
     rpm_coef_quad: float = bounded(-13421.95, -1e6, 1e6)
@@ -85,7 +85,7 @@ class RotorCfg:
 
 
 @dataclass
-class DragCfg:
+class DragCfg(Validated):
     """Body drag f = -1/2 rho A_t (C0 v|v| + C1 v), tau = -1/2 rho A_r (C2 w|w| + C3 w), per body axis."""
 
     air_density: float = bounded(1.204, 0.0, 10.0)
@@ -105,7 +105,7 @@ class DragCfg:
 
 
 @dataclass
-class ControllerCfg:
+class ControllerCfg(Validated):
     """Betaflight-style rate controller; per-axis tuples are (roll, pitch, yaw) in FRD."""
 
     center_rate_dps: tuple[float, float, float] = bounded((100.0, 100.0, 100.0), 0.0, 2000.0)
@@ -135,7 +135,7 @@ class ControllerCfg:
 
 
 @dataclass
-class RandomizationCfg:
+class RandomizationCfg(Validated):
     """Per-env multiplicative domain randomization, U(lo, hi) each; (1, 1) switches a term off."""
 
     mass_scale: tuple[float, float] = bounded((1.0, 1.0), 0.1, 10.0)
@@ -149,7 +149,7 @@ class RandomizationCfg:
 
 
 @dataclass
-class SimCfg:
+class SimCfg(Validated):
     """Quadrotor simulator: body, rotors, drag, controller, timing, integration and randomization."""
 
     dt: float = bounded(0.004, 1e-4, 0.05)
@@ -180,20 +180,22 @@ class SimCfg:
     controller: ControllerCfg = field(default_factory=ControllerCfg)
     randomization: RandomizationCfg = field(default_factory=RandomizationCfg)
 
+    def check(self, source: str, prefix: str) -> None:
+        bad = [d for d in self.rotors.directions if d not in (-1.0, 1.0)]
+        if bad:
+            raise ConfigError(f"{source}: {prefix}rotors.directions: each must be +1 or -1, "
+                              f"got {self.rotors.directions}")
+        for axis, (c, m) in enumerate(zip(self.controller.center_rate_dps, self.controller.max_rate_dps)):
+            if m < c:
+                raise ConfigError(f"{source}: {prefix}controller.max_rate_dps[{axis}]: {m:g} is below "
+                                  f"center_rate_dps[{axis}] = {c:g}")
+        if self.compile and self.backend is Backend.WARP:
+            raise ConfigError(f"{source}: {prefix}compile: true applies to backend torch only (backend warp needs "
+                              "no compile)")
+        r = self.randomization
+        for name, (lo, hi) in (("mass_scale", r.mass_scale), ("inertia_scale", r.inertia_scale),
+                               ("thrust_scale", r.thrust_scale), ("motor_tau_scale", r.motor_tau_scale)):
+            if lo > hi:
+                raise ConfigError(f"{source}: {prefix}randomization.{name}: lower bound {lo:g} exceeds upper "
+                                  f"bound {hi:g}")
 
-def validate(cfg: SimCfg, source: str = "SimCfg") -> None:
-    """Check the cross-field rules that per-field ranges cannot express; raise ConfigError."""
-    bad = [d for d in cfg.rotors.directions if d not in (-1.0, 1.0)]
-    if bad:
-        raise ConfigError(f"{source}: rotors.directions: each must be +1 or -1, got {cfg.rotors.directions}")
-    for axis, (c, m) in enumerate(zip(cfg.controller.center_rate_dps, cfg.controller.max_rate_dps)):
-        if m < c:
-            raise ConfigError(f"{source}: controller.max_rate_dps[{axis}]: {m:g} is below "
-                              f"center_rate_dps[{axis}] = {c:g}")
-    if cfg.compile and cfg.backend is Backend.WARP:
-        raise ConfigError(f"{source}: compile: true applies to backend torch only (backend warp needs no compile)")
-    r = cfg.randomization
-    for name, (lo, hi) in (("mass_scale", r.mass_scale), ("inertia_scale", r.inertia_scale),
-                           ("thrust_scale", r.thrust_scale), ("motor_tau_scale", r.motor_tau_scale)):
-        if lo > hi:
-            raise ConfigError(f"{source}: randomization.{name}: lower bound {lo:g} exceeds upper bound {hi:g}")

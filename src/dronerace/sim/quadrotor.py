@@ -7,8 +7,9 @@ import math
 import torch
 from torch import Tensor
 
+from dronerace.cfg import validate
 from dronerace.errors import DroneraceError
-from dronerace.sim.config import Backend, RotorInit, SimCfg, validate
+from dronerace.sim.config import Backend, RotorInit, SimCfg
 from dronerace.sim.device import resolve_device
 from dronerace.sim.frames import FLU_TO_FRD
 from dronerace.sim.pipeline import make_step_fn

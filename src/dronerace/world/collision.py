@@ -18,13 +18,11 @@ from __future__ import annotations
 
 import math
 from collections.abc import Callable
-from dataclasses import dataclass
 from typing import NamedTuple
 
 import torch
 from torch import Tensor
 
-from dronerace.cfg import bounded
 from dronerace.sim.frames import (
     quat_conj,
     quat_from_axis_angle,
@@ -33,6 +31,7 @@ from dronerace.sim.frames import (
     quat_to_rotmat,
 )
 from dronerace.world import _geom_pairs as pairs
+from dronerace.world.config import DroneBox
 from dronerace.world.scene import Kind, Scene
 
 NO_HIT = -1
@@ -47,31 +46,6 @@ _OVERLAPS = (pairs.box_overlaps, pairs.capsule_overlaps, pairs.cylinder_overlaps
              pairs.sphere_overlaps)  # indexed by Kind
 _MIN_QUAT_NORM = 1e-6
 _NONE = torch.iinfo(torch.int64).max  # "no contact" key, larger than any t * P + p
-
-
-@dataclass(frozen=True)
-class DroneBox:
-    """The drone's collision box (original §3.2: bounding box of the visual parts)."""
-
-    size: tuple[float, float, float] = bounded((0.2869, 0.3238, 0.05), 1e-3, 5.0)
-    """m, 0.001..5: full edge lengths along body x, y, z (FLU)."""
-    center_b: tuple[float, float, float] = bounded((0.0, 0.0, 0.015), -1.0, 1.0)
-    """m, -1..1: box centre, body frame (FLU)."""
-
-    @property
-    def half_extents(self) -> tuple[float, float, float]:
-        """m: half edge lengths (x, y, z)."""
-        return tuple(0.5 * s for s in self.size)
-
-    @property
-    def radius(self) -> float:
-        """m: radius of the box's bounding sphere about the box centre."""
-        return math.sqrt(sum(h * h for h in self.half_extents))
-
-    @property
-    def reach(self) -> float:
-        """m: largest distance of a box point from the body origin (the rotation centre)."""
-        return math.sqrt(sum((abs(c) + h) ** 2 for c, h in zip(self.center_b, self.half_extents)))
 
 
 DEFAULT_BOX = DroneBox()

@@ -18,7 +18,8 @@ from torch import Tensor
 from dronerace.sim.frames import quat_normalize, quat_rotate_inv
 from dronerace.world import _geom_pairs as pairs
 from dronerace.world._geom import point_box_sd
-from dronerace.world.collision import DEFAULT_BOX, DroneBox, box_pose, check_tensor
+from dronerace.world.collision import DEFAULT_BOX, box_pose, check_tensor
+from dronerace.world.config import DroneBox
 from dronerace.world.scene import Kind, Scene
 
 _SDS = (pairs.box_sd, pairs.capsule_sd, pairs.cylinder_sd, pairs.sphere_sd)  # indexed by Kind

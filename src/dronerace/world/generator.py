@@ -13,63 +13,14 @@ and the whole chain is translated so that waypoint ``anchor_id`` sits at ``ancho
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
 
 import torch
 from torch import Tensor
 
-from dronerace.cfg import bounded
-from dronerace.errors import ConfigError
 from dronerace.sim.frames import quat_from_euler, quat_mul, quat_rotate, rot_x, rot_y, rot_z
-from dronerace.world.sampling import check_range, uniform
+from dronerace.world.config import WaypointGenCfg
+from dronerace.world.sampling import uniform
 from dronerace.world.waypoints import Waypoints
-
-PI = math.pi
-
-
-@dataclass
-class WaypointGenCfg:
-    """Ranges of the random track segments; defaults = the paper's training run (original §2.4)."""
-
-    num_waypoints: int = bounded(4, 2, 64)
-    """Waypoints per env, 2..64 (the paper trains on 4: fly 0 -> 1 -> 2, waypoint 3 only observed)."""
-    size_range: tuple[float, float] = bounded((1.4, 2.0), 0.1, 10.0)
-    """m, 0.1..10: width and height, each drawn independently and uniformly."""
-    init_roll_range: tuple[float, float] = bounded((-0.2, 0.2), -PI, PI)
-    """rad, -pi..pi: roll of waypoint 0."""
-    init_pitch_range: tuple[float, float] = bounded((-0.2, 0.2), -PI / 2, PI / 2)
-    """rad, -pi/2..pi/2: pitch of waypoint 0."""
-    init_yaw_range: tuple[float, float] = bounded((-3.14, 3.14), -PI, PI)
-    """rad, -pi..pi: yaw of waypoint 0."""
-    psi_range: tuple[float, float] = bounded((-0.3, 0.3), -PI, PI)
-    """rad, -pi..pi: ψ, heading change of the flight direction (about the waypoint z-axis)."""
-    theta_range: tuple[float, float] = bounded((-0.3, 0.3), -PI / 2, PI / 2)
-    """rad, -pi/2..pi/2: θ, climb of the flight direction (positive = up)."""
-    alpha_range: tuple[float, float] = bounded((-3.14, 3.14), -PI, PI)
-    """rad, -pi..pi: α, azimuth of the next normal's tilt (code: symmetric; paper: [0, 3.14])."""
-    gamma_range: tuple[float, float] = bounded((0.0, 0.2), 0.0, PI / 2)
-    """rad, 0..pi/2: γ, tilt of the next normal away from the flight direction."""
-    r_range: tuple[float, float] = bounded((6.0, 18.0), 0.0, 100.0)
-    """m, 0..100: r_min, r_max of the distance between consecutive waypoint centres."""
-    gate_flag: int = bounded(-1, choices=(-1, 0, 1))
-    """-1: each waypoint has bars with probability 1/2; 0: none; 1: all (bars exist only on 1..G-2)."""
-    gate_bar_width: float = bounded(0.225, 0.0, 1.0)
-    """m, 0..1: bar width used in the clearance term of r's lower bound (original gate_weight_max)."""
-    anchor_id: int = bounded(1, 0, 63)
-    """Index of the waypoint pinned to ``anchor_pos`` (< num_waypoints)."""
-    anchor_pos: tuple[float, float, float] = bounded((0.0, 0.0, 20.0), -1000.0, 1000.0)
-    """m, world frame: where waypoint ``anchor_id`` is placed (the centre of the 40 m env cube)."""
-
-
-def validate_gen_cfg(cfg: WaypointGenCfg, source: str = "WaypointGenCfg") -> None:
-    """Cross-field checks that ``bounded`` cannot express (ranges ordered, anchor inside the track)."""
-    for name in ("size_range", "init_roll_range", "init_pitch_range", "init_yaw_range", "psi_range",
-                 "theta_range", "alpha_range", "gamma_range", "r_range"):
-        check_range(name, getattr(cfg, name), source)
-    if cfg.anchor_id >= cfg.num_waypoints:
-        raise ConfigError(f"{source}: anchor_id: {cfg.anchor_id} must be below num_waypoints "
-                          f"({cfg.num_waypoints})")
-
 
 def clearance_radius(width: Tensor, height: Tensor, gate: Tensor, bar_width: float) -> Tensor:
     """ρ = half diagonal + gate · √2 · bar width: how far a waypoint's bars reach. Shapes broadcast; m."""
@@ -98,15 +49,16 @@ def chain_poses(pos0_w: Tensor, quat0_w: Tensor, psi: Tensor, theta: Tensor, r: 
 
 
 def generate_waypoints(cfg: WaypointGenCfg, num_envs: int, generator: torch.Generator,
-                       device: torch.device | str) -> tuple[Waypoints, dict[str, Tensor]]:
+                       device: torch.device | str, *, gate_bar_width: float) -> tuple[Waypoints, dict[str, Tensor]]:
     """Sample one random track segment per env.
+
+    ``gate_bar_width`` (m, ``ObstacleCfg.gate_bar_width``) sets how far bars reach, and so r's lower bound.
 
     Returns:
         The waypoints, and the sampled relative parameters ``psi``, ``theta``, ``alpha``, ``gamma``
         (rad) and ``r`` (m), each (N, G-1), for the obstacle manager. ``gate`` is the sampled flag of
         every waypoint (it sets r's lower bound); which waypoints get bars is the obstacle manager's call.
     """
-    validate_gen_cfg(cfg)
     n, g = num_envs, cfg.num_waypoints
     width = uniform(generator, (n, g), *cfg.size_range, device)
     height = uniform(generator, (n, g), *cfg.size_range, device)
@@ -126,7 +78,7 @@ def generate_waypoints(cfg: WaypointGenCfg, num_envs: int, generator: torch.Gene
         "alpha": uniform(generator, seg, *cfg.alpha_range, device),
         "gamma": uniform(generator, seg, *cfg.gamma_range, device),
     }
-    rho = clearance_radius(width, height, gate, cfg.gate_bar_width)
+    rho = clearance_radius(width, height, gate, gate_bar_width)
     r_lo = torch.clamp_min(rho[:, :-1] + rho[:, 1:], cfg.r_range[0])  # consecutive gates never overlap
     r_hi = torch.maximum(r_lo, torch.full_like(r_lo, cfg.r_range[1]))
     params["r"] = uniform(generator, seg, r_lo, r_hi, device)

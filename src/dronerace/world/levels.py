@@ -8,37 +8,20 @@ cannot silently change a benchmark.
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
 from pathlib import Path
 
 import torch
 
-from dronerace.cfg import bounded, data_path, load_yaml, update
-from dronerace.errors import ConfigError, DroneraceError
-from dronerace.world.generator import WaypointGenCfg, generate_waypoints
-from dronerace.world.obstacles import ObstacleCfg, place_obstacles
+from dronerace.cfg import data_path, load_yaml, update
+from dronerace.errors import DroneraceError
+from dronerace.world.config import WorldCfg
+from dronerace.world.generator import generate_waypoints
+from dronerace.world.obstacles import place_obstacles
 from dronerace.world.world import World
 
 LEVELS = (1, 2, 3, 4)
 TRAINING_LEVEL = 1
 """The level whose distribution the paper policy was trained on."""
-
-
-@dataclass
-class WorldCfg:
-    """A random-world distribution: waypoint generator, obstacle manager and virtual walls."""
-
-    description: str = "training distribution of the paper policy"
-    """free text shown in plots."""
-    generator: WaypointGenCfg = field(default_factory=WaypointGenCfg)
-    """waypoint generator."""
-    obstacles: ObstacleCfg = field(default_factory=ObstacleCfg)
-    """obstacle manager."""
-    bounds_lo: tuple[float, float, float] = bounded((-20.0, -20.0, -40.0), -1000.0, 1000.0)
-    """m, world frame: lower corner of the virtual walls (original: |x|, |y| <= 20, |z| <= 40 around
-    the env origin; waypoint 1 sits at (0, 0, 20))."""
-    bounds_hi: tuple[float, float, float] = bounded((20.0, 20.0, 40.0), -1000.0, 1000.0)
-    """m, world frame: upper corner of the virtual walls."""
 
 
 def level_path(level: int) -> Path:
@@ -60,14 +43,8 @@ def random_world(cfg: WorldCfg, num_envs: int, generator: torch.Generator,
 
     ``waypoints.gate`` is True exactly where bars were placed (waypoints 1..G-2 whose flag was drawn).
     """
-    if cfg.generator.num_waypoints < 3:
-        raise ConfigError(f"WorldCfg: generator.num_waypoints: {cfg.generator.num_waypoints} is too few for "
-                          "obstacles; at least 3 (the paper uses 4)")
-    for axis in range(3):
-        if cfg.bounds_lo[axis] >= cfg.bounds_hi[axis]:
-            raise ConfigError(f"WorldCfg: bounds_lo[{axis}]: {cfg.bounds_lo[axis]:g} must be below "
-                              f"bounds_hi[{axis}] ({cfg.bounds_hi[axis]:g})")
-    waypoints, params = generate_waypoints(cfg.generator, num_envs, generator, device)
+    waypoints, params = generate_waypoints(cfg.generator, num_envs, generator, device,
+                                           gate_bar_width=cfg.obstacles.gate_bar_width)
     scene, rho = place_obstacles(cfg.obstacles, waypoints, params, generator)
     has_bars = torch.zeros_like(waypoints.gate)
     has_bars[:, 1:-1] = True

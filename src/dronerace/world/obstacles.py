@@ -14,17 +14,17 @@ Every slot exists in every env (a fixed P per config); unused or cleared obstacl
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 
 import torch
 from torch import Tensor
 
-from dronerace.cfg import bounded
 from dronerace.sim.frames import quat_from_euler, quat_mul, quat_normalize, quat_rotate, rot_x
 from dronerace.world import shapes
-from dronerace.world.sampling import check_range, normal, uniform
+from dronerace.world.config import ObstacleCfg, ShapeSizeCfg
+from dronerace.world.sampling import normal, uniform
 from dronerace.world.scene import Scene, Tag
-from dronerace.world.shapes import Prims, TreeCfg
+from dronerace.world.shapes import Prims
 from dronerace.world.waypoints import Waypoints
 
 ORBIT_SHAPES = ("box", "capsule", "wireframe", "cylinder", "hollow_cuboid", "sphere")
@@ -32,112 +32,6 @@ ORBIT_SHAPES = ("box", "capsule", "wireframe", "cylinder", "hollow_cuboid", "sph
 
 _PRIMS_PER_SHAPE = {"box": 1, "capsule": 1, "wireframe": shapes.PRIMS_PER_WIREFRAME, "cylinder": 1,
                     "hollow_cuboid": shapes.PRIMS_PER_HOLLOW_CUBOID, "sphere": 1}
-
-
-@dataclass
-class OrbitPoolCfg:
-    """Orbit obstacles per env, per shape (pool sizes, 0..1000 each)."""
-
-    box: int = bounded(0, 0, 1000)
-    capsule: int = bounded(0, 0, 1000)
-    wireframe: int = bounded(0, 0, 1000)
-    cylinder: int = bounded(0, 0, 1000)
-    hollow_cuboid: int = bounded(0, 0, 1000)
-    sphere: int = bounded(0, 0, 1000)
-
-
-@dataclass
-class ShapeSizeCfg:
-    """Size ranges of the random obstacles (original §2.2), full sizes, each drawn uniformly."""
-
-    box: tuple[float, float] = bounded((0.3, 2.0), 0.01, 50.0)
-    """m: edge length, per axis."""
-    capsule_radius: tuple[float, float] = bounded((0.3, 1.0), 0.01, 50.0)
-    """m."""
-    capsule_length: tuple[float, float] = bounded((0.3, 1.0), 0.0, 50.0)
-    """m: distance between the two cap centres."""
-    wireframe: tuple[float, float] = bounded((0.3, 2.0), 0.01, 50.0)
-    """m: outer edge length, per axis."""
-    wireframe_bar: tuple[float, float] = bounded((0.2, 0.4), 0.01, 5.0)
-    """m: bar cross-section edge."""
-    cylinder_radius: tuple[float, float] = bounded((0.1, 1.0), 0.01, 50.0)
-    """m."""
-    cylinder_length: tuple[float, float] = bounded((0.2, 2.0), 0.01, 50.0)
-    """m."""
-    hollow_depth: tuple[float, float] = bounded((0.1, 0.25), 0.01, 5.0)
-    """m: hollow cuboid thickness along its x-axis."""
-    hollow_inner: tuple[float, float] = bounded((0.5, 1.4), 0.01, 50.0)
-    """m: opening, per axis (y, z)."""
-    hollow_extra: tuple[float, float] = bounded((0.2, 0.6), 0.0, 50.0)
-    """m: outer minus inner size, per axis (border = extra / 2 per side)."""
-    sphere_radius: tuple[float, float] = bounded((0.3, 1.0), 0.01, 50.0)
-    """m."""
-    wall_lo: tuple[float, float, float] = bounded((0.2, 1.5, 1.5), 0.01, 50.0)
-    """m: smallest wall (thickness along the path, width, height)."""
-    wall_hi: tuple[float, float, float] = bounded((0.2, 2.5, 2.5), 0.01, 50.0)
-    """m: largest wall."""
-
-
-@dataclass
-class ObstacleCfg:
-    """Obstacle manager settings; defaults = the paper's training run (original §2.4)."""
-
-    num_trees: int = bounded(4, 0, 1000)
-    """Tree slots per env."""
-    num_walls: int = bounded(12, 0, 1000)
-    """Wall slots per env."""
-    num_orbit: OrbitPoolCfg = field(default_factory=OrbitPoolCfg)
-    """Orbit slots per env and shape."""
-    sizes: ShapeSizeCfg = field(default_factory=ShapeSizeCfg)
-    """Size ranges of walls and orbit obstacles."""
-    tree_density: float = bounded(1.0, 0.0, 1000.0)
-    """trees per m of free segment length (count = ceil(Σ range_j · density))."""
-    wall_density: float = bounded(1.0, 0.0, 1000.0)
-    """walls per m² (count = ceil(Σ r_j² · density))."""
-    orbit_density: float = bounded(0.0, 0.0, 1000.0)
-    """orbit obstacles per m² (count = ceil(4π ‖mean‖² · density), the original's norm over segments)."""
-    extra_clearance: float = bounded(1.4, 0.0, 20.0)
-    """m: ρ_k = sqrt(w_k² + h_k²) + extra_clearance (the original's full diagonal)."""
-    wall_dist_scale: float = bounded(0.67, 0.0, 10.0)
-    """lateral and vertical wall offsets are U(±r_j/2) times this."""
-    std_dev_scale: float = bounded(1.0, 0.0, 10.0)
-    """orbit radius std = range_j / 6 times this."""
-    density_scale: tuple[float, float] = bounded((1.0, 1.0), 0.0, 10.0)
-    """[lo, hi], each 0..10: per env, the tree, wall and orbit counts (after the pool cap) are multiplied
-    by one factor u ~ U(lo, hi) and rounded up, capped by the pools (a training-time spread of
-    clutter; (1, 1) = off and draws nothing)."""
-    ground: bool = True
-    """place the ground below the track (False: no ground)."""
-    ground_dist: tuple[float, float] = bounded((2.0, 5.0), 0.0, 100.0)
-    """m: ground top = min_k(z_k - ρ_k) - U(ground_dist)."""
-    ground_z_min: float = bounded(-20.0, -1000.0, 1000.0)
-    """m, world frame: the ground top never goes below this."""
-    gate_depth: float = bounded(0.15, 0.01, 2.0)
-    """m: gate bar extent along the waypoint normal."""
-    gate_bar_width: float = bounded(0.225, 0.01, 2.0)
-    """m: gate bar width in the waypoint plane."""
-    gate_bar_length: float = bounded(2.0, 0.1, 20.0)
-    """m: gate bar length (fixed; openings near it leave the corners open)."""
-    fixed_blueprints: bool = False
-    """True: slot k always holds the same shape and size (original: shapes fixed per run); False: re-sampled
-    at every call."""
-    blueprint_seed: int = bounded(0, 0, 2**31 - 1)
-    """seed of the fixed blueprints."""
-    tree: TreeCfg = field(default_factory=TreeCfg)
-    """procedural tree statistics."""
-
-
-def validate_obstacle_cfg(cfg: ObstacleCfg, source: str = "ObstacleCfg") -> None:
-    """Cross-field checks that ``bounded`` cannot express (every (lo, hi) range ordered)."""
-    for name in ShapeSizeCfg.__dataclass_fields__:
-        if name not in ("wall_lo", "wall_hi"):
-            check_range(f"sizes.{name}", getattr(cfg.sizes, name), source)
-    for axis, lo_hi in enumerate(zip(cfg.sizes.wall_lo, cfg.sizes.wall_hi)):
-        check_range(f"sizes.wall_lo[{axis}] / wall_hi[{axis}]", lo_hi, source)
-    check_range("ground_dist", cfg.ground_dist, source)
-    check_range("density_scale", cfg.density_scale, source)
-    for name in TreeCfg.__dataclass_fields__:
-        check_range(f"tree.{name}", getattr(cfg.tree, name), source)
 
 
 def orbit_pools(cfg: ObstacleCfg) -> dict[str, int]:
@@ -262,7 +156,6 @@ def place_obstacles(cfg: ObstacleCfg, waypoints: Waypoints, rel_params: dict[str
         The scene (P = :func:`num_prims` slots, order: gate bars of waypoints 1..G-2, trees, walls,
         orbit obstacles by :data:`ORBIT_SHAPES`), and the obstacle-free radius (N, G) m.
     """
-    validate_obstacle_cfg(cfg)
     wp, dev = waypoints, waypoints.device
     n, g = wp.num_envs, wp.num_waypoints
     if g < 3:

@@ -9,8 +9,6 @@ from __future__ import annotations
 import torch
 from torch import Tensor
 
-from dronerace.errors import ConfigError
-
 
 def uniform(generator: torch.Generator, shape: tuple[int, ...], lo: float | Tensor, hi: float | Tensor,
             device: torch.device | str) -> Tensor:
@@ -24,8 +22,3 @@ def normal(generator: torch.Generator, shape: tuple[int, ...], mean: Tensor, std
     """N(mean, std^2) samples of ``shape``; mean, std broadcast against it."""
     return mean + std * torch.randn(shape, generator=generator, device=generator.device).to(device)
 
-
-def check_range(name: str, rng: tuple[float, float], source: str) -> None:
-    """Reject a (lo, hi) config range with lo > hi."""
-    if rng[0] > rng[1]:
-        raise ConfigError(f"{source}: {name}: lower bound {rng[0]:g} exceeds upper bound {rng[1]:g}")

@@ -16,8 +16,8 @@ import torch
 import torch.nn.functional as F
 from torch import Tensor
 
-from dronerace.cfg import bounded
 from dronerace.sim.frames import quat_from_axis_angle, quat_mul, quat_normalize, quat_rotate, rot_x
+from dronerace.world.config import TreeCfg
 from dronerace.world.sampling import uniform
 from dronerace.world.scene import Kind, Scene
 
@@ -159,36 +159,6 @@ def gate_bars(width: Tensor, height: Tensor, depth: float, bar_width: float, bar
     turn = torch.cat((torch.zeros(2), torch.full((2,), math.pi / 2))).to(width)
     quat = rot_x(turn).expand(centre.shape[:-1] + (4,))
     return _boxes(centre, size, quat)
-
-
-@dataclass
-class TreeCfg:
-    """Statistics of the procedural trees, local frame z up. Part sizes and the lean are those measured on
-    the Aerial Gym trees (aerial-gym-dce §3.1); attachment and elevation are tuned so that the mean height
-    (9.2 m) and footprint (6.0 m) match theirs (8.9 m, 5.8 x 5.9 m)."""
-
-    trunk_length: tuple[float, float] = bounded((6.6, 10.0), 0.1, 50.0)
-    """m, 0.1..50: trunk length, uniform."""
-    trunk_radius: tuple[float, float] = bounded((0.15, 0.225), 0.01, 2.0)
-    """m, 0.01..2: trunk radius, uniform."""
-    trunk_lean_deg: tuple[float, float] = bounded((17.0, 32.0), 0.0, 90.0)
-    """deg, 0..90: trunk angle from local z, uniform, toward a uniform azimuth."""
-    primary_length: tuple[float, float] = bounded((2.0, 5.9), 0.01, 50.0)
-    """m, 0.01..50: length of the 4 primary branches."""
-    primary_radius: tuple[float, float] = bounded((0.051, 0.144), 0.01, 2.0)
-    """m, 0.01..2: radius of the primary branches."""
-    primary_attach: tuple[float, float] = bounded((0.2, 0.7), 0.0, 1.0)
-    """fraction 0..1 of the trunk length where a primary branch starts."""
-    primary_elevation_deg: tuple[float, float] = bounded((40.0, 75.0), -90.0, 90.0)
-    """deg, -90..90: primary branch angle above the local x-y plane."""
-    secondary_length: tuple[float, float] = bounded((0.7, 3.5), 0.01, 50.0)
-    """m, 0.01..50: length of the 8 secondary branches (2 per primary)."""
-    secondary_radius: tuple[float, float] = bounded((0.04, 0.084), 0.01, 2.0)
-    """m, 0.01..2: radius of the secondary branches."""
-    secondary_attach: tuple[float, float] = bounded((0.3, 0.9), 0.0, 1.0)
-    """fraction 0..1 of the primary branch length where a secondary branch starts."""
-    secondary_spread_deg: tuple[float, float] = bounded((25.0, 50.0), 0.0, 90.0)
-    """deg, 0..90: angle between a secondary branch and its primary, to either side."""
 
 
 def _quat_z_to(direction: Tensor) -> Tensor:

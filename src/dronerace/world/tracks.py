@@ -18,9 +18,10 @@ from dronerace.errors import ConfigError, DroneraceError
 from dronerace.sim.frames import quat_from_euler
 from dronerace.world import shapes
 from dronerace.world.collision import collision_info
-from dronerace.world.obstacles import ObstacleCfg, free_radius
+from dronerace.world.config import ObstacleCfg, TreeCfg
+from dronerace.world.obstacles import free_radius
 from dronerace.world.scene import Scene, Tag
-from dronerace.world.shapes import Prims, TreeCfg
+from dronerace.world.shapes import Prims
 from dronerace.world.trackfile import DEFAULT_BOUNDS, ObstacleSpec, StartSpec, WaypointSpec, parse_track
 from dronerace.world.waypoints import Waypoints
 from dronerace.world.world import World

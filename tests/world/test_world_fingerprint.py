@@ -1,0 +1,104 @@
+"""Random worlds are a pure function of config and seed: fingerprints pinned across refactors.
+
+The fingerprints were recorded before the world configs moved to ``world/config.py`` and the two
+``gate_bar_width`` fields became one. Each tensor's position-weighted sum must match to 1e-7
+(relative): room for last-ulp differences between CPU vector units, none for a changed draw.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import pytest
+import torch
+
+from dronerace.cfg import load_yaml
+from dronerace.learn.config import train_cfg_from_dict
+from dronerace.world.config import WorldCfg
+from dronerace.world.levels import LEVELS, load_level, random_world
+from dronerace.world.world import World
+
+SHIPPED_CONFIG = str(Path(__file__).parents[2] / "policies" / "shipped.config.yaml")
+
+
+def fingerprint(world: World) -> dict[str, float]:
+    """Position-weighted float64 sum of every tensor of a world."""
+    wp, sc = world.waypoints, world.scene
+    tensors = {"wp_pos": wp.pos_w, "wp_quat": wp.quat_w, "wp_width": wp.width, "wp_height": wp.height,
+               "wp_gate": wp.gate, "kind": sc.kind, "pos": sc.pos_w, "quat": sc.quat_w, "size": sc.size,
+               "active": sc.active, "tag": sc.tag, "ground_z": sc.ground_z, "lo": world.bounds_lo_w,
+               "hi": world.bounds_hi_w, "rho": world.obstacle_free_radius}
+    # the weights make a sum sensitive to which slot holds which value, not only to the multiset
+    return {k: float((v.double() * torch.linspace(1.0, 2.0, v.numel(), dtype=torch.float64).view(v.shape)).sum())
+            for k, v in tensors.items()}
+
+
+def _world(cfg: WorldCfg) -> World:
+    return random_world(cfg, 8, torch.Generator().manual_seed(0), "cpu")
+
+
+EXPECTED: dict[str, dict[str, float]] = {
+    'level1': {
+        'wp_pos': 1022.4959633325276, 'wp_quat': 20.1448632336889, 'wp_width': 81.07405931718887,
+        'wp_height': 80.89215597414201, 'wp_gate': 10.806451612903226, 'kind': 622.5530434782609,
+        'pos': 16317.359635790268, 'quat': 451.43120426482034, 'size': 1473.9107187018315,
+        'active': 732.8539130434783, 'tag': 920.5704347826088, 'ground_z': 99.85881512505668,
+        'lo': -966.9565217391305, 'hi': 966.9565217391305, 'rho': 182.001857696041,
+    },
+    'level2': {
+        'wp_pos': 959.0503490473095, 'wp_quat': -1.3385204722917834, 'wp_width': 81.07405931718887,
+        'wp_height': 80.89215597414201, 'wp_gate': 24.0, 'kind': 1241.8767249310029,
+        'pos': 36084.7330630132, 'quat': 168.16378314533458, 'size': 2796.4256089620976,
+        'active': 1411.0073597056119, 'tag': 1837.6596136154553, 'ground_z': 107.5568357195173,
+        'lo': -966.9565217391305, 'hi': 966.9565217391305, 'rho': 162.8018579790669,
+    },
+    'level3': {
+        'wp_pos': 959.0503490473095, 'wp_quat': -1.3385204722917834, 'wp_width': 81.07405931718887,
+        'wp_height': 80.89215597414201, 'wp_gate': 24.0, 'kind': 1955.3405284704131,
+        'pos': 93882.40701977396, 'quat': 264.1174582104486, 'size': 4905.007759018126,
+        'active': 3757.2080387048754, 'tag': 9105.744696687756, 'ground_z': 110.2350263595581,
+        'lo': -966.9565217391305, 'hi': 966.9565217391305, 'rho': 162.8018579790669,
+    },
+    'level4': {
+        'wp_pos': 970.285170682598, 'wp_quat': -4.529172350487521, 'wp_width': 81.07405931718887,
+        'wp_height': 80.89215597414201, 'wp_gate': 24.0, 'kind': 1955.3405284704131,
+        'pos': 93403.88733529294, 'quat': 210.28938681328606, 'size': 4905.007759018126,
+        'active': 3758.7614439895797, 'tag': 9105.744696687756, 'ground_z': 87.13740055901663,
+        'lo': -966.9565217391305, 'hi': 966.9565217391305, 'rho': 162.8018579790669,
+    },
+    'default': {
+        'wp_pos': 1022.4959633325276, 'wp_quat': 20.1448632336889, 'wp_width': 81.07405931718887,
+        'wp_height': 80.89215597414201, 'wp_gate': 10.806451612903226, 'kind': 622.5530434782609,
+        'pos': 16317.359635790268, 'quat': 451.43120426482034, 'size': 1473.9107187018315,
+        'active': 732.8539130434783, 'tag': 920.5704347826088, 'ground_z': 99.85881512505668,
+        'lo': -966.9565217391305, 'hi': 966.9565217391305, 'rho': 182.001857696041,
+    },
+    'shipped': {
+        'wp_pos': 1716.8218195004897, 'wp_quat': 22.675119097593257, 'wp_width': 104.74222483787129,
+        'wp_height': 109.5675627956999, 'wp_gate': 48.0, 'kind': 1957.542711741185,
+        'pos': 95268.43899492302, 'quat': -1.8216106133604626, 'size': 4986.5434491457045,
+        'active': 2811.171937477281, 'tag': 9112.590330788804, 'ground_z': 128.7474639756339,
+        'lo': -3579.130434782609, 'hi': 4073.04347826087, 'rho': 153.36369675778326,
+    },
+}
+
+
+def _check(name: str, world: World) -> None:
+    got, want = fingerprint(world), EXPECTED[name]
+    assert got.keys() == want.keys()
+    for key in got:
+        assert got[key] == pytest.approx(want[key], rel=1e-7, abs=1e-9), f"{name}: {key}"
+
+
+@pytest.mark.parametrize("level", LEVELS)
+def test_level_worlds_are_pinned(level):
+    _check(f"level{level}", _world(load_level(level)))
+
+
+def test_default_world_is_pinned():
+    _check("default", _world(WorldCfg()))
+
+
+def test_shipped_policy_config_loads_and_gives_the_same_worlds():
+    cfg = train_cfg_from_dict(load_yaml(SHIPPED_CONFIG), SHIPPED_CONFIG)
+    _check("shipped", _world(cfg.env.world))
