@@ -21,8 +21,8 @@ from pathlib import Path
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 from _common import machine_info, write_results  # noqa: E402
 
+from dronerace.app.evaluate import evaluate  # noqa: E402
 from dronerace.evaluate import rollout  # noqa: E402
-from dronerace.evaluate.run import evaluate  # noqa: E402
 
 
 def main() -> None:
@@ -44,7 +44,7 @@ def main() -> None:
 
     load_before = os.getloadavg()[0]
     with tempfile.TemporaryDirectory() as tmp:
-        import dronerace.evaluate.run as run_mod
+        import dronerace.app.evaluate as run_mod
 
         run_mod.fly_case = timed
         t0, c0 = time.perf_counter(), time.process_time()

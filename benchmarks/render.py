@@ -144,7 +144,7 @@ def bench_update(args, sync) -> list[dict]:
         scene, pos, quat = make_world(level, n, 0, args.device)
         other, _, _ = make_world(level, n, 1, args.device)
         cam = DepthCamera(CameraCfg(width=w, height=h))
-        live = dataclasses.replace(scene, **{f.name: getattr(scene, f.name).clone() for f in dataclasses.fields(scene)})
+        live = dataclasses.replace(scene, **{f.name: getattr(scene, f.name).clone() for f in dataclasses.fields(scene) if f.init})
         sync()
         t0 = time.perf_counter()
         cam.render(live, pos, quat)
@@ -156,7 +156,7 @@ def bench_update(args, sync) -> list[dict]:
         live.assign(all_ids, other)
 
         def update() -> None:
-            cam.scene_changed(all_ids)  # noqa: B023
+            live.assign(all_ids, other)  # noqa: B023  (recorded in live.edits: the camera re-packs)
             cam._sync_scene(live)  # noqa: B023  (the update alone, without rendering)
 
         row["update"] = timed(update, 0.1, sync)

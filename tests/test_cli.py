@@ -43,11 +43,11 @@ def test_out_of_range_seeds_are_usage_errors(argv, capsys):
 
 def test_pretrain_flags_set_the_config_fields(monkeypatch, capsys, tmp_path):
     """The old flags map to PretrainCfg fields: preset, then flags, then dotted overrides."""
-    from dronerace.learn import pretrain
+    from dronerace.app import pretrain
     from dronerace.learn.config import PretrainCfg
 
     seen = []
-    monkeypatch.setattr(pretrain, "pretrain_encoder",
+    monkeypatch.setattr(pretrain, "pretrain",
                         lambda cfg, out_dir, device: seen.append((cfg, out_dir, device)) or out_dir / "encoder.pt")
     argv = ["pretrain-encoder", "--config", "dce_cpu_36x64", "--epochs", "3", "--beta", "2", "--seed", "7",
             "--num-images", "100", "--profile", "paper", "--out", str(tmp_path), "epochs=4"]

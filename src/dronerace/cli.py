@@ -1,4 +1,5 @@
-"""The ``dronerace`` command. Each subcommand parses its arguments here and calls one library function.
+"""The ``dronerace`` command. Each subcommand parses its arguments here and calls one function of
+the command layer (:mod:`dronerace.app`) or the library.
 
 User errors (:class:`dronerace.errors.DroneraceError`) are printed as one line and exit with 2.
 """
@@ -16,13 +17,13 @@ from dronerace.errors import DroneraceError
 
 def _cmd_fly(args: argparse.Namespace) -> None:
     if args.track is None:
-        from dronerace.sim.manoeuvre import fly_manoeuvre, format_summary
+        from dronerace.app.manoeuvre import fly_manoeuvre, format_summary
 
         summary = fly_manoeuvre(duration_s=args.duration, plot_path=args.plot, device=args.device,
                                 seed=args.seed)
         print(format_summary(summary))
     else:
-        from dronerace.env.fly import fly_track
+        from dronerace.app.fly import fly_track
 
         act, base = None, None
         if args.policy != "scripted":
@@ -38,7 +39,7 @@ def _cmd_fly(args: argparse.Namespace) -> None:
 
 
 def _cmd_track_show(args: argparse.Namespace) -> None:
-    from dronerace.world.plot import show_track
+    from dronerace.app.track import show_track
 
     if (args.file is None) == (args.level is None):
         raise DroneraceError("track show: give either a track FILE/name or --level N (not both)")
@@ -59,12 +60,12 @@ PRETRAIN_FLAGS = ("profile", "num_images", "epochs", "beta", "seed")
 
 
 def _cmd_pretrain(args: argparse.Namespace) -> None:
+    from dronerace.app.pretrain import pretrain
     from dronerace.learn.config import load_pretrain_cfg
-    from dronerace.learn.pretrain import pretrain_encoder
 
     flags = {name: getattr(args, name) for name in PRETRAIN_FLAGS if getattr(args, name) is not None}
     cfg = load_pretrain_cfg(args.config, args.overrides, flags)
-    print(f"encoder weights: {pretrain_encoder(cfg, out_dir=args.out, device=args.device)}")
+    print(f"encoder weights: {pretrain(cfg, out_dir=args.out, device=args.device)}")
 
 
 def _cmd_export(args: argparse.Namespace) -> None:
@@ -75,7 +76,7 @@ def _cmd_export(args: argparse.Namespace) -> None:
 
 
 def _cmd_eval(args: argparse.Namespace) -> None:
-    from dronerace.evaluate.run import evaluate
+    from dronerace.app.evaluate import evaluate
 
     run_dir = evaluate(suite=args.suite, policy=args.policy, out_dir=args.out, quick=args.quick,
                        device=args.device, seed=args.seed, episodes=args.episodes,

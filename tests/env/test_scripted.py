@@ -3,7 +3,7 @@
 import pytest
 import torch
 
-from dronerace.env.fly import fly, fly_track, track_cfg
+from dronerace.app.fly import fly, fly_track, track_cfg
 from dronerace.env.scripted import PursuitCfg, PursuitPilot
 from dronerace.errors import DroneraceError
 from dronerace.sim.config import SimCfg

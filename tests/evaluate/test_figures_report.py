@@ -7,8 +7,8 @@ import numpy as np
 import pytest
 import torch
 
+from dronerace.app import plots
 from dronerace.errors import DroneraceError
-from dronerace.evaluate import figures
 from dronerace.evaluate.recording import Trajectory
 from dronerace.evaluate.report import FigureEntry, build_report
 from dronerace.evaluate.stats import wilson_interval
@@ -30,15 +30,15 @@ def _drawer(ax, view: str) -> None:
 def _figure_entries(tmp_path):
     success = [wilson_interval(9, 10), wilson_interval(4, 10)]
     values = {k: [np.random.default_rng(i).normal(1.0, 0.2, 30) for i in range(2)]
-              for k in figures.VIOLIN_PANELS}
+              for k in plots.VIOLIN_PANELS}
     made = {
-        "violins": figures.metric_violins(["1", "2"], values, success),
-        "bars": figures.success_bars(["kebab", "circle"], success),
-        "track": figures.trajectory_figure(_drawer, [_traj(0), _traj(1, termination=1)], "kebab"),
-        "levels": figures.level_samples_figure([_drawer] * 3, [[_traj(0)], [_traj(1)], []],
+        "violins": plots.metric_violins(["1", "2"], values, success),
+        "bars": plots.success_bars(["kebab", "circle"], success),
+        "track": plots.trajectory_figure(_drawer, [_traj(0), _traj(1, termination=1)], "kebab"),
+        "levels": plots.level_samples_figure([_drawer] * 3, [[_traj(0)], [_traj(1)], []],
                                                ["level 1", "level 2", "level 3"]),
     }
-    return [FigureEntry(figures.save(fig, tmp_path / f"{name}.png"), name, f"the {name} figure")
+    return [FigureEntry(plots.save_png(fig, tmp_path / f"{name}.png"), name, f"the {name} figure")
             for name, fig in made.items()]
 
 
@@ -57,7 +57,7 @@ def test_violin_panels_and_success_overlay() -> None:
     success = [wilson_interval(9, 10), wilson_interval(4, 10)]
     values = {"safety_margin": [np.array([1.0, 2.0, 3.0]), np.array([0.5])],
               "speed_max": [np.array([10.0, 12.0]), np.array([np.nan, 9.0, 11.0])]}
-    fig = figures.metric_violins(["1", "2"], values, success)
+    fig = plots.metric_violins(["1", "2"], values, success)
     visible = [ax for ax in fig.axes if ax.get_visible()]
     assert [ax.get_ylabel() for ax in visible] == ["safety margin [m]", "max speed [m/s]", "success rate"]
     rate_line = visible[2].lines[0]
@@ -93,7 +93,7 @@ def test_training_curves_from_csv(tmp_path) -> None:
     scalars = read_scalars(tmp_path)
     steps, vals = scalars["Train/mean_episode_length"]
     assert steps.tolist() == [0, 1, 2] and vals.tolist() == [40, 50, 60]
-    fig = figures.training_figure(scalars)
+    fig = plots.training_figure(scalars)
     titles = [ax.get_title() for ax in fig.axes if ax.get_visible()]
     assert titles == ["Train/mean_episode_length", "Episode_Reward/collision"]
 
@@ -107,7 +107,7 @@ def test_training_curves_from_tensorboard(tmp_path) -> None:
             w.add_scalar("Episode_Reward/waypoint", 0.5 * i, i)
     scalars = read_scalars(tmp_path)
     assert scalars["Train/mean_reward"][1].tolist() == [0.0, 1.0, 4.0]
-    fig = figures.training_figure(scalars)
+    fig = plots.training_figure(scalars)
     assert [ax.get_title() for ax in fig.axes if ax.get_visible()] == [
         "Train/mean_reward", "Episode_Reward/waypoint"]
 
@@ -120,6 +120,6 @@ def test_training_log_errors(tmp_path) -> None:
     (tmp_path / "bad.csv").write_text("iteration,x\n0,abc\n")
     with pytest.raises(DroneraceError, match="not a numeric training log"):
         read_scalars(tmp_path)
-    assert figures.training_figure({}) is None
-    fallback = figures.training_figure({"Loss/value": (np.arange(2), np.arange(2))})
+    assert plots.training_figure({}) is None
+    fallback = plots.training_figure({"Loss/value": (np.arange(2), np.arange(2))})
     assert [ax.get_title() for ax in fallback.axes if ax.get_visible()] == ["Loss/value"]

@@ -5,8 +5,8 @@ from pathlib import Path
 import pytest
 import torch
 
+from dronerace.app.evaluate import _base_cfg, evaluate
 from dronerace.errors import DroneraceError
-from dronerace.evaluate.run import _base_cfg, evaluate
 from dronerace.learn.checkpoint import list_checkpoints
 from dronerace.learn.train import train
 

@@ -13,12 +13,12 @@ import pytest
 import torch
 from tensordict import TensorDict
 
+from dronerace.app.evaluate import evaluate
 from dronerace.cli import main
 from dronerace.errors import DroneraceError
 from dronerace.evaluate.replay_html import export_replay
 from dronerace.evaluate.replays import REPLAY_DIR, load_replay, replay_episodes
 from dronerace.evaluate.rollout import _depth_u8
-from dronerace.evaluate.run import evaluate
 
 H, W, S = 9, 16, 10  # the depth preset's image and the 250 Hz / 25 Hz substeps
 

@@ -8,8 +8,8 @@ from pathlib import Path
 import pytest
 import torch
 
+from dronerace.app.evaluate import evaluate
 from dronerace.errors import DroneraceError
-from dronerace.evaluate.run import evaluate
 
 @pytest.fixture(scope="module")
 def tiny_run(tiny_track, tmp_path_factory) -> Path:

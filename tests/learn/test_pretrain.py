@@ -10,6 +10,7 @@ from pathlib import Path
 import pytest
 import torch
 
+from dronerace.app.pretrain import pretrain
 from dronerace.env.config import load_env_cfg
 from dronerace.errors import ConfigError
 from dronerace.learn.collision_image import inflate_scene
@@ -77,7 +78,7 @@ def test_cameras_look_along_the_track() -> None:
 
 
 def test_tiny_pretraining_run(tmp_path) -> None:
-    out = pretrain_encoder(PretrainCfg(num_images=12, epochs=1, batch_size=6, scenes_per_batch=8), tmp_path / "enc")
+    out = pretrain(PretrainCfg(num_images=12, epochs=1, batch_size=6, scenes_per_batch=8), tmp_path / "enc")
     vae = load_dce(out)
     assert vae.resolution == (36, 64)
     metrics = json.loads((tmp_path / "enc" / "metrics.json").read_text())

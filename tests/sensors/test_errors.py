@@ -61,25 +61,19 @@ def test_bad_scene_shapes_and_type():
         render_depth(random_scene(2, 4, 0), torch.zeros(2, 3), identity_quat(2), {"width": 8})
 
 
-def test_bad_changed_env_ids():
-    scene = random_scene(2, 4, 0)
-    cam = DepthCamera(CFG)
-    cam.render(scene, torch.zeros(2, 3), identity_quat(2))
-    with pytest.raises(DroneraceError, match=r"changed env ids must lie in \[0, 2\)"):
-        cam.render(scene, torch.zeros(2, 3), identity_quat(2), changed_env_ids=torch.tensor([2]))
-    with pytest.raises(DroneraceError, match="env_ids must be a 1-D integer tensor"):
-        cam.scene_changed(torch.tensor([0.5]))
-    cam.close()
-
-
 def test_bad_change_keeps_the_previous_state():
-    # a rejected update must not leave the camera half-updated: the old image stays valid
+    # a rejected re-pack leaves the camera as it was, and is retried until the scene is repaired
     scene = random_scene(2, 6, 3)
     cam = DepthCamera(CFG)
     before = cam.render(scene, torch.zeros(2, 3), identity_quat(2))
-    scene.size[0, 0] = -1.0
-    scene.active[0, 0] = True
-    with pytest.raises(DroneraceError, match="negative size"):
-        cam.render(scene, torch.zeros(2, 3), identity_quat(2), changed_env_ids=torch.tensor([0]))
+    env0 = torch.tensor([0])
+    good, bad = scene.select(env0), scene.select(env0)
+    bad.size[0, 0] = -1.0
+    bad.active[0, 0] = True
+    scene.assign(env0, bad)
+    for _ in range(2):
+        with pytest.raises(DroneraceError, match="negative size"):
+            cam.render(scene, torch.zeros(2, 3), identity_quat(2))
+    scene.assign(env0, good)
     assert torch.equal(cam.render(scene, torch.zeros(2, 3), identity_quat(2)), before)
     cam.close()

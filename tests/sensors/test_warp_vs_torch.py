@@ -40,7 +40,7 @@ def test_thread_split_and_repeat_are_deterministic():
     cam.close()
 
 
-def test_announced_change_updates_only_those_envs(device):
+def test_assigned_envs_are_repacked_in_place(device):
     scene = random_scene(3, 12, 4).to(device)
     pos, quat = (t.to(device) for t in random_poses(3, 4))
     cam = DepthCamera(CameraCfg(width=32, height=18))
@@ -51,9 +51,7 @@ def test_announced_change_updates_only_those_envs(device):
     moved.pos_w[0] -= torch.tensor([3.0, 0.0, 0.0], device=device)
     moved.active[1, :4] = False
     scene.assign(torch.tensor([1, 2], device=device), moved)
-    stale = cam.render(scene, pos, quat)
-    assert torch.equal(stale, before)  # unannounced in-place edits are not seen (documented)
-    after = cam.render(scene, pos, quat, changed_env_ids=torch.tensor([1, 2], device=device))
+    after = cam.render(scene, pos, quat)
     assert cam._warp is warp  # updated in place, not rebuilt
     assert torch.equal(after[0], before[0])
     assert not torch.equal(after[1], before[1])
@@ -73,9 +71,12 @@ def test_unchanged_scene_does_no_repacking(monkeypatch):
     for _ in range(3):
         cam.render(scene, pos, quat)
     assert calls == []
-    cam.scene_changed(torch.tensor([1]))
+    # an assign is seen through the scene's edit log: only the overwritten envs are re-packed
+    scene.assign(torch.tensor([1]), random_scene(1, 8, 6))
     cam.render(scene, pos, quat)
     assert calls == [[1]]
+    cam.render(scene, pos, quat)
+    assert calls == [[1]]  # and once only
     cam.close()
 
 

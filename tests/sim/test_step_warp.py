@@ -13,11 +13,11 @@ from dataclasses import replace
 import pytest
 import torch
 
+from dronerace.app.manoeuvre import _fly
 from dronerace.cfg import update
 from dronerace.errors import ConfigError, DroneraceError
 from dronerace.sim import Backend, Integrator, QuadState, Quadrotor, RandomizationCfg, SimCfg
 from dronerace.sim.frames import quat_from_euler
-from dronerace.sim.manoeuvre import _fly
 from sim_helpers import aetr, make_quad
 
 N = 512

@@ -82,6 +82,7 @@ class RacingEnv:
         """s, accumulated per section while ``profile`` is True."""
         self._all = torch.arange(num_envs, device=self.device)
         self._corners_w = self.world.waypoints.corners_w()
+        self._corners_version = self.world.waypoints.edits.version
         self._solid = _has_solids(self.world)
         self._safe_action = torch.tensor(cfg.sim.safe_action, device=self.device)
         self._reset_envs(self._all)
@@ -252,15 +253,26 @@ class RacingEnv:
         log["Episode/length_steps"] = st.episode_length_buf[ended].float()
         return log
 
+    def _gate_corners_w(self) -> Tensor:
+        """(N, G, 4, 3) m, world frame: every waypoint's corners, refreshed for the envs the
+        waypoints' edit log names since the last call (no device sync while nothing changed)."""
+        wps = self.world.waypoints
+        if wps.edits.version != self._corners_version:
+            ids = wps.edits.changed_since(self._corners_version)
+            if ids is None:
+                self._corners_w = wps.corners_w()
+            else:
+                ids = ids.to(self.device)
+                self._corners_w[ids] = wps.select(ids).corners_w()
+            self._corners_version = wps.edits.version
+        return self._corners_w
+
     def _draw_worlds(self, ids: Tensor) -> None:
         """New worlds, camera mounts and (if enabled) dynamics for ``ids`` (K,) long; no re-spawn."""
         k = ids.shape[0]
         fresh = new_worlds(self.cfg, k, self.generator, self.device)
         self.world.assign(ids, fresh)
-        self._corners_w[ids] = fresh.waypoints.corners_w()
         self._solid = _has_solids(self.world)
-        if self.camera is not None:
-            self.camera.scene_changed(ids)
         pos_b, tilt = sample_mounts(self.cfg.camera, k, self.generator, self.device)
         self.state.mount_pos_b[ids], self.state.mount_tilt[ids] = pos_b, tilt
         if self.cfg.randomize_dynamics:
@@ -297,7 +309,7 @@ class RacingEnv:
         scene = self.world.scene if ids is None else self.world.scene.select(ids)
         with self._timed("observation"):
             state = obs.drone_state(pos_w, st.spawn_pos_w[sel], quat_w, s.vel_w[sel], s.ang_vel_b[sel], o)
-            waypoints = obs.observed_waypoints(pos_w, quat_w, wps.pos_w[sel], wps.quat_w[sel], self._corners_w[sel],
+            waypoints = obs.observed_waypoints(pos_w, quat_w, wps.pos_w[sel], wps.quat_w[sel], self._gate_corners_w()[sel],
                                                st.target[sel], o)
             policy = torch.cat((state, waypoints, last_action), dim=-1)  # 18 + 34 + 4 = 56
             groups = {"policy": policy, "state": state, "waypoints": waypoints, "last_action": last_action.clone()}

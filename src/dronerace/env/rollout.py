@@ -1,6 +1,6 @@
 """The one rollout loop: a policy flies a :class:`RacingEnv` until every env has ended its episodes.
 
-``dronerace fly`` (:mod:`dronerace.env.fly`) and the evaluation (:mod:`dronerace.evaluate.rollout`)
+``dronerace fly`` (:mod:`dronerace.app.fly`) and the evaluation (:mod:`dronerace.evaluate.rollout`)
 both iterate :func:`rollout` and record what they need from each :class:`Transition`; neither
 reads the env's internals. The policy interface is the evaluation's contract
 (:mod:`dronerace.evaluate.policies`): ``policy(obs) -> actions``.

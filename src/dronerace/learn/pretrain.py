@@ -14,6 +14,7 @@ from __future__ import annotations
 
 import json
 import math
+from dataclasses import dataclass
 from pathlib import Path
 
 import torch
@@ -34,15 +35,31 @@ from dronerace.sim.frames import quat_from_euler
 from dronerace.world.levels import load_level, random_world
 
 LEVELS = (1, 2, 3, 4)
+NUM_SAMPLES = 6
+"""Held-out pairs a run hands back for a look (the command draws them as ``samples.png``)."""
 
 
-def pretrain_encoder(cfg: PretrainCfg, out_dir: Path, device: str = "cpu") -> Path:
-    """Train the DCE for the camera and drone of an env preset (``cfg.profile``); returns the path of
-    the weight file.
+@dataclass
+class Pretrained:
+    """What a pretraining run wrote and a few held-out samples to look at (all on the CPU)."""
+
+    weights: Path
+    """the encoder weight file (``OUT/encoder.pt``)."""
+    depth: Tensor
+    """(B, 1, H, W) in [0, 1]: held-out normalized depth images."""
+    collision: Tensor
+    """(B, 1, H, W) in [0, 1]: their collision targets."""
+    reconstruction: Tensor
+    """(B, 1, H, W) in [0, 1]: the trained VAE's decoding of the latent mean of ``depth``."""
+
+
+def pretrain_encoder(cfg: PretrainCfg, out_dir: Path, device: str = "cpu") -> Pretrained:
+    """Train the DCE for the camera and drone of an env preset (``cfg.profile``); returns the weight
+    file and :data:`NUM_SAMPLES` held-out samples with their reconstructions.
 
     Args:
         cfg: the run's settings (:class:`~dronerace.learn.config.PretrainCfg`, validated when built).
-        out_dir: gets ``encoder.pt`` (load with ``encoder.weights=...``), ``samples.png`` and ``metrics.json``.
+        out_dir: gets ``encoder.pt`` (load with ``encoder.weights=...``) and ``metrics.json``.
         device: torch device.
     """
     out_dir = Path(out_dir)
@@ -91,10 +108,13 @@ def pretrain_encoder(cfg: PretrainCfg, out_dir: Path, device: str = "cpu") -> Pa
         out_dir.mkdir(parents=True, exist_ok=True)
         path = save_dce(vae.cpu(), out_dir / "encoder.pt", {"beta": cfg.beta, "profile": cfg.profile})
         (out_dir / "metrics.json").write_text(json.dumps(metrics, indent=2) + "\n")
-        save_sample_grid(vae, test_x[:6].float().cpu(), test_y[:6].float().cpu(), out_dir / "samples.png")
     except OSError as exc:
         raise DroneraceError(f"--out {out_dir}: cannot write the encoder ({exc.strerror or exc})") from None
-    return path
+    depth = test_x[:NUM_SAMPLES].float().cpu()
+    vae.eval()
+    with torch.no_grad():
+        recon = torch.sigmoid(vae.img_decoder(vae.encoder(depth)[0]))
+    return Pretrained(path, depth, test_y[:NUM_SAMPLES].float().cpu(), recon)
 
 
 def dce_loss(logits: Tensor, target: Tensor, mean: Tensor, logvar: Tensor) -> tuple[Tensor, Tensor]:
@@ -181,31 +201,6 @@ def evaluate(vae: VAE, depth: Tensor, collision: Tensor, batch_size: int, consta
     n_masked = max(n_masked, 1.0)
     return {"heldout_mse_masked": sq_masked / n_masked, "heldout_mse": sq_all / collision.numel(),
             "heldout_mse_masked_constant_baseline": sq_const / n_masked}
-
-
-def save_sample_grid(vae: VAE, depth: Tensor, collision: Tensor, path: Path) -> None:
-    """PNG: rows = held-out samples; columns = input depth, collision target, reconstruction (mean z)."""
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    vae.eval()
-    with torch.no_grad():
-        recon = torch.sigmoid(vae.img_decoder(vae.encoder(depth)[0]))
-    rows = depth.shape[0]
-    fig, axes = plt.subplots(rows, 3, figsize=(7.5, 1.4 * rows + 0.4), squeeze=False)
-    for r in range(rows):
-        for c, (img, title) in enumerate(((depth, "depth"), (collision, "collision target"), (recon, "reconstruction"))):
-            ax = axes[r][c]
-            ax.imshow(img[r, 0].numpy(), cmap="viridis", vmin=0.0, vmax=1.0)
-            ax.set_xticks([])
-            ax.set_yticks([])
-            if r == 0:
-                ax.set_title(title, fontsize=9)
-    fig.tight_layout()
-    fig.savefig(path, dpi=100)
-    plt.close(fig)
 
 
 def _profile_env(profile: str) -> EnvCfg:

@@ -5,11 +5,11 @@ depth is measured along the optical axis (camera x), not along the ray. There is
 plane: a surface at any ``t >= 0`` is seen, and a camera inside a solid (or below the ground)
 reads 0. Camera model and frames: :mod:`dronerace.sensors.pinhole`.
 
-Scene changes reach a :class:`DepthCamera` explicitly: the env calls
-``scene_changed(env_ids)`` (or passes ``changed_env_ids`` to :meth:`DepthCamera.render`) after it
-moved, added or hid primitives of those envs. A different :class:`Scene` object, or one with
-another N, P or device, triggers a full rebuild by itself. In-place edits that are not announced
-are not seen by the Warp backend (the ground height is read every frame and needs no notice).
+Scene changes reach a :class:`DepthCamera` through the scene itself: :meth:`Scene.assign` records
+the envs it overwrote in ``scene.edits`` (:mod:`dronerace.world.edits`), and the camera re-packs
+exactly those envs before its next frame. A different :class:`Scene` object, or one with another
+N, P or device, triggers a full rebuild. Edits of the scene's tensors that bypass ``assign`` are
+not seen by the Warp backend (the ground height is read every frame and needs no record).
 """
 
 from __future__ import annotations
@@ -64,7 +64,7 @@ class DepthCamera:
     """Renders a scene every step; keeps the packed primitives and Warp buffers between calls.
 
     The primitives are (re)packed only when the scene changed: on the first call, for a new
-    scene object or layout, or for the envs announced via :meth:`scene_changed`.
+    scene object or layout, or for the envs its :attr:`Scene.edits` log names since the last pack.
     """
 
     def __init__(self, cfg: CameraCfg):
@@ -76,29 +76,16 @@ class DepthCamera:
         self._scene: Scene | None = None  # held so that its id() cannot be reused by a new scene
         self._layout: tuple | None = None
         self._warp: WarpDepth | None = None
-        self._changed: list[Tensor] = []
+        self._version = 0  # the scene's edits.version the packed primitives reflect
 
-    def scene_changed(self, env_ids: Tensor | None = None) -> None:
-        """Announce that the primitives of ``env_ids`` ((K,) long; None = all envs) changed."""
-        if env_ids is None:
-            self._layout = None
-            return
-        if not isinstance(env_ids, Tensor) or env_ids.dim() != 1 or env_ids.dtype.is_floating_point:
-            raise DroneraceError("camera: env_ids must be a 1-D integer tensor of env indices")
-        self._changed.append(env_ids.long())
-
-    def render(self, scene: Scene, cam_pos_w: Tensor, cam_quat_w: Tensor,
-               changed_env_ids: Tensor | None = None) -> Tensor:
+    def render(self, scene: Scene, cam_pos_w: Tensor, cam_quat_w: Tensor) -> Tensor:
         """Normalised depth, (N, 1, H, W) float32; see :func:`render_depth`."""
         _check_pose(scene, cam_pos_w, cam_quat_w)
-        if changed_env_ids is not None:
-            self.scene_changed(changed_env_ids)
         device = cam_pos_w.device
         if self._dirs is None or self._dirs.device != device:
             self._dirs = ray_dirs_c(self._size[1], self._size[0], self._focal, device)
         cam_rot_w = quat_to_rotmat(quat_normalize(cam_quat_w.float()))
         if self.cfg.backend is Backend.TORCH:
-            self._changed = []  # the oracle re-packs the whole scene every call
             check_scene(scene)
             depth = render_torch(pack_prims(_padded(scene)), max(scene.num_prims, 1), scene.ground_z,
                                  cam_pos_w.float(), cam_rot_w, self._dirs, self.cfg.max_depth,
@@ -131,17 +118,18 @@ class DepthCamera:
             padded = _padded(scene)
             self._warp = WarpDepth(pack_prims(padded), scene.num_envs, padded.num_prims, scene.device,
                                    self.cfg.cpu_threads)
-            self._scene, self._layout, self._changed = scene, layout, []
+            self._scene, self._layout, self._version = scene, layout, scene.edits.version
             return
-        if not self._changed:
+        if scene.edits.version == self._version:
             return
-        env_ids = torch.cat(self._changed).to(scene.device).unique()
-        self._changed = []
-        if bool(((env_ids < 0) | (env_ids >= scene.num_envs)).any()):
-            raise DroneraceError(f"camera: changed env ids must lie in [0, {scene.num_envs})")
+        env_ids = scene.edits.changed_since(self._version)
+        if env_ids is None:  # older than the log: re-pack every env
+            env_ids = torch.arange(scene.num_envs)
+        env_ids = env_ids.to(scene.device)
         sub = _padded(scene.select(env_ids))
         check_scene(sub)
         self._warp.update(env_ids, pack_prims(sub))
+        self._version = scene.edits.version
 
 
 def _padded(scene: Scene) -> Scene:

@@ -19,10 +19,12 @@ without ground has ``ground_z = -inf``.
 from __future__ import annotations
 
 import enum
-from dataclasses import dataclass, replace
+from dataclasses import dataclass, field, replace
 
 import torch
 from torch import Tensor
+
+from dronerace.world.edits import EditLog
 
 
 class Kind(enum.IntEnum):
@@ -49,7 +51,12 @@ class Tag(enum.IntEnum):
 
 @dataclass
 class Scene:
-    """Per-env primitives. Padding slots and hidden obstacles have ``active = False``."""
+    """Per-env primitives. Padding slots and hidden obstacles have ``active = False``.
+
+    Change a scene in place only through :meth:`assign`: it records the envs in :attr:`edits`,
+    which is how the renderer's cache learns what to re-pack. (The ground height is read afresh by
+    every query and needs no record.)
+    """
 
     kind: Tensor
     """(N, P) int64, a :class:`Kind`."""
@@ -65,6 +72,8 @@ class Scene:
     """(N, P) int64, a :class:`Tag`."""
     ground_z: Tensor
     """(N,) m, world frame: height of the ground's top surface, -inf for no ground."""
+    edits: EditLog = field(default_factory=EditLog, init=False, repr=False, compare=False)
+    """The envs changed in place since the scene was built (a new scene starts a fresh log)."""
 
     @property
     def num_envs(self) -> int:
@@ -120,6 +129,7 @@ class Scene:
         """Overwrite the envs ``env_ids`` with ``other`` (same P) in place; other envs are untouched."""
         for name in ("kind", "pos_w", "quat_w", "size", "active", "tag", "ground_z"):
             getattr(self, name)[env_ids] = getattr(other, name).to(self.device)
+        self.edits.record(env_ids)
 
     def to(self, device: torch.device | str) -> "Scene":
         return replace(self, **{k: getattr(self, k).to(device) for k in

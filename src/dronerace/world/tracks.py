@@ -68,9 +68,8 @@ class TrackSpec:
         width = torch.tensor([w.width for w in self.waypoints], **f32)
         height = torch.tensor([w.height for w in self.waypoints], **f32)
         gate = torch.tensor([w.gate for w in self.waypoints], dtype=torch.bool, device=device)
-        waypoints = Waypoints(pos_w=pos, quat_w=quat, width=width, height=height, gate=gate)
-        waypoints = Waypoints(**{k: v.unsqueeze(0).repeat((n,) + (1,) * v.dim())
-                                 for k, v in vars(waypoints).items()})
+        per_env = dict(pos_w=pos, quat_w=quat, width=width, height=height, gate=gate)
+        waypoints = Waypoints(**{k: v.unsqueeze(0).repeat((n,) + (1,) * v.dim()) for k, v in per_env.items()})
 
         parts = []
         if gate.any():

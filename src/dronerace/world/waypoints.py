@@ -6,12 +6,13 @@ direction), y the width axis, z the height axis. Frames and quaternion order: :m
 
 from __future__ import annotations
 
-from dataclasses import dataclass, replace
+from dataclasses import dataclass, field, replace
 
 import torch
 from torch import Tensor
 
 from dronerace.sim.frames import quat_rotate
+from dronerace.world.edits import EditLog
 
 _FIELDS = ("pos_w", "quat_w", "width", "height", "gate")
 
@@ -22,7 +23,8 @@ lower-left as seen by a drone flying along +x (the original's corner order)."""
 
 @dataclass
 class Waypoints:
-    """G waypoints per env."""
+    """G waypoints per env. Change them in place only through :meth:`assign` (it records the envs
+    in :attr:`edits`, which derived caches such as the env's gate corners follow)."""
 
     pos_w: Tensor
     """(N, G, 3) m, world frame: rectangle centre."""
@@ -34,6 +36,8 @@ class Waypoints:
     """(N, G) m: extent along the waypoint z-axis."""
     gate: Tensor
     """(N, G) bool: physical bars surround the waypoint."""
+    edits: EditLog = field(default_factory=EditLog, init=False, repr=False, compare=False)
+    """The envs changed in place since the waypoints were built."""
 
     @property
     def num_envs(self) -> int:
@@ -70,6 +74,7 @@ class Waypoints:
             raise ValueError(f"assign: {other.num_waypoints} waypoints into a batch of {self.num_waypoints}")
         for name in _FIELDS:
             getattr(self, name)[env_ids] = getattr(other, name).to(self.device)
+        self.edits.record(env_ids)
 
     def to(self, device: torch.device | str) -> "Waypoints":
         return replace(self, **{k: getattr(self, k).to(device) for k in _FIELDS})

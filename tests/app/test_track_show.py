@@ -7,7 +7,7 @@ from pathlib import Path
 import pytest
 
 from dronerace.errors import DroneraceError
-from dronerace.world.plot import show_track
+from dronerace.app.track import show_track
 
 PNG_MAGIC = b"\x89PNG"
 

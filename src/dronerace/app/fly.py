@@ -1,8 +1,9 @@
 """``dronerace fly --track NAME --policy P``: fly a track in the env and summarize the flight.
 
-This layer knows only the scripted pilot; the command line resolves other policy strings
+Only the scripted pilot is known by name here; the command line resolves other policy strings
 (checkpoints) in the evaluation layer and hands a policy (``policy(obs) -> actions``) and its env
-config down. The flight is the shared :func:`dronerace.env.rollout.rollout` loop.
+config over. The flight is the shared :func:`dronerace.env.rollout.rollout` loop; :func:`fly` is
+also what examples and benchmarks use to fly a few episodes and read the outcome.
 """
 
 from __future__ import annotations
@@ -13,6 +14,7 @@ from pathlib import Path
 import torch
 from torch import Tensor
 
+from dronerace.app.plots import save_png, track_views
 from dronerace.env.config import EnvCfg, InitCfg, Mode, load_env_cfg
 from dronerace.env.racing_env import RacingEnv
 from dronerace.env.rollout import Policy, rollout
@@ -23,6 +25,8 @@ from dronerace.world.tracks import load_track
 
 MAX_FLIGHT_S = 120.0
 """s: a flight that neither finishes nor crashes ends after this long (timeout)."""
+PLOT_DPI = 100
+"""Resolution of the ``--plot`` PNG (dots per inch)."""
 
 CALM_INIT = replace(InitCfg(), along_line=(0.0, 0.0), lateral_max=0.0, line_attitude_prob=1.0, roll_max=0.0,
                     lin_vel_max=0.0, ang_vel_max=0.0, aer_max=0.0, throttle=(-1.0, -1.0))
@@ -130,22 +134,7 @@ def fly_track(track: str, policy: str, plot_path: Path | None, device: str, seed
 
 
 def _plot(cfg: EnvCfg, flight: Flight, path: Path, device: str) -> None:
-    """Top and side view of the flown path over the track (``world.plot.plot_world``)."""
-    import matplotlib
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    from dronerace.world.plot import VIEWS, plot_world
-
+    """Top and side view of env 0's flown path over the track (:func:`dronerace.app.plots.track_views`)."""
     world = load_track(cfg.episode.track).to_world(1, device)
-    xyz = flight.path_w[0].cpu()
-    fig, axes = plt.subplots(1, 2, figsize=(14, 6))
-    for ax, view in zip(axes, ("top", "side")):
-        plot_world(ax, world, 0, view)
-        i, j = VIEWS[view]
-        ax.plot(xyz[:, i], xyz[:, j], lw=1.2, color="tab:blue", label="drone")
-        ax.set_title(f"{cfg.episode.track}: {view} view")
-    axes[0].legend(loc="best", fontsize=8)
     path.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(path, dpi=100, bbox_inches="tight")
-    plt.close(fig)
+    save_png(track_views(world, f"{cfg.episode.track}: {flight.reason[0]}", flight.path_w[0]), path, PLOT_DPI)

@@ -17,6 +17,7 @@ from pathlib import Path
 import torch
 from torch import Tensor
 
+from dronerace.app.plots import manoeuvre_figure, save_png
 from dronerace.errors import DroneraceError
 from dronerace.sim.config import RotorInit, SimCfg
 from dronerace.sim.controller import ControllerConsts, hover_throttle, stick_for_rate
@@ -26,6 +27,8 @@ from dronerace.sim.quadrotor import Quadrotor
 
 MAX_DURATION_S = 600.0
 """s, longest manoeuvre accepted."""
+PLOT_DPI = 110
+"""Resolution of the ``--plot`` PNG (dots per inch)."""
 
 PHASES = (("take-off", 0.0), ("hover", 1.5), ("roll", 2.5), ("recover", 3.1), ("yaw turn", 4.0), ("hover", 5.5))
 """(name, start time in s) of each part of the manoeuvre; the last lasts until the end."""
@@ -225,38 +228,7 @@ def _summarize(log: dict[str, list], cfg: SimCfg, duration_s: float, quad: Quadr
 
 
 def _plot(log: dict[str, list], path: Path) -> None:
-    import matplotlib
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    t = log["t"]
-    pos = torch.tensor(log["pos"])
-    rate = torch.tensor(log["rate"])
-    rate_sp = torch.tensor(log["rate_sp"])
-    cmd = torch.tensor(log["cmd"])
-    fig, axes = plt.subplots(3, 1, figsize=(9, 9), sharex=True)
-    for i, name in enumerate("xyz"):
-        axes[0].plot(t, pos[:, i], label=name)
-    axes[0].set_ylabel("position, world [m]")
-    for i, (name, color) in enumerate(zip(("roll x", "pitch y", "yaw z"), ("C0", "C1", "C2"))):
-        axes[1].plot(t, rate[:, i], color=color, label=f"{name}")
-        axes[1].plot(t, rate_sp[:, i], color=color, linestyle="--", label=f"{name} commanded")
-    axes[1].set_ylabel("body rate, FLU [rad/s]")
-    for i, name in enumerate(("rear-right", "front-right", "rear-left", "front-left")):
-        axes[2].plot(t, cmd[:, i], label=name)
-    axes[2].set_ylabel("motor command")
-    axes[2].set_xlabel("time [s]")
-    for ax in axes:
-        for _, start in PHASES[1:]:
-            if start < t[-1]:
-                ax.axvline(start, color="0.8", linewidth=0.8)
-        ax.legend(loc="upper right", fontsize=7, ncol=3)
-        ax.grid(alpha=0.3)
-    axes[0].set_title("scripted manoeuvre: " + " / ".join(dict.fromkeys(log["phase"])))
-    fig.tight_layout()
-    try:
-        fig.savefig(path, format="png", dpi=110)
-    except OSError as exc:
-        raise DroneraceError(f"cannot write the plot to {path}: {exc.strerror or exc}") from None
-    finally:
-        plt.close(fig)
+    fig = manoeuvre_figure(log["t"], torch.tensor(log["pos"]), torch.tensor(log["rate"]), torch.tensor(log["rate_sp"]),
+                           torch.tensor(log["cmd"]), [start for _, start in PHASES[1:]],
+                           "scripted manoeuvre: " + " / ".join(dict.fromkeys(log["phase"])))
+    save_png(fig, path, PLOT_DPI)

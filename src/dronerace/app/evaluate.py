@@ -18,11 +18,11 @@ import numpy as np
 import torch
 from tqdm import tqdm
 
+from dronerace.app import plots
 from dronerace.cfg import parse_overrides, update
 from dronerace.env.config import EnvCfg, load_env_cfg
 from dronerace.env.terminations import Termination
 from dronerace.errors import DroneraceError
-from dronerace.evaluate import figures
 from dronerace.evaluate.metrics import episode_metrics
 from dronerace.evaluate.policies import checkpoint_env_cfg, default_policy, policy_label
 from dronerace.evaluate.replay_html import write_replay_html
@@ -173,19 +173,17 @@ def _summarize(rollouts: list[CaseRollout], label: str, spec: str, device: str, 
 
 def _figures(run_dir: Path, rollouts: list[CaseRollout], all_rows: list[dict], summary: dict,
              spec: str) -> list[FigureEntry]:
-    from dronerace.world.plot import plot_world
-
     def drawer(world, env):
-        return lambda ax, view: plot_world(ax, world, env, view)
+        return lambda ax, view: plots.plot_world(ax, world, env, view)
 
     entries = []
     levels = [(r, rows, c) for r, rows, c in zip(rollouts, all_rows, summary["cases"]) if r.case.level is not None]
     named = [(r, c) for r, c in zip(rollouts, summary["cases"]) if r.case.level is None]
     if levels:
         labels = [str(r.case.level) for r, _, _ in levels]
-        values = {k: [rows[k] for _, rows, _ in levels] for k in figures.VIOLIN_PANELS}
-        fig = figures.metric_violins(labels, values, [_proportion(c) for _, _, c in levels])
-        entries.append(FigureEntry(figures.save(fig, run_dir / "levels-metrics.png"), "Metrics by level",
+        values = {k: [rows[k] for _, rows, _ in levels] for k in plots.VIOLIN_PANELS}
+        fig = plots.metric_violins(labels, values, [_proportion(c) for _, _, c in levels])
+        entries.append(FigureEntry(plots.save_png(fig, run_dir / "levels-metrics.png"), "Metrics by level",
                                    "Per-episode metrics against difficulty level (violins, median line); "
                                    "red: success rate with its 95 % Wilson interval. Safety margin: minimum "
                                    "distance of the body centre to any obstacle, gate or the ground."))
@@ -195,29 +193,29 @@ def _figures(run_dir: Path, rollouts: list[CaseRollout], all_rows: list[dict], s
                 panels.append(f"level {r.case.level}, track {env}")
                 drawers.append(drawer(r.world, k))
                 trajs.append([t for t in r.trajectories if t.env == env])
-        fig = figures.level_samples_figure(drawers, trajs, panels)
-        entries.append(FigureEntry(figures.save(fig, run_dir / "levels-samples.png"), "Sample random tracks",
+        fig = plots.level_samples_figure(drawers, trajs, panels)
+        entries.append(FigureEntry(plots.save_png(fig, run_dir / "levels-samples.png"), "Sample random tracks",
                                    "Top views of sample tracks of each level with every episode flown on "
                                    "them, coloured by speed; x marks a crash or timeout end."))
     if named:
-        fig = figures.success_bars([f"{r.case.name} ({r.case.suite})" for r, _ in named],
+        fig = plots.success_bars([f"{r.case.name} ({r.case.suite})" for r, _ in named],
                                    [_proportion(c) for _, c in named])
-        entries.append(FigureEntry(figures.save(fig, run_dir / "tracks-success.png"), "Success on full tracks",
+        entries.append(FigureEntry(plots.save_png(fig, run_dir / "tracks-success.png"), "Success on full tracks",
                                    "Success rate per track with its 95 % Wilson interval (stress "
                                    "initialization)."))
         for r, c in named:
             rate = c["success"]
             title = f"{r.case.name} ({r.case.suite}): success {rate['successes']}/{rate['trials']}"
-            fig = figures.trajectory_figure(drawer(r.world, 0), r.trajectories, title)
-            entries.append(FigureEntry(figures.save(fig, run_dir / f"{r.case.suite}-{slug(r.case.name)}.png"),
+            fig = plots.trajectory_figure(drawer(r.world, 0), r.trajectories, title)
+            entries.append(FigureEntry(plots.save_png(fig, run_dir / f"{r.case.suite}-{slug(r.case.name)}.png"),
                                        f"Trajectories on {r.case.name}",
                                        "Top and side views, every episode coloured by speed; x marks an "
                                        "episode that did not finish."))
     train_dir = _training_dir(spec)
     if train_dir is not None:
-        fig = figures.training_figure(read_scalars(train_dir))
+        fig = plots.training_figure(read_scalars(train_dir))
         if fig is not None:
-            entries.append(FigureEntry(figures.save(fig, run_dir / "training.png"), "Training curves",
+            entries.append(FigureEntry(plots.save_png(fig, run_dir / "training.png"), "Training curves",
                                        f"From the training run {train_dir}."))
     return entries
 

@@ -1,0 +1,40 @@
+"""``dronerace track show``: a top and a side view of a track file, a shipped track or a random level."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import torch
+
+from dronerace.app.plots import save_png, track_views
+from dronerace.errors import DroneraceError
+from dronerace.world.levels import LEVELS, load_level, random_world
+from dronerace.world.tracks import list_tracks, load_track
+
+DPI = 110
+"""Resolution of the saved PNG (dots per inch)."""
+
+
+def show_track(file: str | None, level: int | None, seed: int, out: Path | None) -> Path:
+    """Save a PNG with a top and a side view of a track file / shipped track, or of a random
+    level-N world drawn with ``seed``. Returns the PNG path (default ``<name>.png`` in the cwd, or
+    in ``out`` when that is a folder)."""
+    if (file is None) == (level is None):
+        raise DroneraceError("track show: give either a track file/name or a level (not both)")
+    if file is not None:
+        spec = load_track(file)
+        world, name = spec.to_world(1), spec.name
+        title = f"{spec.name}: {spec.description}" if spec.description else spec.name
+    else:
+        if level not in LEVELS:
+            raise DroneraceError(f"unknown difficulty level {level!r}; choose one of "
+                                 f"{', '.join(map(str, LEVELS))} (shipped tracks: {', '.join(list_tracks())})")
+        cfg = load_level(level)
+        world = random_world(cfg, 1, torch.Generator().manual_seed(seed), "cpu")
+        name, title = f"level{level}_seed{seed}", f"{cfg.description} (seed {seed})"
+    out = Path(out) if out is not None else Path.cwd() / f"{name}.png"
+    if out.is_dir():  # --out DIR: the default file name inside it
+        out = out / f"{name}.png"
+    if not out.parent.is_dir():
+        raise DroneraceError(f"{out}: the folder {out.parent} does not exist")
+    return save_png(track_views(world, title), out, DPI)

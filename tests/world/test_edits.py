@@ -1,0 +1,39 @@
+"""The edit log of Scene and Waypoints: assign records the envs, caches follow without being told."""
+
+import torch
+
+from dronerace.env.config import load_env_cfg
+from dronerace.env.racing_env import RacingEnv
+from dronerace.world.edits import MAX_EDITS, EditLog
+from dronerace.world.scene import Scene
+
+
+def test_assign_bumps_the_version_and_names_the_envs():
+    scene, other = Scene.empty(4, 2), Scene.empty(2, 2)
+    assert scene.edits.version == 0 and scene.edits.changed_since(0).tolist() == []
+    scene.assign(torch.tensor([3, 1]), other)
+    scene.assign(torch.tensor([False, True, False, False]), Scene.empty(1, 2))
+    assert scene.edits.version == 2
+    assert scene.edits.changed_since(0).tolist() == [1, 3]
+    assert scene.edits.changed_since(1).tolist() == [1]
+    assert scene.edits.changed_since(2).tolist() == []
+    assert scene.to("cpu").edits.version == 0  # a new scene starts its own log
+    assert scene.select(torch.tensor([0])).edits.version == 0
+
+
+def test_a_cache_older_than_the_log_rebuilds_everything():
+    log = EditLog()
+    for i in range(MAX_EDITS + 1):
+        log.record(torch.tensor([i % 3]))
+    assert log.changed_since(0) is None
+    assert log.changed_since(1).tolist() == [0, 1, 2]
+
+
+def test_env_gate_corners_follow_new_worlds_without_notice():
+    env = RacingEnv(load_env_cfg("state"), 3, "cpu", seed=0)
+    corners = env._gate_corners_w()
+    assert env._gate_corners_w() is corners  # unchanged waypoints: nothing recomputed
+    env.randomize(torch.tensor([1]))
+    fresh = env.world.waypoints.corners_w()
+    assert torch.equal(env._gate_corners_w(), fresh)
+    env.close()
