@@ -37,15 +37,15 @@ class PursuitCfg:
     """Gains of the scripted pilot."""
 
     speed: float = bounded(6.0, 0.1, 30.0)
-    """m/s, 0.1..30: cruise speed toward the target gate centre."""
+    """m/s: cruise speed toward the target gate centre."""
     k_vel: float = bounded(2.5, 0.0, 50.0)
-    """1/s, 0..50: desired acceleration per m/s of velocity error."""
+    """1/s: desired acceleration per m/s of velocity error."""
     max_tilt: float = bounded(0.7, 0.05, 1.5)
-    """rad, 0.05..1.5: limit of the desired thrust direction from vertical."""
+    """rad: limit of the desired thrust direction from vertical."""
     k_att: float = bounded(8.0, 0.0, 100.0)
-    """1/s, 0..100: body rate per rad of attitude error."""
+    """1/s: body rate per rad of attitude error."""
     max_rate: float = bounded(6.0, 0.1, 11.0)
-    """rad/s, 0.1..11: limit of the commanded body rate per axis."""
+    """rad/s: limit of the commanded body rate per axis."""
 
 
 class PursuitPilot:

@@ -58,7 +58,7 @@ class EncoderCfg(Validated):
     kind: EncoderKind = EncoderKind.DCE
     """dce (the paper's frozen encoder) or flat (the raw low-resolution image, no encoder)."""
     near: float = bounded(0.5, 1e-3, 100.0)
-    """m, kind = flat: depth at and below which a pixel's nearness is 1, 0.001..100."""
+    """m, kind = flat: depth at and below which a pixel's nearness is 1."""
     weights: str = ""
     """VAE weights: a path to a ``pretrain-encoder`` output or an Aerial Gym state dict (270x480), or
     the bare name of a shipped encoder (``dce_cpu_36x64``). Empty: a randomly initialized frozen
@@ -67,7 +67,7 @@ class EncoderCfg(Validated):
     """Training: feed z ~ N(mean, exp(logvar)) (the paper, "this sampling makes the policy stochastic");
     False: feed the mean. Evaluation (load_policy) always feeds the mean."""
     batch_size: int = bounded(512, 1, 1 << 16)
-    """Images per encoder forward pass, 1..65536 (bounds memory at 270x480)."""
+    """Images per encoder forward pass (bounds memory at 270x480)."""
 
 
 @dataclass
@@ -75,11 +75,11 @@ class PolicyCfg(Validated):
     """Actor-critic MLP (reference §12.2)."""
 
     hidden_dims: tuple[int, ...] = bounded((256, 128, 128, 64), 1, 4096)
-    """Trunk layer widths, each 1..4096; an activation follows every layer."""
+    """Trunk layer widths; an activation follows every layer."""
     activation: Activation = Activation.ELU
     """Trunk activation: elu (paper), relu or tanh."""
     init_log_std: float = bounded(0.0, -5.0, 2.0)
-    """Initial state-independent log-std of every action, -5..2 (0 = std 1, the original)."""
+    """Initial state-independent log-std of every action (0 = std 1, the original)."""
     separate_critic: bool = False
     """False: the critic shares the trunk (rl_games ``separate: False``); True: own trunk of the same widths."""
     privileged_critic: bool = False
@@ -98,39 +98,39 @@ class PPOCfg(Validated):
     """PPO hyperparameters; defaults are the paper's (reference §13)."""
 
     num_steps_per_env: int = bounded(1024, 1, 1 << 16)
-    """Rollout horizon T [policy steps] per env per iteration, 1..65536."""
+    """Rollout horizon T [policy steps] per env per iteration."""
     minibatch_size: int = bounded(32768, 1, 1 << 24)
-    """Samples per minibatch, 1..2^24; must divide num_envs * num_steps_per_env."""
+    """Samples per minibatch; must divide num_envs * num_steps_per_env."""
     num_learning_epochs: int = bounded(8, 1, 100)
-    """Passes over the rollout per iteration, 1..100."""
+    """Passes over the rollout per iteration."""
     learning_rate: float = bounded(1e-3, 1e-8, 1.0)
-    """Initial Adam learning rate, 1e-8..1."""
+    """Initial Adam learning rate."""
     schedule: Schedule = Schedule.ADAPTIVE
     """Learning-rate schedule: adaptive (paper) or fixed."""
     desired_kl: float = bounded(0.016, 1e-6, 10.0)
-    """KL threshold of the adaptive schedule, 1e-6..10."""
+    """KL threshold of the adaptive schedule."""
     lr_min: float = bounded(1e-6, 1e-10, 1.0)
-    """Lower bound of the adaptive learning rate (rl_games 1e-6), 1e-10..1."""
+    """Lower bound of the adaptive learning rate (rl_games 1e-6)."""
     lr_max: float = bounded(1e-2, 1e-10, 1.0)
-    """Upper bound of the adaptive learning rate (rl_games 1e-2), 1e-10..1."""
+    """Upper bound of the adaptive learning rate (rl_games 1e-2)."""
     gamma: float = bounded(0.99, 0.0, 1.0)
-    """Discount per policy step, 0..1."""
+    """Discount per policy step."""
     lam: float = bounded(0.95, 0.0, 1.0)
-    """GAE lambda, 0..1."""
+    """GAE lambda."""
     clip_param: float = bounded(0.2, 0.0, 10.0)
-    """PPO ratio clip and value clip, 0..10."""
+    """PPO ratio clip and value clip."""
     value_loss_coef: float = bounded(2.0, 0.0, 100.0)
-    """rl_games critic_coef, 0..100; the loss uses 0.5 * coef * value error^2, as rl_games does."""
+    """rl_games critic_coef; the loss uses 0.5 * coef * value error^2, as rl_games does."""
     clip_value_loss: bool = True
     """Clip the value update to +-clip_param around the rollout values (rl_games clip_value)."""
     entropy_coef: float = bounded(0.0, 0.0, 1.0)
-    """Entropy bonus weight, 0..1."""
+    """Entropy bonus weight."""
     bounds_loss_coef: float = bounded(1e-4, 0.0, 1.0)
-    """Weight of sum(relu(|mu| - bounds_soft)^2) (rl_games bounds loss), 0..1."""
+    """Weight of sum(relu(|mu| - bounds_soft)^2) (rl_games bounds loss)."""
     bounds_soft: float = bounded(1.1, 0.0, 10.0)
-    """Soft bound on the action mean, 0..10."""
+    """Soft bound on the action mean."""
     max_grad_norm: float = bounded(1.0, 1e-6, 1e6)
-    """Global gradient-norm clip over all trainable parameters, 1e-6..1e6."""
+    """Global gradient-norm clip over all trainable parameters."""
     reward_scale: float = bounded(0.1, 1e-6, 1e6)
     """Rewards are multiplied by this for learning only (rl_games reward_shaper); logs stay unscaled."""
     normalize_value: bool = True
@@ -147,19 +147,19 @@ class RunCfg(Validated):
     """The training loop."""
 
     iterations: int = bounded(1000, 1, 10_000_000)
-    """PPO iterations (one rollout + one update each), 1..1e7."""
+    """PPO iterations (one rollout + one update each)."""
     save_interval: int = bounded(50, 1, 10_000_000)
-    """Checkpoint every this many iterations (and at exit), 1..1e7."""
+    """Checkpoint every this many iterations (and at exit)."""
     keep_checkpoints: int = bounded(3, 1, 10_000)
-    """Periodic checkpoints kept on disk (the newest), 1..10000."""
+    """Periodic checkpoints kept on disk (the newest)."""
     naive: bool = False
     """Ablation: draw the random tracks once and keep them for the whole run (no per-rollout randomize)."""
     seed: int = bounded(0, 0, 2**62)
-    """Seed of the env, policy-noise, latent-noise and minibatch generators, 0..2^62."""
+    """Seed of the env, policy-noise, latent-noise and minibatch generators."""
     progress_bar: bool = True
     """Show a tqdm bar with the iteration ETA."""
     torch_threads: int = bounded(0, 0, 1024)
-    """CPU threads of torch for this process, 0..1024 (0 = leave torch's default)."""
+    """CPU threads of torch for this process (0 = leave torch's default)."""
 
 
 @dataclass
@@ -169,7 +169,7 @@ class TrainCfg(Validated):
     env_preset: str = "paper"
     """Env preset (data/configs/env/<name>.yaml or a YAML path) that ``env`` starts from."""
     num_envs: int = bounded(512, 1, 1 << 20)
-    """Parallel envs, 1..2^20."""
+    """Parallel envs."""
     env: EnvCfg = field(default_factory=EnvCfg)
     """The env config (the env preset, then this preset's ``env:`` section, then ``env.*`` overrides)."""
     encoder: EncoderCfg = field(default_factory=EncoderCfg)

@@ -23,13 +23,13 @@ class CurriculumCfg(Validated):
     enabled: bool = False
     """Adapt the upper bound of ``env.world.obstacles.density_scale`` to the training success."""
     start: float = bounded(0.2, 0.0, 10.0)
-    """Initial upper bound of the density scale, 0..10 (clamped to the preset's range)."""
+    """Initial upper bound of the density scale (clamped to the preset's range)."""
     step: float = bounded(0.05, 1e-4, 10.0)
-    """Change of the bound per iteration, 1e-4..10."""
+    """Change of the bound per iteration."""
     up: float = bounded(0.6, 0.0, 1.0)
-    """Rollout success (first episodes finished) at or above which the bound rises, 0..1."""
+    """Rollout success (first episodes finished) at or above which the bound rises."""
     down: float = bounded(0.4, 0.0, 1.0)
-    """Rollout success below which the bound falls, 0..1 (at most ``up``)."""
+    """Rollout success below which the bound falls (at most ``up``)."""
 
 
 class DensityCurriculum:

@@ -37,19 +37,19 @@ class ChaseCfg(Validated):
     """The chase camera: image size, placement behind the drone and depth shading."""
 
     width: int = bounded(256, 8, 4096)
-    """Image width [px], 8..4096."""
+    """Image width [px]."""
     height: int = bounded(144, 8, 4096)
-    """Image height [px], 8..4096."""
+    """Image height [px]."""
     hfov_deg: float = bounded(90.0, 10.0, 170.0)
-    """Horizontal field of view [deg], 10..170."""
+    """Horizontal field of view [deg]."""
     back: float = bounded(3.0, 0.0, 100.0)
-    """m, 0..100: camera distance behind the drone along its horizontal heading."""
+    """m: camera distance behind the drone along its horizontal heading."""
     up: float = bounded(1.2, 0.0, 100.0)
-    """m, 0..100: camera height above the drone; the camera pitches down to look at the drone."""
+    """m: camera height above the drone; the camera pitches down to look at the drone."""
     max_depth: float = bounded(40.0, 1.0, 1000.0)
-    """m, 1..1000: depth of the darkest shade; farther is sky."""
+    """m: depth of the darkest shade; farther is sky."""
     marker_px: int = bounded(2, 0, 32)
-    """px, 0..32: half-size of the drone's and the points' square markers."""
+    """px: half-size of the drone's and the points' square markers."""
     backend: Backend = Backend.WARP
     """Renderer of the depth camera (``warp`` or the ``torch`` oracle)."""
 

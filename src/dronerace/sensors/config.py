@@ -27,26 +27,26 @@ class CameraCfg(Validated):
     """Fields of older configs (saved runs, checkpoints) that are accepted and ignored, with why."""
 
     width: int = bounded(480, 1, 4096)
-    """Image width [px], 1..4096. Paper 480; the cpu preset uses 64 (see docs/camera.md)."""
+    """Image width [px]. Paper 480; the cpu preset uses 64 (see docs/camera.md)."""
     height: int = bounded(270, 1, 4096)
-    """Image height [px], 1..4096. Paper 270; the cpu preset uses 36."""
+    """Image height [px]. Paper 270; the cpu preset uses 36."""
     hfov_deg: float = bounded(90.0, 1.0, 179.0)
-    """Horizontal field of view [deg], 1..179; pixels are square, so VFOV follows from the aspect."""
+    """Horizontal field of view [deg]; pixels are square, so VFOV follows from the aspect."""
     max_depth: float = bounded(20.0, 0.1, 1000.0)
-    """Depth normalisation and far clip [m], 0.1..1000: pixel = min(depth / max_depth, 1)."""
+    """Depth normalisation and far clip [m]: pixel = min(depth / max_depth, 1)."""
     mount_pos_b: tuple[float, float, float] = bounded((0.08, 0.0, 0.015), -1.0, 1.0)
-    """Nominal camera position [m], body frame (FLU), each in -1..1."""
+    """Nominal camera position [m], body frame (FLU)."""
     tilt_deg: float = bounded(30.0, -90.0, 90.0)
-    """Nominal up-tilt of the optical axis [deg], -90..90 (positive = nose up)."""
+    """Nominal up-tilt of the optical axis [deg] (positive = nose up)."""
     mount_pos_range: tuple[float, float, float] = bounded((0.01, 0.0, 0.01), 0.0, 0.5)
-    """Half-width of the uniform per-env mount offset [m], body x, y, z, each 0..0.5."""
+    """Half-width of the uniform per-env mount offset [m], body x, y, z."""
     tilt_range_deg: float = bounded(5.0, 0.0, 45.0)
-    """Half-width of the uniform per-env tilt offset [deg], 0..45."""
+    """Half-width of the uniform per-env tilt offset [deg]."""
     backend: Backend = Backend.WARP
     """Renderer: "warp" (default) or "torch" (oracle)."""
     supersample: int = bounded(1, 1, 8)
-    """Render at k x the resolution and min-pool k x k blocks (1 = off), 1..8."""
+    """Render at k x the resolution and min-pool k x k blocks (1 = off)."""
     cpu_threads: int = bounded(2, 1, 64)
-    """Python threads that split the env range of a Warp CPU launch, 1..64 (ignored on CUDA)."""
+    """Python threads that split the env range of a Warp CPU launch (ignored on CUDA)."""
     torch_chunk: int = bounded(1 << 18, 1 << 10, 1 << 26)
-    """Torch oracle: (env, primitive, ray) triples per chunk, 2^10..2^26 (bounds its memory)."""
+    """Torch oracle: (env, primitive, ray) triples per chunk (bounds its memory)."""
