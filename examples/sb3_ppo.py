@@ -7,8 +7,13 @@ All N envs step together in one :class:`~dronerace.env.gym_vector.RacingVectorEn
 seen by SB3 through :class:`~dronerace.env.sb3_vec_env.Sb3VecEnv`; every episode flies a fresh
 random segment. Training stops after ``--minutes`` of wall time (or ``--steps`` env steps); the
 model is saved to ``OUT/model.zip`` and the deterministic policy then flies one episode on each
-of ``--eval-episodes`` fresh segments (a seed training never drew) with ``dronerace.env.fly.fly``,
-the first-episode outcome that ``benchmarks/train.py`` reports as success.
+of ``--eval-episodes`` fresh segments (a seed training never drew), the first-episode outcome that
+``benchmarks/train.py`` reports as success.
+
+Plain SB3 PPO with the recipe's sizes only learns to hover here (0 % success after 30 min). What
+the shipped rsl_rl recipe (``configs/train/state.yaml``) has and SB3 lacks is added below, each
+piece in its own class: time-outs treated as failures, rsl_rl's per-minibatch KL-adaptive learning
+rate, a shared actor-critic trunk and a value head on normalized returns (docs/gymnasium.md).
 """
 
 from __future__ import annotations
@@ -22,12 +27,13 @@ import numpy as np
 import torch
 from stable_baselines3 import PPO
 from stable_baselines3.common.callbacks import BaseCallback
+from stable_baselines3.common.policies import MultiInputActorCriticPolicy
+from stable_baselines3.common.torch_layers import BaseFeaturesExtractor, CombinedExtractor
 from stable_baselines3.common.vec_env import VecEnvWrapper, VecMonitor
 
-from dronerace.env.fly import fly
+from dronerace.app.fly import fly
 from dronerace.env.gym_adapter import observation_space, to_numpy
 from dronerace.env.gym_vector import RacingVectorEnv
-from dronerace.env.racing_env import RacingEnv
 from dronerace.env.sb3_vec_env import Sb3VecEnv
 from dronerace.gym import env_cfg
 
@@ -36,8 +42,9 @@ EVAL_SEED = 987_654_321
 
 
 class ScaledReward(VecEnvWrapper):
-    """Rewards times a constant, as the rsl_rl recipe trains (``ppo.reward_scale``: 0.1): the value
-    targets stay O(1), so the value loss does not swamp the policy's share of the clipped gradient."""
+    """Rewards times a constant, as the rsl_rl recipe trains (``ppo.reward_scale``: 0.1). With the
+    normalized value and advantages below the scale cancels out of the losses; SB3's logged episode
+    rewards (``VecMonitor``, inside this wrapper) stay unscaled."""
 
     def __init__(self, venv, scale: float):
         super().__init__(venv)
@@ -49,6 +56,116 @@ class ScaledReward(VecEnvWrapper):
     def step_wait(self):
         obs, reward, dones, infos = self.venv.step_wait()
         return obs, reward * self.scale, dones, infos
+
+
+class TimeOutsAsFailures(VecEnvWrapper):
+    """Time-outs end the return like crashes (rsl_rl's ``ppo.bootstrap_time_outs: false``): the env
+    charges a time-out as a failure (reward -10), so SB3 must not add gamma * V(final obs) to it."""
+
+    def reset(self):
+        return self.venv.reset()
+
+    def step_wait(self):
+        obs, reward, dones, infos = self.venv.step_wait()
+        for info in infos:
+            info.pop("TimeLimit.truncated", None)
+        return obs, reward, dones, infos
+
+
+class SharedTrunk(BaseFeaturesExtractor):
+    """The Dict observation concatenated, then one ELU MLP under both the action and the value head
+    (the recipe's actor-critic, rl_games ``separate: False``; SB3's ``net_arch`` builds two MLPs)."""
+
+    def __init__(self, observation_space, hidden: tuple[int, ...] = (256, 128, 128, 64)):
+        super().__init__(observation_space, features_dim=hidden[-1])
+        self.concat = CombinedExtractor(observation_space)
+        layers, width = [], self.concat.features_dim
+        for h in hidden:
+            layers += [torch.nn.Linear(width, h), torch.nn.ELU()]
+            width = h
+        self.mlp = torch.nn.Sequential(*layers)
+
+    def forward(self, obs):
+        return self.mlp(self.concat(obs))
+
+
+class NormalizedValuePolicy(MultiInputActorCriticPolicy):
+    """rl_games' ``normalize_value``: the value head predicts returns normalized by their running
+    mean and std. Rollouts (``forward``, ``predict_values``) get de-normalized values, so GAE works
+    in return units; the update (``evaluate_actions``) stays normalized and meets normalized returns."""
+
+    def __init__(self, *args, **kwargs):
+        super().__init__(*args, **kwargs)
+        self.register_buffer("return_stats", torch.tensor([0.0, 1.0, 0.0], dtype=torch.float64))  # mean, var, n
+
+    def normalize_rollout(self, buffer) -> None:
+        """Merge the rollout's returns into the running statistics, then normalize the rollout's
+        returns and values in place (before the update reads them)."""
+        mean, var, count = self.return_stats.tolist()
+        n, batch_mean, batch_var = buffer.returns.size, float(buffer.returns.mean()), float(buffer.returns.var())
+        delta, total = batch_mean - mean, count + n
+        mean += delta * n / total
+        var = (var * count + batch_var * n + delta**2 * count * n / total) / total
+        self.return_stats.copy_(torch.tensor([mean, var, total], dtype=torch.float64))
+        std = (var + 1e-5) ** 0.5
+        buffer.returns = ((buffer.returns - mean) / std).astype(np.float32)
+        buffer.values = ((buffer.values - mean) / std).astype(np.float32)
+
+    def _denormalize(self, values: torch.Tensor) -> torch.Tensor:
+        mean, var, _ = self.return_stats.tolist()
+        return values * (var + 1e-5) ** 0.5 + mean
+
+    def forward(self, obs, deterministic: bool = False):
+        actions, values, log_prob = super().forward(obs, deterministic)
+        return actions, self._denormalize(values), log_prob
+
+    def predict_values(self, obs):
+        return self._denormalize(super().predict_values(obs))
+
+
+class RecipePPO(PPO):
+    """SB3 PPO with rsl_rl's adaptive learning rate, applied as rsl_rl applies it, before every
+    minibatch step: the KL between the rollout policy and the current one on that minibatch (SB3's
+    ``approx_kl`` estimator) sets lr / 1.5 if KL > 2 desired_kl and lr * 1.5 if KL < desired_kl / 2,
+    kept in [lr_min, lr_max]. Measured: a fixed lr 1e-3 (SB3's only built-in choice besides a
+    progress schedule) only hovers. With :class:`NormalizedValuePolicy` it also normalizes each rollout."""
+
+    def __init__(self, *args, desired_kl: float = 0.016, lr_min: float = 1e-6, lr_max: float = 1e-2, **kwargs):
+        self.desired_kl, self.lr_min, self.lr_max = desired_kl, lr_min, lr_max
+        super().__init__(*args, **kwargs)
+
+    def _setup_model(self) -> None:
+        super()._setup_model()
+        self.lr = self.lr_schedule(1.0)
+        get, evaluate = self.rollout_buffer.get, self.policy.evaluate_actions
+
+        def get_keeping_old_log_prob(batch_size=None):
+            for batch in get(batch_size):
+                self.policy.old_log_prob = batch.old_log_prob
+                yield batch
+
+        def evaluate_and_adapt_lr(obs, actions):  # PPO.train calls it once per minibatch, before the step
+            values, log_prob, entropy = evaluate(obs, actions)
+            with torch.no_grad():
+                log_ratio = log_prob - self.policy.old_log_prob
+                kl = float(((log_ratio.exp() - 1.0) - log_ratio).mean())
+            if kl > 2.0 * self.desired_kl:
+                self.lr = max(self.lr / 1.5, self.lr_min)
+            elif kl < 0.5 * self.desired_kl:
+                self.lr = min(self.lr * 1.5, self.lr_max)
+            for group in self.policy.optimizer.param_groups:
+                group["lr"] = self.lr
+            return values, log_prob, entropy
+
+        self.rollout_buffer.get, self.policy.evaluate_actions = get_keeping_old_log_prob, evaluate_and_adapt_lr
+
+    def _update_learning_rate(self, optimizers) -> None:
+        self.logger.record("train/learning_rate", self.lr)  # the lr is set per minibatch above
+
+    def train(self) -> None:
+        if isinstance(self.policy, NormalizedValuePolicy):
+            self.policy.normalize_rollout(self.rollout_buffer)
+        super().train()
 
 
 class WallClock(BaseCallback):
@@ -63,14 +180,14 @@ class WallClock(BaseCallback):
 
 
 def success_on_fresh_segments(model: PPO, cfg, episodes: int) -> dict[str, float]:
-    """Shares of first episodes (one per fresh segment) that finish, crash or time out."""
+    """Shares of first episodes (one per fresh segment, ``dronerace.app.fly.fly``) that finish, crash or time out."""
     space = observation_space(cfg)
 
-    def act(env: RacingEnv, obs) -> torch.Tensor:
+    def policy(obs) -> torch.Tensor:
         action, _ = model.predict(to_numpy(obs, space), deterministic=True)
-        return torch.from_numpy(action).to(env.device)
+        return torch.from_numpy(action)
 
-    reasons = np.array(fly(cfg, act, episodes, "cpu", EVAL_SEED).reason)
+    reasons = np.array(fly(cfg, policy, episodes, "cpu", EVAL_SEED).reason)
     return {"success": float((reasons == "finish").mean()),
             "crash": float(np.isin(reasons, ["collision", "out_of_bounds"]).mean()),
             "timeout": float((reasons == "timeout").mean())}
@@ -82,7 +199,7 @@ def main(argv: list[str] | None = None) -> dict:
     parser.add_argument("--steps", type=int, default=None, help="stop after this many env steps instead")
     parser.add_argument("--num-envs", type=int, default=256, help="envs stepped together")
     parser.add_argument("--n-steps", type=int, default=160, help="PPO rollout length per env")
-    parser.add_argument("--lr", type=float, default=1e-3, help="Adam learning rate")
+    parser.add_argument("--lr", type=float, default=1e-3, help="initial Adam learning rate (then KL-adaptive)")
     parser.add_argument("--compile", action="store_true",
                         help="torch.compile the physics (sim.compile: ~3x env-steps/s; the first step compiles, "
                              "up to ~2 min with a cold cache)")
@@ -92,15 +209,23 @@ def main(argv: list[str] | None = None) -> dict:
     args = parser.parse_args(argv)
 
     cfg = env_cfg("state", **{"sim.compile": args.compile})
-    envs = ScaledReward(VecMonitor(Sb3VecEnv(RacingVectorEnv(cfg, args.num_envs, seed=args.seed))), 0.1)
+    envs = TimeOutsAsFailures(ScaledReward(VecMonitor(Sb3VecEnv(RacingVectorEnv(cfg, args.num_envs, seed=args.seed))),
+                                           0.1))
     batch = args.num_envs * args.n_steps
-    # the shipped rsl_rl state recipe's sizes: 256 envs x 160 steps, 5 epochs of 4 minibatches, ELU
-    # trunk, std 0.37 at start, rewards x 0.1, value loss x 2, gradient norm clipped at 1
-    model = PPO("MultiInputPolicy", envs, n_steps=args.n_steps, batch_size=max(batch // 4, 1), n_epochs=5,
-                learning_rate=args.lr, gamma=0.99, gae_lambda=0.95, clip_range=0.2, ent_coef=0.0,
-                vf_coef=2.0, max_grad_norm=1.0,
-                policy_kwargs={"net_arch": [256, 128, 128, 64], "activation_fn": torch.nn.ELU, "log_std_init": -1.0},
-                seed=args.seed, device="cpu", verbose=1)
+    # non-default SB3 settings, each the shipped rsl_rl state recipe's:
+    model = RecipePPO(
+        NormalizedValuePolicy, envs,
+        n_steps=args.n_steps,                 # 256 envs x 160 steps per update
+        batch_size=max(batch // 4, 1),        # 4 minibatches ...
+        n_epochs=5,                           # ... times 5 epochs
+        learning_rate=args.lr,                # the start; RecipePPO adapts it per minibatch
+        vf_coef=1.0,                          # SB3: coef * MSE; rl_games critic_coef 2: 2 * 0.5 * MSE
+        clip_range_vf=0.2,                    # rl_games clip_value (in normalized-return units)
+        max_grad_norm=1.0,                    # one global gradient-norm clip at 1
+        policy_kwargs={"features_extractor_class": SharedTrunk,  # shared 256-128-128-64 ELU trunk
+                       "net_arch": [],                           # heads straight on the trunk
+                       "log_std_init": -1.0},                    # std 0.37 at start (std 1 only hovers)
+        seed=args.seed, device="cpu", verbose=1)  # gamma 0.99, lambda 0.95, clip 0.2, ent_coef 0: SB3's defaults
     start = time.monotonic()
     model.learn(total_timesteps=args.steps or 10**12, callback=WallClock(args.minutes * 60), progress_bar=False)
     train_s = time.monotonic() - start
