@@ -17,7 +17,7 @@ def test_hold_after_repeats_the_end_substep():
 
 def test_step_info_flags_follow_the_termination():
     code = torch.tensor([int(t) for t in Termination])  # RUNNING, FINISH, COLLISION, TIMEOUT, OOB, INVALID
-    info = StepInfo(trace=None, termination=code, end_substep=code, contact_substep=code, contact_prim=code,
+    info = StepInfo(trace=None, termination=code, end_substep=code, contact_prim=code,
                     passed=code)
     assert info.done.tolist() == [False, True, True, True, True, True]
     assert info.crashed.tolist() == [False, False, True, False, True, False]

@@ -32,7 +32,7 @@ def test_step_record_names_what_was_hit_and_cuts_the_margin_at_the_crash_substep
     trace = SimpleNamespace(pos_w=pos, quat_w=torch.tensor([1.0, 0.0, 0.0, 0.0]).expand(3, 4, 4),
                             vel_w=torch.zeros(3, 4, 3), ang_vel_b=torch.zeros(3, 4, 3), motor_cmd=torch.zeros(3, 4, 4))
     info = StepInfo(trace=trace, termination=torch.tensor([1, 1, -1]), end_substep=torch.tensor([2, 1, 3]),
-                    contact_substep=torch.tensor([2, 1, -1]), contact_prim=torch.tensor([1, GROUND, NO_HIT]),
+                    contact_prim=torch.tensor([1, GROUND, NO_HIT]),
                     passed=torch.zeros(3, dtype=torch.long))
     rec = _step_record(scene, info, torch.zeros(3, dtype=torch.long))
     assert [CRASH_WITH_NAMES[c] for c in rec.crash_with.tolist()] == ["tree", "ground", "none"]

@@ -10,10 +10,9 @@ from __future__ import annotations
 import numpy as np
 import torch
 
-from dronerace.env.observations import gather_waypoint
 from dronerace.env.racing_env import RacingEnv
 from dronerace.errors import DroneraceError
-from dronerace.sensors.chase import ChaseCfg, beside_depth, chase_view
+from dronerace.sensors.chase import ChaseCfg, beside_depth, chase_view, next_gate_marks
 
 RENDER_MODES = ("rgb_array", "depth")
 """The render modes of :class:`RacingGymEnv` and :class:`RacingVectorEnv`."""
@@ -38,9 +37,8 @@ def render_frames(env: RacingEnv, render_mode: str, chase: ChaseCfg) -> np.ndarr
     obs = env.get_observations()
     if render_mode == "depth":
         return obs["depth"][:, 0].cpu().numpy()
-    s, wps = env.quad.state, env.world.waypoints
-    last = wps.num_waypoints - 1
-    marks = torch.stack([gather_waypoint(wps.pos_w, (env.state.target + k).clamp(max=last)) for k in (0, 1)], dim=1)
+    s = env.quad.state
+    marks = next_gate_marks(env.world.waypoints.pos_w, env.state.target)
     image = chase_view(env.world.scene, s.pos_w, s.quat_w, chase, marks_w=marks)
     if "depth" in obs.keys():
         image = beside_depth(image, obs["depth"])

@@ -135,7 +135,6 @@ class RacingEnv:
         collided = code == Termination.COLLISION
         info = StepInfo(trace=trace, termination=code,
                         end_substep=torch.where(is_crash(code), crash_substep, num_sub - 1),
-                        contact_substep=torch.where(collided, hit_substep, -1),
                         contact_prim=torch.where(collided, hit_prim, NO_HIT), passed=passed)
         with self._timed("reward"):
             inputs = self._reward_inputs(info, target, act)
@@ -272,7 +271,8 @@ class RacingEnv:
         k = ids.shape[0]
         fresh = new_worlds(self.cfg, k, self.generator, self.device)
         self.world.assign(ids, fresh)
-        self._solid = _has_solids(self.world)
+        # only the fresh worlds can add solids; a full redraw may also remove them all
+        self._solid = _has_solids(self.world) if k == self.num_envs else self._solid or _has_solids(fresh)
         pos_b, tilt = sample_mounts(self.cfg.camera, k, self.generator, self.device)
         self.state.mount_pos_b[ids], self.state.mount_tilt[ids] = pos_b, tilt
         if self.cfg.randomize_dynamics:
@@ -306,7 +306,9 @@ class RacingEnv:
         s, wps, o, st = self.quad.state, self.world.waypoints, self.cfg.obs, self.state
         sel = slice(None) if ids is None else ids
         pos_w, quat_w, last_action = s.pos_w[sel], s.quat_w[sel], st.last_action[sel]
-        scene = self.world.scene if ids is None else self.world.scene.select(ids)
+        # the subset's sub-scene is gathered only for the groups that read geometry
+        scene = self.world.scene if ids is None or not (o.critic or self.camera is not None) \
+            else self.world.scene.select(ids)
         with self._timed("observation"):
             state = obs.drone_state(pos_w, st.spawn_pos_w[sel], quat_w, s.vel_w[sel], s.ang_vel_b[sel], o)
             waypoints = obs.observed_waypoints(pos_w, quat_w, wps.pos_w[sel], wps.quat_w[sel], self._gate_corners_w()[sel],

@@ -29,9 +29,6 @@ class StepInfo:
     """(N,) long in 0..S-1: the substep whose pose the step's rewards were computed at and after
     which the step's path does not count: the crash substep (first substep whose interval holds a
     contact, or first substep out of bounds) on a ``COLLISION`` / ``OUT_OF_BOUNDS`` step, else S-1."""
-    contact_substep: Tensor
-    """(N,) long: substep 0..S-1 whose interval (s-1, s] holds the contact that ended the episode,
-    -1 unless ``termination`` is ``COLLISION``."""
     contact_prim: Tensor
     """(N,) long: the scene primitive of that contact (an index into the env's scene),
     ``world.collision.GROUND``, or ``world.collision.NO_HIT`` (no contact, or a non-finite pose)."""
@@ -45,6 +42,13 @@ class StepInfo:
     def done(self) -> Tensor:
         """(N,) bool: the episode ended in this step."""
         return self.termination != Termination.RUNNING
+
+    @property
+    def contact_substep(self) -> Tensor:
+        """(N,) long: substep 0..S-1 whose interval (s-1, s] holds the contact that ended the episode,
+        -1 unless ``termination`` is ``COLLISION`` (a contact wins only up to the first substep out of
+        bounds, so it is then ``end_substep``)."""
+        return torch.where(self.termination == Termination.COLLISION, self.end_substep, -1)
 
     @property
     def crashed(self) -> Tensor:

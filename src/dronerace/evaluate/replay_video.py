@@ -17,7 +17,7 @@ import torch
 
 from dronerace.errors import DroneraceError
 from dronerace.evaluate.replays import Replay, load_replay, replay_path
-from dronerace.sensors.chase import ChaseCfg, beside_depth, chase_view
+from dronerace.sensors.chase import ChaseCfg, beside_depth, chase_view, next_gate_marks
 from dronerace.world.scene import Scene
 
 VIDEO_SUFFIXES = (".mp4", ".gif")
@@ -76,10 +76,9 @@ def replay_frames(replay: Replay, chase: ChaseCfg) -> np.ndarray:
     steps = replay.pos_w.shape[0]
     pos = torch.from_numpy(replay.pos_w[:, -1]).float()  # (T, 3) m, world: after each step
     quat = torch.from_numpy(replay.quat_w[:, -1]).float()
-    wps = torch.from_numpy(replay.wp_pos_w).float()
-    nxt = torch.from_numpy(replay.gates).long() + 1  # waypoint 0 is the start: the target after g gates is g + 1
-    last = wps.shape[0] - 1
-    marks = torch.stack((wps[nxt.clamp(max=last)], wps[(nxt + 1).clamp(max=last)]), dim=1)  # (T, 2, 3)
+    wps = torch.from_numpy(replay.wp_pos_w).float().expand(steps, -1, -1)
+    target = torch.from_numpy(replay.gates).long() + 1  # waypoint 0 is the start: the target after g gates is g + 1
+    marks = next_gate_marks(wps, target)  # (T, 2, 3)
     frames = []
     for lo in range(0, steps, FRAMES_PER_BATCH):
         sel = slice(lo, min(lo + FRAMES_PER_BATCH, steps))

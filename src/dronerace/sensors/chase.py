@@ -106,6 +106,20 @@ def chase_view(scene: Scene, drone_pos_w: Tensor, drone_quat_w: Tensor, cfg: Cha
     return image
 
 
+def next_gate_marks(wp_pos_w: Tensor, target: Tensor) -> Tensor:
+    """The centres of each env's target waypoint and the one after it (clamped to the last waypoint).
+
+    Args:
+        wp_pos_w: (N, G, 3) m, world frame: waypoint centres.
+        target: (N,) long: the target waypoint index.
+
+    Returns:
+        (N, 2, 3) m, world frame: the ``marks_w`` of :func:`chase_view`.
+    """
+    idx = torch.stack((target, target + 1), dim=1).clamp(max=wp_pos_w.shape[1] - 1)
+    return wp_pos_w.gather(1, idx.unsqueeze(-1).expand(-1, -1, 3))
+
+
 def beside_depth(image: Tensor, depth: Tensor) -> Tensor:
     """The chase view with a depth image to its right, scaled to its height by nearest neighbour.
 
