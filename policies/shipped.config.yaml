@@ -64,6 +64,8 @@ env:
     - -1.0
     - 0.0
     compile: true
+    backend: torch
+    warp_cpu_threads: 1
     body:
       mass: 0.76
       inertia:
@@ -191,7 +193,6 @@ env:
       - 3.0
       - 18.0
       gate_flag: 1
-      gate_bar_width: 0.225
       anchor_id: 1
       anchor_pos:
       - 0.0
@@ -255,6 +256,9 @@ env:
       extra_clearance: 0.0
       wall_dist_scale: 1.0
       std_dev_scale: 1.0
+      blocker_share: 0.5
+      blocker_offset: 0.8
+      blocker_margin: 0.5
       density_scale:
       - 0.0
       - 1.0
@@ -329,6 +333,15 @@ env:
     supersample: 2
     cpu_threads: 1
     torch_chunk: 262144
+  drone_box:
+    size:
+    - 0.2869
+    - 0.3238
+    - 0.05
+    center_b:
+    - 0.0
+    - 0.0
+    - 0.015
   randomize_dynamics: false
 encoder:
   kind: flat
@@ -371,7 +384,7 @@ ppo:
   normalize_advantage: true
   bootstrap_time_outs: false
 run:
-  iterations: 45
+  iterations: 62
   save_interval: 5
   keep_checkpoints: 1000
   naive: false

@@ -3,7 +3,7 @@
 #   stage 1: `state` preset, seed 0  -> the state policy (policies/state_obstacle_free.pt), ~26 min
 #   stage 2: `depth` preset, warm-started from stage 1            -> policies/depth_stage2.pt
 #   stage 3: `depth_long` preset, warm-started from stage 2       -> policies/depth_stage3.pt
-#   stage 4: `depth_close` preset, warm-started from stage 3      -> the shipped depth policy
+#   stage 4: `depth_block` preset, warm-started from stage 3      -> the shipped depth policy
 # Re-running the script after an interruption resumes the stage it was in (--resume); a finished
 # stage is skipped. Usage: scripts/train_shipped.sh [RUNS_DIR] [extra overrides for stages 2-4 ...]
 set -euo pipefail
@@ -28,5 +28,5 @@ stage depth depth "policy.warm_start=$state_ckpt" "$@"
 depth_ckpt=$(ls "$runs/depth/checkpoints"/model_*.pt | sort | tail -1)
 stage depth_long depth_long "policy.warm_start=$depth_ckpt" "$@"
 long_ckpt=$(ls "$runs/depth_long/checkpoints"/model_*.pt | sort | tail -1)
-stage depth_close depth_close "policy.warm_start=$long_ckpt" "$@"
-echo "shipped policy candidate: $(ls "$runs/depth_close/checkpoints"/model_*.pt | sort | tail -1)"
+stage depth_block depth_block "policy.warm_start=$long_ckpt" "$@"
+echo "shipped policy candidate: $(ls "$runs/depth_block/checkpoints"/model_*.pt | sort | tail -1)"

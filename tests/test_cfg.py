@@ -149,3 +149,19 @@ def test_update_checks_rules_once_on_the_result_and_names_the_file():
         cfgmod.update_layers(TreeOfCfg(), [({"pair": {"hi": 11}}, "a.yaml"), ({}, "command line")])
     with pytest.raises(ConfigError, match=r"^command line: pair\.lo: 7 exceeds hi \(1\)$"):
         cfgmod.update_layers(TreeOfCfg(), [({"pair": {"lo": 7}}, "command line"), ({"pair": {}}, "command line")])
+
+
+def test_cross_field_rules_hold_for_configs_built_alone():
+    """Each rule lives on the config that owns both fields, so a sub-config built in code is checked."""
+    from dronerace.learn.config import PPOCfg
+    from dronerace.learn.curriculum import CurriculumCfg
+    from dronerace.sim.config import ControllerCfg, RandomizationCfg
+
+    cases = [(lambda: RandomizationCfg(mass_scale=(2.0, 1.0)), r"RandomizationCfg: mass_scale: lower bound 2 exceeds"),
+             (lambda: ControllerCfg(max_rate_dps=(50.0, 670.0, 670.0)),
+              r"ControllerCfg: max_rate_dps\[0\]: 50 is below center_rate_dps\[0\] = 100"),
+             (lambda: PPOCfg(lr_min=0.1, lr_max=0.01), r"PPOCfg: lr_min: 0\.1 is above lr_max 0\.01"),
+             (lambda: CurriculumCfg(down=0.9, up=0.5), r"CurriculumCfg: down: 0\.9 is above up 0\.5")]
+    for build, message in cases:
+        with pytest.raises(ConfigError, match=message):
+            build()

@@ -40,6 +40,9 @@ from dronerace.errors import ConfigError
 
 T = TypeVar("T")
 
+MAX_SEED = 2**62
+"""Largest seed any config, track file or command accepts (torch generators take 64-bit seeds)."""
+
 _RANGE = "dronerace_range"
 _EXP_NUMBER = re.compile(r"[+-]?(\d+\.?\d*|\.\d+)[eE][+-]?\d+")
 _CHOICES = "dronerace_choices"
@@ -156,6 +159,12 @@ class Validated:
     def check(self, source: str, prefix: str) -> None:
         """Cross-field rules that ``bounded`` cannot express: raise a ConfigError whose message
         starts with ``f"{source}: {prefix}<field>: "``. Nested configs check their own."""
+
+
+def check_ordered(name: str, rng: tuple[float, float], source: str) -> None:
+    """Reject a (lo, hi) config range with lo > hi (for :meth:`Validated.check`)."""
+    if rng[0] > rng[1]:
+        raise ConfigError(f"{source}: {name}: lower bound {rng[0]:g} exceeds upper bound {rng[1]:g}")
 
 
 def validate(cfg: Any, source: str | None = None, prefix: str = "") -> None:

@@ -8,10 +8,11 @@ from __future__ import annotations
 
 import argparse
 import sys
+from collections.abc import Callable
 from pathlib import Path
 
 from dronerace import __version__
-from dronerace.cfg import shipped_presets
+from dronerace.cfg import MAX_SEED, shipped_presets
 from dronerace.errors import DroneraceError
 
 
@@ -102,30 +103,24 @@ def _cmd_replay(args: argparse.Namespace) -> None:
     print(f"wrote {export_replay(args.run_dir, args.episode, args.out)}")
 
 
-MAX_SEED = 2**62
-"""Seeds are 0..2^62 everywhere (torch generators take 64-bit seeds; run.seed has this range)."""
+def _int_in(lo: int, hi: int | None, what: str) -> Callable[[str], int]:
+    """argparse type: an integer in [lo, hi] (no upper bound for None); ``what`` names the option."""
+    def parse(text: str) -> int:
+        try:
+            value = int(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"not an integer: {text!r}") from None
+        if value < lo or (hi is not None and value > hi):
+            top = "2^62" if hi == MAX_SEED else hi
+            raise argparse.ArgumentTypeError(f"{value} is below {lo}" if hi is None
+                                             else f"{value} is out of range [{lo}, {top}]")
+        return value
+    parse.__name__ = what  # argparse names the type in its messages
+    return parse
 
 
-def _seed(text: str) -> int:
-    """argparse type of --seed: an integer in [0, MAX_SEED]."""
-    try:
-        value = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"not an integer: {text!r}") from None
-    if not 0 <= value <= MAX_SEED:
-        raise argparse.ArgumentTypeError(f"{value} is out of range [0, 2^62]")
-    return value
-
-
-def _count(text: str) -> int:
-    """argparse type of --record: an integer >= 0."""
-    try:
-        value = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"not an integer: {text!r}") from None
-    if value < 0:
-        raise argparse.ArgumentTypeError(f"{value} is negative")
-    return value
+_seed = _int_in(0, MAX_SEED, "seed")
+_count = _int_in(0, None, "count")
 
 
 def build_parser() -> argparse.ArgumentParser:

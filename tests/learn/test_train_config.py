@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import dataclasses
+
 import pytest
 
 from dronerace.errors import ConfigError
@@ -44,16 +46,22 @@ def test_preset_file_errors(tmp_path) -> None:
         load_train_cfg("state", ["env_preset=nope"])
     with pytest.raises(ConfigError, match="privileged_critic: needs policy.separate_critic=true"):
         load_train_cfg("state", ["policy.privileged_critic=true"])
-    with pytest.raises(ConfigError, match="lr_min: 0.1 is above ppo.lr_max 0.01"):
+    with pytest.raises(ConfigError, match="ppo.lr_min: 0.1 is above lr_max 0.01"):
         load_train_cfg("state", ["ppo.lr_min=0.1"])
     with pytest.raises(ConfigError, match="policy.activation: 'gelu' is not one of elu, relu, tanh"):
         load_train_cfg("state", ["policy.activation=gelu"])
 
 
-def test_every_shipped_preset_loads_and_the_close_stage_differs_from_long_only_in_its_worlds() -> None:
+def test_every_shipped_preset_loads_and_the_close_stages_differ_from_long_only_in_their_worlds() -> None:
     cfgs = {name: load_train_cfg(name) for name in preset_names()}
-    assert {"depth", "depth_long", "depth_close"} <= set(cfgs)
-    long, close = cfgs["depth_long"], cfgs["depth_close"]
+    assert {"depth", "depth_long", "depth_close", "depth_block"} <= set(cfgs)
+    long, close, block = cfgs["depth_long"], cfgs["depth_close"], cfgs["depth_block"]
     assert close.env.world.obstacles.extra_clearance == 0.0 and long.env.world.obstacles.extra_clearance == 1.0
     assert close.env.world.generator.r_range == (3.0, 18.0) and close.env.world.generator.size_range == (1.0, 2.0)
     assert (close.ppo, close.curriculum, close.env.episode) == (long.ppo, long.curriculum, long.env.episode)
+    # the shipped stage 4 is depth_close plus blockers, and runs 62 iterations instead of 45
+    assert block.env.world.obstacles.blocker_share == 0.5 and close.env.world.obstacles.blocker_share == 0.0
+    assert dataclasses.replace(block.env.world.obstacles, blocker_share=0.0) == close.env.world.obstacles
+    assert (block.env.world.generator, block.ppo, block.curriculum) == (close.env.world.generator, close.ppo,
+                                                                         close.curriculum)
+    assert (block.run.iterations, close.run.iterations) == (62, 45)

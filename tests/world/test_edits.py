@@ -37,3 +37,20 @@ def test_env_gate_corners_follow_new_worlds_without_notice():
     fresh = env.world.waypoints.corners_w()
     assert torch.equal(env._gate_corners_w(), fresh)
     env.close()
+
+
+def test_bounding_radius_hand_computed_and_refreshed_by_assign():
+    """Box half extents (1, 2, 2) -> 3; capsule r 0.5, half length 1 -> 1.5; cylinder r 3, half
+    length 4 -> 5; sphere r 2 -> 2. An assign of a bigger box into env 1 refreshes that env only."""
+    from dronerace.world.scene import Kind
+
+    scene = Scene.empty(2, 4)
+    scene.kind[:] = torch.tensor([Kind.BOX, Kind.CAPSULE, Kind.CYLINDER, Kind.SPHERE])
+    scene.size[:] = torch.tensor([[1.0, 2, 2], [0.5, 1, 0], [3, 4, 0], [2, 0, 0]])
+    expected = torch.tensor([3.0, 1.5, 5.0, 2.0])
+    assert torch.allclose(scene.bounding_radius(), expected.expand(2, 4))
+    assert scene.bounding_radius() is scene.bounding_radius()  # cached while unchanged
+    bigger = scene.select(torch.tensor([0]))
+    bigger.size[0, 0] = torch.tensor([2.0, 4, 4])
+    scene.assign(torch.tensor([1]), bigger)
+    assert torch.allclose(scene.bounding_radius(), torch.stack((expected, torch.tensor([6.0, 1.5, 5, 2]))))

@@ -211,3 +211,91 @@ def test_density_scale_range_must_be_ordered():
 
     with pytest.raises(ConfigError, match="ObstacleCfg: density_scale: lower bound 0.8 exceeds"):
         ObstacleCfg(density_scale=(0.8, 0.2))
+
+
+def _box_corners(scene, env: torch.Tensor, slot: torch.Tensor) -> torch.Tensor:
+    """(K, 8, 3) world corners of box slots (env, slot) (K,)."""
+    signs = torch.tensor([[sx, sy, sz] for sx in (-1, 1) for sy in (-1, 1) for sz in (-1, 1)], dtype=torch.float32)
+    half = scene.size[env, slot].unsqueeze(1) * signs
+    q = scene.quat_w[env, slot].unsqueeze(1).expand(-1, 8, 4)
+    return scene.pos_w[env, slot].unsqueeze(1) + quat_rotate(q, half)
+
+
+def test_blocker_on_a_straight_line_hand_computed():
+    """Gates facing along the line: each gate box reaches 0.075 m (half depth) along it, so a 0.2 m wall
+    (wall_lo/hi thickness) centre lies in [0.075 + 0.5 + 0.1, r - 0.675] from the segment start, faces
+    along x, and its centre is off the line by less than 0.8 of its half width / height."""
+    n = 256
+    wp, params = _line_track(n)
+    cfg = ObstacleCfg(num_trees=0, num_walls=0, blocker_share=1.0)
+    scene, _ = place_obstacles(cfg, wp, params, torch.Generator().manual_seed(0))
+    assert scene.num_prims == num_prims(cfg, 4) == num_prims(ObstacleCfg(num_trees=0, num_walls=0), 4) + 2
+    blk = slice(8, 10)  # after the 8 gate-bar slots of waypoints 1-2
+    assert scene.active[:, blk].all() and (scene.tag[:, blk] == int(Tag.WALL)).all()
+    pos, half = scene.pos_w[:, blk], scene.size[:, blk]
+    starts, lengths = torch.tensor([0.0, 10.0]), torch.tensor([10.0, 8.0])
+    x = pos[..., 0] - starts
+    assert (x >= 0.675 - 1e-5).all() and (x <= lengths - 0.675 + 1e-5).all()
+    assert x.std() > 1.0  # spread along the gap, not pinned
+    assert (pos[..., 1].abs() <= 0.8 * half[..., 1] + 1e-6).all()
+    assert ((pos[..., 2] - 20).abs() <= 0.8 * half[..., 2] + 1e-6).all()
+    assert_close(scene.quat_w[:, blk], torch.tensor([1.0, 0, 0, 0]).expand(n, 2, 4))
+
+
+def test_blockers_clear_both_gates_and_cut_the_straight_line():
+    """Property on level-4 style worlds with close legs and small gates: every active blocker is separated
+    from the bars of both its gates along the segment axis by the margin, and the straight segment between
+    the waypoint centres passes through it."""
+    gen_cfg = WaypointGenCfg(num_waypoints=6, r_range=(3.0, 18.0), size_range=(1.0, 2.0), gate_flag=1,
+                             psi_range=(-1.0, 1.0), theta_range=(-0.4, 0.4), gamma_range=(0.0, 0.3))
+    n = 200
+    wp, params = generate_waypoints(gen_cfg, n, torch.Generator().manual_seed(3), "cpu", gate_bar_width=BAR_WIDTH)
+    cfg = ObstacleCfg(num_trees=0, num_walls=0, blocker_share=1.0, extra_clearance=0.0)
+    scene, _ = place_obstacles(cfg, wp, params, torch.Generator().manual_seed(4))
+    n_seg, bars = 4, 4 * 4  # 4 flown segments; 4 bars on each of waypoints 1..4
+    active = scene.active[:, bars:]
+    assert active.float().mean() > 0.8  # most legs hold one
+    env, seg = active.nonzero(as_tuple=True)
+    wall = _box_corners(scene, env, bars + seg)  # (K, 8, 3)
+    a, b = wp.pos_w[env, seg], wp.pos_w[env, seg + 1]
+    axis = (b - a) / (b - a).norm(dim=-1, keepdim=True)
+    proj = lambda pts: ((pts - a.unsqueeze(1)) * axis.unsqueeze(1)).sum(-1)  # noqa: E731
+    w_lo, w_hi = proj(wall).min(-1).values, proj(wall).max(-1).values
+    for end, side in ((seg, "start"), (seg + 1, "end")):
+        has_bars = (end >= 1) & (end <= n_seg)
+        k = has_bars.nonzero().squeeze(1)
+        slots = (4 * (end[k] - 1)).unsqueeze(1) + torch.arange(4)
+        corners = _box_corners(scene, env[k].repeat_interleave(4), slots.reshape(-1)).reshape(k.numel(), 32, 3)
+        p = ((corners - a[k].unsqueeze(1)) * axis[k].unsqueeze(1)).sum(-1)
+        gap = w_lo[k] - p.max(-1).values if side == "start" else p.min(-1).values - w_hi[k]
+        assert (gap >= cfg.blocker_margin - 1e-4).all(), side
+    # the centre line meets the wall: in the wall frame the segment crosses x = 0 inside |y|, |z| < half
+    q_inv = scene.quat_w[env, bars + seg] * torch.tensor([1.0, -1, -1, -1])
+    a_l, b_l = quat_rotate(q_inv, a - scene.pos_w[env, bars + seg]), quat_rotate(q_inv, b - scene.pos_w[env, bars + seg])
+    t = a_l[:, 0] / (a_l[:, 0] - b_l[:, 0])
+    cross = a_l + t.unsqueeze(-1) * (b_l - a_l)
+    half = scene.size[env, bars + seg]
+    assert ((t > 0) & (t < 1)).all()
+    assert (cross[:, 1].abs() < half[:, 1]).all() and (cross[:, 2].abs() < half[:, 2]).all()
+
+
+def test_blocker_share_and_density_scale():
+    n = 400
+    wp, params = _line_track(n)
+    base = ObstacleCfg(num_trees=0, num_walls=0, blocker_share=0.5)
+
+    def blockers(c: ObstacleCfg) -> torch.Tensor:
+        return place_obstacles(c, wp, params, torch.Generator().manual_seed(1))[0].active[:, 8:]
+
+    assert abs(blockers(base).float().mean().item() - 0.5) < 0.05
+    assert not blockers(dataclasses.replace(base, density_scale=(0.0, 0.0))).any()
+    assert blockers(dataclasses.replace(base, blocker_share=1.0, density_scale=(2.0, 2.0))).all()
+
+
+def test_blocker_fields_are_checked():
+    from dronerace.errors import ConfigError
+
+    with pytest.raises(ConfigError, match=r"x\.yaml: obstacles\.blocker_share: 1\.5 is out of range \[0, 1\]"):
+        update(WorldCfg(), {"obstacles": {"blocker_share": 1.5}}, "x.yaml")
+    with pytest.raises(ConfigError, match=r"blocker_offset: -0\.1 is out of range"):
+        ObstacleCfg(blocker_offset=-0.1)

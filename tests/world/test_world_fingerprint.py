@@ -1,7 +1,8 @@
 """Random worlds are a pure function of config and seed: fingerprints pinned across refactors.
 
 The fingerprints were recorded before the world configs moved to ``world/config.py`` and the two
-``gate_bar_width`` fields became one. Each tensor's position-weighted sum must match to 1e-7
+``gate_bar_width`` fields became one; ``shipped`` (stage 4 with blockers) when blockers were added,
+``depth_close`` is the previous shipped policy's (recorded as ``shipped`` before). Each tensor's position-weighted sum must match to 1e-7
 (relative): room for last-ulp differences between CPU vector units, none for a changed draw.
 """
 
@@ -18,7 +19,7 @@ from dronerace.world.config import WorldCfg
 from dronerace.world.levels import LEVELS, load_level, random_world
 from dronerace.world.world import World
 
-SHIPPED_CONFIG = str(Path(__file__).parents[2] / "policies" / "shipped.config.yaml")
+POLICIES = Path(__file__).parents[2] / "policies"
 
 
 def fingerprint(world: World) -> dict[str, float]:
@@ -73,11 +74,18 @@ EXPECTED: dict[str, dict[str, float]] = {
         'active': 732.8539130434783, 'tag': 920.5704347826088, 'ground_z': 99.85881512505668,
         'lo': -966.9565217391305, 'hi': 966.9565217391305, 'rho': 182.001857696041,
     },
-    'shipped': {
+    'depth_close': {
         'wp_pos': 1716.8218195004897, 'wp_quat': 22.675119097593257, 'wp_width': 104.74222483787129,
         'wp_height': 109.5675627956999, 'wp_gate': 48.0, 'kind': 1957.542711741185,
         'pos': 95268.43899492302, 'quat': -1.8216106133604626, 'size': 4986.5434491457045,
         'active': 2811.171937477281, 'tag': 9112.590330788804, 'ground_z': 128.7474639756339,
+        'lo': -3579.130434782609, 'hi': 4073.04347826087, 'rho': 153.36369675778326,
+    },
+    'shipped': {
+        'wp_pos': 1716.8218195004897, 'wp_quat': 22.675119097593257, 'wp_width': 104.74222483787129,
+        'wp_height': 109.5675627956999, 'wp_gate': 48.0, 'kind': 1956.7200862378727,
+        'pos': 96338.85071490135, 'quat': 23.148254399427913, 'size': 5090.757491703391,
+        'active': 2823.4236435501257, 'tag': 9207.203736974488, 'ground_z': 129.64670957837785,
         'lo': -3579.130434782609, 'hi': 4073.04347826087, 'rho': 153.36369675778326,
     },
 }
@@ -99,6 +107,8 @@ def test_default_world_is_pinned():
     _check("default", _world(WorldCfg()))
 
 
-def test_shipped_policy_config_loads_and_gives_the_same_worlds():
-    cfg = train_cfg_from_dict(load_yaml(SHIPPED_CONFIG), SHIPPED_CONFIG)
-    _check("shipped", _world(cfg.env.world))
+@pytest.mark.parametrize("name", ["shipped", "depth_close"])
+def test_policy_configs_load_and_give_the_same_worlds(name):
+    path = str(POLICIES / f"{name}.config.yaml")
+    cfg = train_cfg_from_dict(load_yaml(path), path)
+    _check(name, _world(cfg.env.world))

@@ -21,7 +21,7 @@ from dronerace.env.gym_render import RENDER_MODES, check_render_mode, render_fra
 from dronerace.env.observations import ACTION_DIM, NUM_OBS_WAYPOINTS, STATE_DIM, WAYPOINT_DIM
 from dronerace.env.racing_env import RacingEnv
 from dronerace.errors import DroneraceError
-from dronerace.sensors.chase import ChaseCfg
+from dronerace.sensors.chase import ChaseCamera, ChaseCfg
 
 GROUPS = ("state", "waypoints", "last_action", "depth")
 """The observation groups in the Gymnasium spaces (``depth`` only with the camera)."""
@@ -79,7 +79,7 @@ class RacingGymEnv(gym.Env):
         self.env = RacingEnv(cfg, num_envs=1, device=device, seed=seed, world_per_episode=True,
                              keep_final_obs=True)
         self.render_mode = render_mode
-        self.chase = chase or ChaseCfg()
+        self.chase = ChaseCamera(chase) if render_mode == "rgb_array" else None
         self.metadata = {**self.metadata, "render_fps": round(1.0 / (cfg.sim.dt * cfg.sim.substeps))}
         self.observation_space = observation_space(cfg)
         self.action_space = action_space()
@@ -117,3 +117,5 @@ class RacingGymEnv(gym.Env):
 
     def close(self) -> None:
         self.env.close()
+        if self.chase is not None:
+            self.chase.close()

@@ -1,6 +1,6 @@
 """Frames for the Gymnasium adapters' ``render()``: the chase view beside the depth image, or the depth.
 
-``rgb_array``: :func:`dronerace.sensors.chase.chase_view` of each env (drone red, its next two
+``rgb_array``: the chase view (:class:`dronerace.sensors.chase.ChaseCamera`) of each env (drone red, its next two
 gates' centres green), with the env's own depth image (if the camera is on) scaled to the same
 height by nearest neighbour, grey (near = bright), to its right. ``depth``: the depth image.
 """
@@ -12,7 +12,7 @@ import torch
 
 from dronerace.env.racing_env import RacingEnv
 from dronerace.errors import DroneraceError
-from dronerace.sensors.chase import ChaseCfg, beside_depth, chase_view, next_gate_marks
+from dronerace.sensors.chase import ChaseCamera, beside_depth, next_gate_marks
 
 RENDER_MODES = ("rgb_array", "depth")
 """The render modes of :class:`RacingGymEnv` and :class:`RacingVectorEnv`."""
@@ -27,8 +27,8 @@ def check_render_mode(render_mode: str | None, camera: bool) -> None:
 
 
 @torch.no_grad()
-def render_frames(env: RacingEnv, render_mode: str, chase: ChaseCfg) -> np.ndarray:
-    """Every env's current frame.
+def render_frames(env: RacingEnv, render_mode: str, chase: ChaseCamera | None) -> np.ndarray:
+    """Every env's current frame (``chase``: the adapter's chase camera, needed for ``rgb_array``).
 
     Returns:
         ``rgb_array``: (N, H, W', 3) uint8, W' = chase width + the scaled depth width (0 without camera);
@@ -39,7 +39,7 @@ def render_frames(env: RacingEnv, render_mode: str, chase: ChaseCfg) -> np.ndarr
         return obs["depth"][:, 0].cpu().numpy()
     s = env.quad.state
     marks = next_gate_marks(env.world.waypoints.pos_w, env.state.target)
-    image = chase_view(env.world.scene, s.pos_w, s.quat_w, chase, marks_w=marks)
+    image = chase.view(env.world.scene, s.pos_w, s.quat_w, marks_w=marks)
     if "depth" in obs.keys():
         image = beside_depth(image, obs["depth"])
     return image.cpu().numpy()

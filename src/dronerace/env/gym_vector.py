@@ -29,7 +29,7 @@ from dronerace.env.gym_render import RENDER_MODES, check_render_mode, render_fra
 from dronerace.env.observations import ACTION_DIM
 from dronerace.env.racing_env import RacingEnv
 from dronerace.errors import DroneraceError
-from dronerace.sensors.chase import ChaseCfg
+from dronerace.sensors.chase import ChaseCamera, ChaseCfg
 
 
 class RacingVectorEnv(VectorEnv):
@@ -46,7 +46,7 @@ class RacingVectorEnv(VectorEnv):
         self.env = RacingEnv(cfg, num_envs, device=device, seed=seed, world_per_episode=True, keep_final_obs=True)
         self.num_envs = num_envs
         self.render_mode = render_mode
-        self.chase = chase or ChaseCfg()
+        self.chase = ChaseCamera(chase) if render_mode == "rgb_array" else None
         self.metadata = {**self.metadata, "render_fps": round(1.0 / (cfg.sim.dt * cfg.sim.substeps))}
         self.single_observation_space = observation_space(cfg)
         self.single_action_space = action_space()
@@ -94,3 +94,5 @@ class RacingVectorEnv(VectorEnv):
 
     def close_extras(self, **kwargs: Any) -> None:
         self.env.close()
+        if self.chase is not None:
+            self.chase.close()

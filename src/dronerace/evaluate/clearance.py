@@ -26,7 +26,6 @@ import math
 import torch
 from torch import Tensor
 
-from dronerace.world.collision import bounding_radius
 from dronerace.world.config import DroneBox
 from dronerace.world.distance import drone_clearance, signed_distance
 from dronerace.world.scene import Scene
@@ -51,7 +50,7 @@ def step_centre_clearance(scene: Scene, pos_w: Tensor, nearest: int = NEAREST) -
     if scene.num_prims <= nearest:
         return signed_distance(scene, pos_w, ground=True).amin(1)
     gap = (pos_w.unsqueeze(2) - scene.pos_w.unsqueeze(1)).norm(dim=-1).amin(1)  # (N, P)
-    lower = (gap - bounding_radius(scene)).masked_fill(~scene.active, math.inf)
+    lower = (gap - scene.bounding_radius()).masked_fill(~scene.active, math.inf)
     bound, idx = lower.topk(nearest + 1, dim=1, largest=False)
     centre = signed_distance(_gather(scene, idx[:, :nearest]), pos_w, ground=True).amin(1)
     bad = (centre > bound[:, nearest]).nonzero().squeeze(-1)

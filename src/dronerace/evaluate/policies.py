@@ -77,13 +77,10 @@ def resolve_policy(spec: str, env, device: str) -> Policy:
 
 def checkpoint_env_cfg(spec: str):
     """The env config a training checkpoint was trained with, or None for any other policy."""
-    from dronerace.cfg import update
-    from dronerace.env.config import EnvCfg
+    from dronerace.learn.checkpoint import checkpoint_env
 
     state = _training_state(Path(spec)) if spec.endswith((".pt", ".pth")) else None
-    if state is None:
-        return None
-    return update(EnvCfg(), state["config"]["env"], f"{spec}: config.env")
+    return None if state is None else checkpoint_env(state, spec)
 
 
 def check_policy(policy: Policy, obs, num_envs: int) -> None:
@@ -138,9 +135,9 @@ def _load_file(path: Path, device: str) -> Policy:
     state = _training_state(path)
     if state is not None:
         from dronerace.learn.encoded_env import feature_resolution
-        from dronerace.learn.policy import load_policy
+        from dronerace.learn.policy import policy_from_state
 
-        policy = load_policy(path, device=device)
+        policy = policy_from_state(state, str(path), device)
         dims = state["obs_dims"]
         policy.obs_dims = {g: (dims[g],) for g in policy.groups if g in dims and g != "latent"}
         if policy.encoder is not None:

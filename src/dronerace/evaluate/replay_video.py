@@ -1,7 +1,7 @@
 """Replay videos: a recorded episode as MP4 or GIF, the chase view beside the depth frame the policy saw.
 
 One frame per env step (the policy rate, 25 fps for the shipped configs): the chase view
-(:func:`dronerace.sensors.chase.chase_view`, the drone red, its next two gates green) of the
+(:class:`dronerace.sensors.chase.ChaseCamera`, the drone red, its next two gates green) of the
 drone's pose after the step, re-rendered from the recorded scene, and to its right the recorded
 depth frame (``eval --record`` keeps it as uint8, at most 64 px wide). GIFs are written with
 Pillow (always installed, through matplotlib); MP4 needs ``imageio-ffmpeg`` (``pip install
@@ -17,7 +17,7 @@ import torch
 
 from dronerace.errors import DroneraceError
 from dronerace.evaluate.replays import Replay, load_replay, replay_path
-from dronerace.sensors.chase import ChaseCfg, beside_depth, chase_view, next_gate_marks
+from dronerace.sensors.chase import ChaseCamera, ChaseCfg, beside_depth, next_gate_marks
 from dronerace.world.scene import Scene
 
 VIDEO_SUFFIXES = (".mp4", ".gif")
@@ -80,14 +80,20 @@ def replay_frames(replay: Replay, chase: ChaseCfg) -> np.ndarray:
     target = torch.from_numpy(replay.gates).long() + 1  # waypoint 0 is the start: the target after g gates is g + 1
     marks = next_gate_marks(wps, target)  # (T, 2, 3)
     frames = []
-    for lo in range(0, steps, FRAMES_PER_BATCH):
-        sel = slice(lo, min(lo + FRAMES_PER_BATCH, steps))
-        k = sel.stop - sel.start
-        image = chase_view(replay_scene(replay, k), pos[sel], quat[sel], chase, marks_w=marks[sel])
-        if replay.depth is not None:
-            depth = torch.from_numpy(replay.depth[sel]).float().div(255.0).unsqueeze(1)
-            image = beside_depth(image, depth)
-        frames.append(image.numpy())
+    camera = ChaseCamera(chase)
+    scene = replay_scene(replay, min(FRAMES_PER_BATCH, steps))  # one scene object: packed once
+    try:
+        for lo in range(0, steps, FRAMES_PER_BATCH):
+            sel = slice(lo, min(lo + FRAMES_PER_BATCH, steps))
+            k = sel.stop - sel.start
+            batch = scene if k == scene.num_envs else scene.select(torch.arange(k))
+            image = camera.view(batch, pos[sel], quat[sel], marks_w=marks[sel])
+            if replay.depth is not None:
+                depth = torch.from_numpy(replay.depth[sel]).float().div(255.0).unsqueeze(1)
+                image = beside_depth(image, depth)
+            frames.append(image.numpy())
+    finally:
+        camera.close()
     return np.concatenate(frames)
 
 

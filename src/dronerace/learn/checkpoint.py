@@ -17,6 +17,8 @@ from pathlib import Path
 
 import torch
 
+from dronerace.cfg import update
+from dronerace.env.config import EnvCfg
 from dronerace.errors import DroneraceError
 
 CHECKPOINT_DIR = "checkpoints"
@@ -101,6 +103,11 @@ def load_checkpoint(path: Path, device: str | torch.device = "cpu") -> dict:
         raise DroneraceError(f"{path}: not a dronerace training checkpoint (no {', '.join(map(repr, missing))}; "
                              "a plain rsl_rl checkpoint lacks the env config and the observation sizes)")
     return data
+
+
+def checkpoint_env(state: dict, source: str) -> EnvCfg:
+    """The env config a loaded checkpoint was trained with (``source`` names it in errors)."""
+    return update(EnvCfg(), state["config"]["env"], f"{source}: config.env")
 
 
 REQUIRED_KEYS = ("actor_state_dict", "config", "obs_dims", "iter")

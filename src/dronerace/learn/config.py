@@ -12,6 +12,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 from dronerace.cfg import (
+    MAX_SEED,
     Validated,
     bounded,
     find_preset,
@@ -141,6 +142,10 @@ class PPOCfg(Validated):
     """Add gamma * V(s) to the reward of time-out steps. False as in the original: its time-out is
     penalized (timeout reward -10), i.e. treated as a failure, not as a cut."""
 
+    def check(self, source: str, prefix: str) -> None:
+        if self.lr_min > self.lr_max:
+            raise ConfigError(f"{source}: {prefix}lr_min: {self.lr_min:g} is above lr_max {self.lr_max:g}")
+
 
 @dataclass
 class RunCfg(Validated):
@@ -154,7 +159,7 @@ class RunCfg(Validated):
     """Periodic checkpoints kept on disk (the newest)."""
     naive: bool = False
     """Ablation: draw the random tracks once and keep them for the whole run (no per-rollout randomize)."""
-    seed: int = bounded(0, 0, 2**62)
+    seed: int = bounded(0, 0, MAX_SEED)
     """Seed of the env, policy-noise, latent-noise and minibatch generators."""
     progress_bar: bool = True
     """Show a tqdm bar with the iteration ETA."""
@@ -188,15 +193,9 @@ class TrainCfg(Validated):
         if samples % self.ppo.minibatch_size:
             raise ConfigError(f"{source}: {prefix}ppo.minibatch_size: {self.ppo.minibatch_size} does not divide "
                               f"num_envs * ppo.num_steps_per_env = {samples}")
-        if self.ppo.lr_min > self.ppo.lr_max:
-            raise ConfigError(f"{source}: {prefix}ppo.lr_min: {self.ppo.lr_min:g} is above ppo.lr_max "
-                              f"{self.ppo.lr_max:g}")
         if self.curriculum.enabled and self.run.naive:
             raise ConfigError(f"{source}: {prefix}curriculum.enabled: a naive run never draws new worlds; turn one "
                               "of them off")
-        if self.curriculum.down > self.curriculum.up:
-            raise ConfigError(f"{source}: {prefix}curriculum.down: {self.curriculum.down:g} is above curriculum.up "
-                              f"{self.curriculum.up:g}")
         if self.policy.privileged_critic and not self.policy.separate_critic:
             raise ConfigError(f"{source}: {prefix}policy.privileged_critic: needs policy.separate_critic=true")
 
@@ -257,7 +256,7 @@ class PretrainCfg(Validated):
     """Held-out pairs (from separate scenes) as a fraction of num_images."""
     scenes_per_batch: int = bounded(64, 1, 1 << 16)
     """Envs per generated world batch."""
-    seed: int = bounded(0, 0, 2**62)
+    seed: int = bounded(0, 0, MAX_SEED)
     """Seeds the scene, pose, init and minibatch generators."""
 
     def check(self, source: str, prefix: str) -> None:

@@ -14,6 +14,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 from dronerace.cfg import Validated, bounded
+from dronerace.errors import ConfigError
 
 
 @dataclass
@@ -30,6 +31,10 @@ class CurriculumCfg(Validated):
     """Rollout success (first episodes finished) at or above which the bound rises."""
     down: float = bounded(0.4, 0.0, 1.0)
     """Rollout success below which the bound falls (at most ``up``)."""
+
+    def check(self, source: str, prefix: str) -> None:
+        if self.down > self.up:
+            raise ConfigError(f"{source}: {prefix}down: {self.down:g} is above up {self.up:g}")
 
 
 class DensityCurriculum:

@@ -17,13 +17,12 @@ from pathlib import Path
 import torch
 from torch import Tensor, nn
 
-from dronerace.cfg import update
 from dronerace.env.config import EnvCfg
 from dronerace.errors import DroneraceError
-from dronerace.learn.checkpoint import load_checkpoint
+from dronerace.learn.checkpoint import checkpoint_env, load_checkpoint
 from dronerace.learn.depth_features import FlatDepth
 from dronerace.learn.encoded_env import DEPTH, LATENT, feature_resolution
-from dronerace.learn.policy import Policy, load_policy
+from dronerace.learn.policy import Policy, policy_from_state
 
 INPUTS = ("state", "waypoints", "last_action")
 """The vector inputs, in graph order (``depth`` comes first when present)."""
@@ -60,8 +59,8 @@ def export_onnx(checkpoint: Path, out: Path) -> tuple[Path, Path]:
         raise DroneraceError('export needs the onnx package: pip install -e ".[export]"') from None
     checkpoint, out = Path(checkpoint), Path(out)
     state = load_checkpoint(checkpoint)
-    policy = load_policy(checkpoint)
-    env = update(EnvCfg(), state["config"]["env"], f"{checkpoint}: config.env")
+    policy = policy_from_state(state, str(checkpoint))
+    env = checkpoint_env(state, str(checkpoint))
     model = ExportedPolicy(policy).eval()
     examples = example_inputs(policy, state["obs_dims"])
     names = list(examples)

@@ -61,8 +61,12 @@ def load_policy(checkpoint: str | Path, device: str | torch.device = "cpu") -> P
     from the DCE latent *mean* (the paper samples the latent in training; we evaluate with the mean).
     """
     device = resolve_device(device)
-    state = load_checkpoint(Path(checkpoint), device)
-    cfg = update(PolicyCfg(), state["config"]["policy"], str(checkpoint))
+    return policy_from_state(load_checkpoint(Path(checkpoint), device), str(checkpoint), device)
+
+
+def policy_from_state(state: dict, source: str, device: str | torch.device = "cpu") -> Policy:
+    """:func:`load_policy` of an already loaded checkpoint (``source`` names it in errors)."""
+    cfg = update(PolicyCfg(), state["config"]["policy"], source)
     dims: dict[str, int] = state["obs_dims"]
     groups = [g for g in ACTOR_GROUPS if g in dims]
     dummy = TensorDict({g: torch.zeros(1, dims[g]) for g in groups}, batch_size=[1])
@@ -72,11 +76,11 @@ def load_policy(checkpoint: str | Path, device: str | torch.device = "cpu") -> P
     try:
         actor.load_state_dict(state["actor_state_dict"], strict=True)
     except RuntimeError as exc:
-        raise DroneraceError(f"{checkpoint}: actor weights do not match the saved config ({exc})") from None
+        raise DroneraceError(f"{source}: actor weights do not match the saved config ({exc})") from None
     encoder = None
     if "depth_features" in state:
         encoder = FlatDepth.from_spec(state["depth_features"])
     elif "encoder_state_dict" in state:
         encoder = VAE(*state["encoder_resolution"]).encoder
         encoder.load_state_dict(state["encoder_state_dict"], strict=True)
-    return Policy(actor, encoder, groups).to(device)
+    return Policy(actor, encoder, groups).to(resolve_device(device))

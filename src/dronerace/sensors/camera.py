@@ -21,7 +21,6 @@ import torch
 import torch.nn.functional as F
 from torch import Tensor
 
-from dronerace.cfg import to_dict, update
 from dronerace.errors import DroneraceError
 from dronerace.sensors.config import Backend, CameraCfg
 from dronerace.sensors.depth_torch import render_torch
@@ -35,10 +34,10 @@ if TYPE_CHECKING:
 
 
 def check_cfg(cfg: CameraCfg) -> CameraCfg:
-    """Validate a directly constructed config against the field ranges (raises ConfigError)."""
+    """Validate a config again (it may have been edited after it was built; raises ConfigError)."""
     if not isinstance(cfg, CameraCfg):
         raise DroneraceError(f"camera: cfg must be a CameraCfg, got {type(cfg).__name__}")
-    return update(CameraCfg(), to_dict(cfg), "CameraCfg")
+    return dataclasses.replace(cfg)  # a copy, checked by its __post_init__
 
 
 def render_depth(scene: Scene, cam_pos_w: Tensor, cam_quat_w: Tensor, cfg: CameraCfg) -> Tensor:

@@ -1,7 +1,7 @@
 """The chase view: the scene ray-cast from a camera behind and above the drone, as an RGB image.
 
 A pure function of the scene and the drone pose (for the Gymnasium ``render_mode="rgb_array"``
-and for replay videos). It reuses the depth camera's renderer (:func:`render_depth`) and pinhole
+and for replay videos). It reuses the depth camera's renderer (:class:`DepthCamera`) and pinhole
 model; pixels are shaded by depth (near = bright, misses = sky), and world points (the drone,
 the next gates) are drawn on top as small squares, without occlusion. The chase camera follows
 the drone's heading only (yaw), so the picture does not roll with the drone.
@@ -18,7 +18,7 @@ from torch import Tensor
 
 from dronerace.cfg import Validated, bounded
 from dronerace.errors import DroneraceError
-from dronerace.sensors.camera import render_depth
+from dronerace.sensors.camera import DepthCamera
 from dronerace.sensors.config import Backend, CameraCfg
 from dronerace.sensors.pinhole import focal_px
 from dronerace.sim.frames import quat_from_euler, quat_rotate, quat_rotate_inv
@@ -73,37 +73,56 @@ def chase_pose_w(drone_pos_w: Tensor, drone_quat_w: Tensor, cfg: ChaseCfg) -> tu
     return cam_pos, quat_from_euler(torch.zeros_like(yaw), pitch, yaw)
 
 
+class ChaseCamera:
+    """The chase view's renderer, kept between frames (one :class:`DepthCamera`: packed primitives,
+    Warp buffers, threads); :meth:`close` releases it."""
+
+    def __init__(self, cfg: ChaseCfg | None = None):
+        self.cfg = cfg or ChaseCfg()
+        c = self.cfg
+        self._camera = DepthCamera(replace(CameraCfg(), width=c.width, height=c.height, hfov_deg=c.hfov_deg,
+                                           max_depth=c.max_depth, backend=c.backend))
+
+    def view(self, scene: Scene, drone_pos_w: Tensor, drone_quat_w: Tensor, marks_w: Tensor | None = None) -> Tensor:
+        """Chase-view images of every env of ``scene``.
+
+        Args:
+            scene: N envs of primitives and ground.
+            drone_pos_w: (N, 3) m, world frame.
+            drone_quat_w: (N, 4) (w, x, y, z), body -> world.
+            marks_w: (N, M, 3) m, world frame: extra points to mark (e.g. the next gates' centres), or None.
+
+        Returns:
+            (N, H, W, 3) uint8 RGB, row 0 at the top.
+        """
+        cfg = self.cfg
+        n = scene.num_envs if isinstance(scene, Scene) else -1
+        if marks_w is not None and (not isinstance(marks_w, Tensor) or marks_w.dim() != 3 or marks_w.shape[0] != n
+                                    or marks_w.shape[2] != 3):
+            raise DroneraceError(f"chase_view: marks_w must be a (N, M, 3) tensor for N = {n} envs")
+        cam_pos, cam_quat = chase_pose_w(drone_pos_w.float(), drone_quat_w.float(), cfg)
+        depth = self._camera.render(scene, cam_pos, cam_quat)[:, 0]  # (N, H, W) in [0, 1]; render checks shapes
+        shade = (40 + 215 * (1 - depth) ** 2).round().to(torch.uint8)
+        image = shade.unsqueeze(-1).expand(-1, -1, -1, 3).clone()
+        image[depth >= 1] = torch.tensor(SKY_RGB, dtype=torch.uint8, device=image.device)
+        focal = focal_px(cfg.width, cfg.hfov_deg)
+        if marks_w is not None and marks_w.shape[1]:
+            _draw_points(image, marks_w.float(), cam_pos, cam_quat, focal, cfg.marker_px, MARK_RGB)
+        _draw_points(image, drone_pos_w.float().unsqueeze(1), cam_pos, cam_quat, focal, cfg.marker_px, DRONE_RGB)
+        return image
+
+    def close(self) -> None:
+        self._camera.close()
+
+
 def chase_view(scene: Scene, drone_pos_w: Tensor, drone_quat_w: Tensor, cfg: ChaseCfg | None = None,
                marks_w: Tensor | None = None) -> Tensor:
-    """Chase-view images of every env of ``scene``.
-
-    Args:
-        scene: N envs of primitives and ground.
-        drone_pos_w: (N, 3) m, world frame.
-        drone_quat_w: (N, 4) (w, x, y, z), body -> world.
-        cfg: the chase camera (default :class:`ChaseCfg`).
-        marks_w: (N, M, 3) m, world frame: extra points to mark (e.g. the next gates' centres), or None.
-
-    Returns:
-        (N, H, W, 3) uint8 RGB, row 0 at the top.
-    """
-    cfg = cfg or ChaseCfg()
-    n = scene.num_envs if isinstance(scene, Scene) else -1
-    if marks_w is not None and (not isinstance(marks_w, Tensor) or marks_w.dim() != 3 or marks_w.shape[0] != n
-                                or marks_w.shape[2] != 3):
-        raise DroneraceError(f"chase_view: marks_w must be a (N, M, 3) tensor for N = {n} envs")
-    cam_pos, cam_quat = chase_pose_w(drone_pos_w.float(), drone_quat_w.float(), cfg)
-    camera = replace(CameraCfg(), width=cfg.width, height=cfg.height, hfov_deg=cfg.hfov_deg,
-                     max_depth=cfg.max_depth, backend=cfg.backend)
-    depth = render_depth(scene, cam_pos, cam_quat, camera)[:, 0]  # (N, H, W) in [0, 1], render_depth checks shapes
-    shade = (40 + 215 * (1 - depth) ** 2).round().to(torch.uint8)
-    image = shade.unsqueeze(-1).expand(-1, -1, -1, 3).clone()
-    image[depth >= 1] = torch.tensor(SKY_RGB, dtype=torch.uint8, device=image.device)
-    focal = focal_px(cfg.width, cfg.hfov_deg)
-    if marks_w is not None and marks_w.shape[1]:
-        _draw_points(image, marks_w.float(), cam_pos, cam_quat, focal, cfg.marker_px, MARK_RGB)
-    _draw_points(image, drone_pos_w.float().unsqueeze(1), cam_pos, cam_quat, focal, cfg.marker_px, DRONE_RGB)
-    return image
+    """One chase-view frame per env (:meth:`ChaseCamera.view` of a camera built and released here)."""
+    camera = ChaseCamera(cfg)
+    try:
+        return camera.view(scene, drone_pos_w, drone_quat_w, marks_w)
+    finally:
+        camera.close()
 
 
 def next_gate_marks(wp_pos_w: Tensor, target: Tensor) -> Tensor:

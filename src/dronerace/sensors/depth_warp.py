@@ -2,9 +2,11 @@
 
 A first kernel (one thread per env) culls every primitive against each image tile's frustum
 (the tile's four bounding planes through the camera centre, the image plane and the far clip),
-using the primitive's exact support function, and lists the survivors per tile. A second kernel
-(one thread per ray) tests only its tile's list. Culling is conservative (``CULL_SLACK``), so
-the depth equals a test of every primitive; the hit math mirrors :mod:`dronerace.sensors.depth_torch`
+using the primitive's exact support function, and lists the survivors per tile, sorted by the
+nearest depth any of their points can have. A second kernel (one thread per ray on a GPU, per
+image row on the CPU) tests each ray's tile list front to back and stops at the first primitive
+that lies wholly beyond its best hit. Culling is conservative (``CULL_SLACK``), so the depth
+equals a test of every primitive; the hit math mirrors :mod:`dronerace.sensors.depth_torch`
 (intervals ``[t_in, t_out]`` inside each solid, depth = smallest ``t >= 0``). Rays are scaled
 to unit optical-axis component, so the ray parameter is the planar depth. CPU launches run on
 one OS thread each and release the GIL, so :class:`WarpDepth` splits the env range over
@@ -178,7 +180,8 @@ def _cull_kernel(
     env0: int, num_prims: int, cam_pos_w: wp.array(dtype=wp.vec3), cam_rot_w: wp.array(dtype=wp.mat33),
     prim_pos_w: wp.array(dtype=wp.vec3), prim_rot_lw: wp.array(dtype=wp.mat33), prim_size: wp.array(dtype=wp.vec3),
     prim_kind: wp.array(dtype=wp.int32), col_planes: wp.array(dtype=wp.vec3), row_planes: wp.array(dtype=wp.vec3),
-    max_depth: float, cand: wp.array3d(dtype=wp.int32), count: wp.array2d(dtype=wp.int32),
+    max_depth: float, cand: wp.array3d(dtype=wp.int32), cand_near: wp.array3d(dtype=float),
+    count: wp.array2d(dtype=wp.int32), o_local: wp.array(dtype=wp.vec3),
 ):
     e = env0 + wp.tid()
     o = cam_pos_w[e]
@@ -193,25 +196,46 @@ def _cull_kernel(
         kind = int(prim_kind[k])
         if kind >= 0:
             c = wp.transpose(rot) @ (prim_pos_w[k] - o)
+            o_local[k] = prim_rot_lw[k] @ (o - prim_pos_w[k])  # the camera centre in the primitive's frame
             to_local = prim_rot_lw[k] @ rot
             size = prim_size[k]
             reach = _support(kind, to_local @ wp.vec3(1.0, 0.0, 0.0), size) + _SLACK
-            if c[0] + reach >= 0.0 and c[0] - reach <= max_depth:  # not behind the camera, not beyond the far clip
-                for col in range(tile_cols):
-                    if _outside(c, to_local, kind, size, col_planes[2 * col]) + _outside(
-                            c, to_local, kind, size, col_planes[2 * col + 1]) == 0:
-                        for row in range(tile_rows):
-                            if _outside(c, to_local, kind, size, row_planes[2 * row]) + _outside(
-                                    c, to_local, kind, size, row_planes[2 * row + 1]) == 0:
-                                t = col * tile_rows + row
-                                n = count[e, t]
-                                if n < capacity:
-                                    cand[e, t, n] = k
-                                count[e, t] = n + 1
+            near = c[0] - reach  # no point of the primitive lies nearer along the optical axis
+            if c[0] + reach >= 0.0 and near <= max_depth:  # not behind the camera, not beyond the far clip
+                # the row tests do not depend on the column: once per primitive, bit r = row r passes
+                # (at most 32 rows: tile_size)
+                rows = int(0)
+                for row in range(tile_rows):
+                    if _outside(c, to_local, kind, size, row_planes[2 * row]) + _outside(
+                            c, to_local, kind, size, row_planes[2 * row + 1]) == 0:
+                        rows = rows | (1 << row)
+                if rows != 0:
+                    for col in range(tile_cols):
+                        if _outside(c, to_local, kind, size, col_planes[2 * col]) + _outside(
+                                c, to_local, kind, size, col_planes[2 * col + 1]) == 0:
+                            for row in range(tile_rows):
+                                if (rows >> row) & 1 == 1:
+                                    _list_add(cand, cand_near, count, e, col * tile_rows + row, k, near, capacity)
 
 
 @wp.func
-def _hit(k: int, o: wp.vec3, d: wp.vec3, best: float, prim_pos_w: wp.array(dtype=wp.vec3),
+def _list_add(cand: wp.array3d(dtype=wp.int32), cand_near: wp.array3d(dtype=float),
+              count: wp.array2d(dtype=wp.int32), e: int, t: int, k: int, near: float, capacity: int):
+    """Insert primitive k into tile t's list, kept sorted by ``near`` (ascending); count beyond capacity."""
+    n = count[e, t]
+    if n < capacity:
+        m = n
+        while m > 0 and cand_near[e, t, m - 1] > near:
+            cand[e, t, m] = cand[e, t, m - 1]
+            cand_near[e, t, m] = cand_near[e, t, m - 1]
+            m = m - 1
+        cand[e, t, m] = k
+        cand_near[e, t, m] = near
+    count[e, t] = n + 1
+
+
+@wp.func
+def _hit(k: int, o_local: wp.array(dtype=wp.vec3), d: wp.vec3, best: float,
          prim_rot_lw: wp.array(dtype=wp.mat33), prim_size: wp.array(dtype=wp.vec3),
          prim_kind: wp.array(dtype=wp.int32)) -> float:
     """``best`` lowered to the entry depth of primitive k if the ray o + t d (t >= 0) meets it."""
@@ -219,22 +243,21 @@ def _hit(k: int, o: wp.vec3, d: wp.vec3, best: float, prim_pos_w: wp.array(dtype
     if kind < 0:
         return best
     rot = prim_rot_lw[k]
-    iv = _interval(kind, rot @ (o - prim_pos_w[k]), rot @ d, prim_size[k])
+    iv = _interval(kind, o_local[k], rot @ d, prim_size[k])
     if iv[0] <= iv[1] and iv[1] >= 0.0:
         return wp.min(best, wp.max(iv[0], 0.0))
     return best
 
 
-@wp.kernel
-def _depth_kernel(
-    env0: int, num_prims: int, tile: int, cam_pos_w: wp.array(dtype=wp.vec3), cam_rot_w: wp.array(dtype=wp.mat33),
-    ground_z: wp.array(dtype=float), prim_pos_w: wp.array(dtype=wp.vec3),
+@wp.func
+def _ray_depth(
+    e: int, j: int, i: int, num_prims: int, tile: int, cam_pos_w: wp.array(dtype=wp.vec3),
+    cam_rot_w: wp.array(dtype=wp.mat33), ground_z: wp.array(dtype=float), o_local: wp.array(dtype=wp.vec3),
     prim_rot_lw: wp.array(dtype=wp.mat33), prim_size: wp.array(dtype=wp.vec3),
     prim_kind: wp.array(dtype=wp.int32), dirs_c: wp.array2d(dtype=wp.vec3), max_depth: float,
-    cand: wp.array3d(dtype=wp.int32), count: wp.array2d(dtype=wp.int32), depth: wp.array3d(dtype=float),
-):
-    e_local, j, i = wp.tid()
-    e = env0 + e_local
+    cand: wp.array3d(dtype=wp.int32), cand_near: wp.array3d(dtype=float), count: wp.array2d(dtype=wp.int32),
+) -> float:
+    """Planar depth of ray (j, i) of env e: the ground, then its tile's list front to back."""
     o = cam_pos_w[e]
     d = cam_rot_w[e] @ dirs_c[j, i]
     best = max_depth
@@ -247,11 +270,47 @@ def _depth_kernel(
     n = count[e, t]
     if n <= cand.shape[2]:
         for m in range(n):
-            best = _hit(cand[e, t, m], o, d, best, prim_pos_w, prim_rot_lw, prim_size, prim_kind)
+            # front to back: a primitive whose nearest point lies beyond the best hit cannot lower it
+            if cand_near[e, t, m] - _SLACK >= best:
+                break
+            best = _hit(cand[e, t, m], o_local, d, best, prim_rot_lw, prim_size, prim_kind)
     else:  # the tile's list overflowed: every slot of the env
         for slot in range(num_prims):
-            best = _hit(e * num_prims + slot, o, d, best, prim_pos_w, prim_rot_lw, prim_size, prim_kind)
-    depth[e, j, i] = best
+            best = _hit(e * num_prims + slot, o_local, d, best, prim_rot_lw, prim_size, prim_kind)
+    return best
+
+
+@wp.kernel
+def _depth_kernel(
+    env0: int, num_prims: int, tile: int, cam_pos_w: wp.array(dtype=wp.vec3), cam_rot_w: wp.array(dtype=wp.mat33),
+    ground_z: wp.array(dtype=float), o_local: wp.array(dtype=wp.vec3),
+    prim_rot_lw: wp.array(dtype=wp.mat33), prim_size: wp.array(dtype=wp.vec3),
+    prim_kind: wp.array(dtype=wp.int32), dirs_c: wp.array2d(dtype=wp.vec3), max_depth: float,
+    cand: wp.array3d(dtype=wp.int32), cand_near: wp.array3d(dtype=float), count: wp.array2d(dtype=wp.int32),
+    depth: wp.array3d(dtype=float),
+):
+    """One thread per ray (GPU)."""
+    e_local, j, i = wp.tid()
+    e = env0 + e_local
+    depth[e, j, i] = _ray_depth(e, j, i, num_prims, tile, cam_pos_w, cam_rot_w, ground_z, o_local, prim_rot_lw,
+                                prim_size, prim_kind, dirs_c, max_depth, cand, cand_near, count)
+
+
+@wp.kernel
+def _depth_row_kernel(
+    env0: int, num_prims: int, tile: int, cam_pos_w: wp.array(dtype=wp.vec3), cam_rot_w: wp.array(dtype=wp.mat33),
+    ground_z: wp.array(dtype=float), o_local: wp.array(dtype=wp.vec3),
+    prim_rot_lw: wp.array(dtype=wp.mat33), prim_size: wp.array(dtype=wp.vec3),
+    prim_kind: wp.array(dtype=wp.int32), dirs_c: wp.array2d(dtype=wp.vec3), max_depth: float,
+    cand: wp.array3d(dtype=wp.int32), cand_near: wp.array3d(dtype=float), count: wp.array2d(dtype=wp.int32),
+    depth: wp.array3d(dtype=float),
+):
+    """One thread per image row (CPU: Warp's per-thread overhead is a large share of a cheap ray)."""
+    e_local, j = wp.tid()
+    e = env0 + e_local
+    for i in range(dirs_c.shape[1]):
+        depth[e, j, i] = _ray_depth(e, j, i, num_prims, tile, cam_pos_w, cam_rot_w, ground_z, o_local,
+                                    prim_rot_lw, prim_size, prim_kind, dirs_c, max_depth, cand, cand_near, count)
 
 
 def tile_size(height: int, width: int) -> int:
@@ -302,7 +361,9 @@ class WarpDepth:
         pr = self._prims
         self._wp = [wp.from_torch(pr.pos_w, dtype=wp.vec3), wp.from_torch(pr.rot_lw, dtype=wp.mat33),
                     wp.from_torch(pr.size, dtype=wp.vec3), wp.from_torch(pr.kind, dtype=wp.int32)]
-        self._tiles: tuple | None = None  # (dirs key, tile, col planes, row planes, cand, count)
+        # per frame, the camera centre in each primitive's frame (written by the culling kernel)
+        self._o_local = wp.empty(num_envs * num_prims, dtype=wp.vec3, device=self.wp_device)
+        self._tiles: tuple | None = None  # (dirs key, tile, col planes, row planes, cand, cand_near, count)
         threads = cpu_threads if self.wp_device.is_cpu else 1
         bounds = torch.linspace(0, num_envs, threads + 1).round().long().tolist()
         self._splits = [(a, b - a) for a, b in itertools.pairwise(bounds) if b > a]
@@ -319,7 +380,7 @@ class WarpDepth:
                max_depth: float) -> Tensor:
         """Planar depth [m] in [0, max_depth], (N, H, W); arguments as :func:`depth_torch.render_torch`."""
         h, w = dirs_c.shape[:2]
-        tile, col_planes, row_planes, cand, count = self._tile_state(dirs_c)
+        tile, col_planes, row_planes, cand, cand_near, count = self._tile_state(dirs_c)
         depth = torch.empty(self.num_envs, h, w, device=self.torch_device)
         # Warp views do not own memory: keep the contiguous copies alive until the launches end
         keep = (cam_pos_w.contiguous(), cam_rot_w.contiguous(), ground_z.float().contiguous(),
@@ -334,10 +395,11 @@ class WarpDepth:
             env0, num = split
             wp.launch(_cull_kernel, dim=num, device=self.wp_device,
                       inputs=[env0, self.num_prims, *pose, pos, rot, size, kind, col_planes, row_planes,
-                              float(max_depth), cand, count])
-            wp.launch(_depth_kernel, dim=(num, h, w), device=self.wp_device,
-                      inputs=[env0, self.num_prims, tile, *pose, ground, pos, rot, size, kind, dirs,
-                              float(max_depth), cand, count, out])
+                              float(max_depth), cand, cand_near, count, self._o_local])
+            kernel, dim = (_depth_row_kernel, (num, h)) if self.wp_device.is_cpu else (_depth_kernel, (num, h, w))
+            wp.launch(kernel, dim=dim, device=self.wp_device,
+                      inputs=[env0, self.num_prims, tile, *pose, ground, self._o_local, rot, size, kind, dirs,
+                              float(max_depth), cand, cand_near, count, out])
 
         if self._pool is None:
             with self._torch_stream():
@@ -358,8 +420,9 @@ class WarpDepth:
             num_tiles = -(-h // tile) * -(-w // tile)
             capacity = min(self.num_prims, TILE_CAPACITY)
             cand = wp.empty((self.num_envs, num_tiles, capacity), dtype=wp.int32, device=self.wp_device)
+            cand_near = wp.empty((self.num_envs, num_tiles, capacity), dtype=wp.float32, device=self.wp_device)
             count = wp.empty((self.num_envs, num_tiles), dtype=wp.int32, device=self.wp_device)
-            self._tiles = (key, tile, cols, rows, cand, count)
+            self._tiles = (key, tile, cols, rows, cand, cand_near, count)
         return self._tiles[1:]
 
     def close(self) -> None:

@@ -9,7 +9,7 @@ from __future__ import annotations
 import enum
 from dataclasses import dataclass, field
 
-from dronerace.cfg import Validated, bounded
+from dronerace.cfg import Validated, bounded, check_ordered
 from dronerace.errors import ConfigError
 
 
@@ -133,6 +133,12 @@ class ControllerCfg(Validated):
     idle: float = bounded(0.05, 0.0, 0.5)
     """Motor command at zero mixer output; commands span [idle, 1]."""
 
+    def check(self, source: str, prefix: str) -> None:
+        for axis, (c, m) in enumerate(zip(self.center_rate_dps, self.max_rate_dps)):
+            if m < c:
+                raise ConfigError(f"{source}: {prefix}max_rate_dps[{axis}]: {m:g} is below "
+                                  f"center_rate_dps[{axis}] = {c:g}")
+
 
 @dataclass
 class RandomizationCfg(Validated):
@@ -146,6 +152,10 @@ class RandomizationCfg(Validated):
     """thrust coefficients *= U(lo, hi)."""
     motor_tau_scale: tuple[float, float] = bounded((1.0, 1.0), 0.1, 10.0)
     """both motor time constants *= U(lo, hi)."""
+
+    def check(self, source: str, prefix: str) -> None:
+        for name in self.__dataclass_fields__:
+            check_ordered(f"{prefix}{name}", getattr(self, name), source)
 
 
 @dataclass
@@ -185,17 +195,7 @@ class SimCfg(Validated):
         if bad:
             raise ConfigError(f"{source}: {prefix}rotors.directions: each must be +1 or -1, "
                               f"got {self.rotors.directions}")
-        for axis, (c, m) in enumerate(zip(self.controller.center_rate_dps, self.controller.max_rate_dps)):
-            if m < c:
-                raise ConfigError(f"{source}: {prefix}controller.max_rate_dps[{axis}]: {m:g} is below "
-                                  f"center_rate_dps[{axis}] = {c:g}")
         if self.compile and self.backend is Backend.WARP:
             raise ConfigError(f"{source}: {prefix}compile: true applies to backend torch only (backend warp needs "
                               "no compile)")
-        r = self.randomization
-        for name, (lo, hi) in (("mass_scale", r.mass_scale), ("inertia_scale", r.inertia_scale),
-                               ("thrust_scale", r.thrust_scale), ("motor_tau_scale", r.motor_tau_scale)):
-            if lo > hi:
-                raise ConfigError(f"{source}: {prefix}randomization.{name}: lower bound {lo:g} exceeds upper "
-                                  f"bound {hi:g}")
 

@@ -65,6 +65,8 @@ class ControllerConsts:
     """Divisor from PID sum to mixer units."""
     lin_gain: float
     """Thrust linearization gain G."""
+    c_comp: float
+    """Linearization step 1 constant c = G - G^2/2 (:func:`throttle_curve`)."""
     idle: float
     """Motor command at zero output."""
 
@@ -85,7 +87,7 @@ class ControllerConsts:
             dt=cfg.dt, i_scale=cfg.dt / DT_REF, i_limit=c.iterm_limit,
             d_alpha=1.0 / (1.0 + 1.0 / (2.0 * math.pi * c.d_lpf_hz * cfg.dt)),
             pid_limit=c.pid_sum_limit, mixer_scale=c.mixer_scale,
-            lin_gain=c.thrust_linearization, idle=c.idle,
+            lin_gain=c.thrust_linearization, c_comp=linearization_comp(c.thrust_linearization), idle=c.idle,
         )
 
 
@@ -127,6 +129,11 @@ def stick_for_rate(rate: Cols3, k: ControllerConsts) -> Cols3:
     return tuple((0.5 * (a + b)).copysign(r) for a, b, r in zip(lo, hi, rate))
 
 
+def linearization_comp(gain: float) -> float:
+    """The step-1 constant c = G - G^2/2 of the thrust linearization of gain G."""
+    return gain - 0.5 * gain * gain
+
+
 def throttle_curve(throttle_stick: Tensor, k: ControllerConsts) -> Tensor:
     """Throttle after (T + 1) / 2 and thrust linearization step 1 ``t / (1 + c (1 - t)^2)``, c = G - G^2/2.
 
@@ -137,8 +144,7 @@ def throttle_curve(throttle_stick: Tensor, k: ControllerConsts) -> Tensor:
         (N,) in [0, 1].
     """
     t = 0.5 * (throttle_stick + 1.0)
-    c_comp = k.lin_gain - 0.5 * k.lin_gain * k.lin_gain
-    return t / (1.0 + c_comp * (1.0 - t) * (1.0 - t))
+    return t / (1.0 + k.c_comp * (1.0 - t) * (1.0 - t))
 
 
 def pid(rate_sp: Cols3, rate: Cols3, i_term: Cols3, prev_rate: Cols3, d_filt: Cols3,
@@ -207,7 +213,7 @@ def hover_throttle(cfg: SimCfg, mass: float | None = None) -> float:
     u = (cmd - c.idle) / (1.0 - c.idle)
     g = c.thrust_linearization
     thr = _solve_increasing(lambda x: x * (1.0 + g * (1.0 - x) ** 2), u)
-    c_comp = g - 0.5 * g * g
+    c_comp = linearization_comp(g)
     t = _solve_increasing(lambda x: x / (1.0 + c_comp * (1.0 - x) ** 2), thr)
     return 2.0 * t - 1.0
 

@@ -21,7 +21,7 @@ from torch import Tensor
 from dronerace.sim.config import Integrator, SimCfg
 from dronerace.sim.controller import ControllerConsts, mix, pid, rate_curve, throttle_curve
 from dronerace.sim.dynamics import V3, DynamicsConsts, euler_step, rk4_step
-from dronerace.sim.rotors import RPM_TO_RAD_S, drag_torque, lag_step, rotor_positions_frd, steady_rpm, thrust
+from dronerace.sim.rotors import drag_torque, lag_step, reaction_coef, rotor_positions_frd, steady_rpm, thrust
 
 StepFn = Callable[..., tuple[Tensor, ...]]
 """``fn(actions, *QuadState.as_tuple(), *QuadParams.as_tuple())`` ->
@@ -41,8 +41,7 @@ def make_step_fn(cfg: SimCfg, device: torch.device) -> StepFn:
     roll_arm = tuple(-y for _, y in pos)
     pitch_arm = tuple(-x for x, _ in pos)
     spin = rc.directions
-    # Reaction of the rotor acceleration: J_r * dOmega [RPM] * 2 pi / 60 / dt.
-    reaction = rc.rotor_inertia * RPM_TO_RAD_S / cfg.dt
+    reaction = reaction_coef(rc, cfg.dt)
     integrate = rk4_step if cfg.integrator is Integrator.RK4 else euler_step
     delayed = rc.extra_step_delay
     floor_z = cfg.floor_z

@@ -16,6 +16,12 @@ RPM_TO_RAD_S = 2.0 * math.pi / 60.0
 """rad/s per RPM."""
 
 
+def reaction_coef(cfg: RotorCfg, dt: float) -> float:
+    """N m per RPM of rotor speed change over one substep of ``dt`` s: J_r * 2 pi / 60 / dt (the
+    reaction torque of the rotor acceleration, J_r dOmega/dt)."""
+    return cfg.rotor_inertia * RPM_TO_RAD_S / dt
+
+
 def rotor_positions_frd(body: BodyCfg) -> tuple[tuple[float, float], ...]:
     """(x, y) m of rotors 0..3 in FRD from the arm length and the front-arm angle (z = 0)."""
     x = body.arm_length * math.cos(0.5 * body.front_arm_angle)

@@ -29,7 +29,7 @@ from dronerace.errors import DroneraceError
 from dronerace.sim.config import Integrator, SimCfg
 from dronerace.sim.controller import ControllerConsts
 from dronerace.sim.dynamics import DynamicsConsts
-from dronerace.sim.rotors import RPM_TO_RAD_S, rotor_positions_frd
+from dronerace.sim.rotors import reaction_coef, rotor_positions_frd
 from dronerace.sim.state import QuadParams, QuadState
 
 wp.set_module_options({"enable_backward": False, "optimization_level": 3})
@@ -114,7 +114,7 @@ def make_consts(cfg: SimCfg) -> StepConsts:
     k.safe = wp.vec4(*cfg.safe_action)
     k.center, k.span, k.expo = wp.vec3(*ck.center), wp.vec3(*ck.span), wp.vec3(*ck.expo)
     k.expo_rest = wp.vec3(*(1.0 - g for g in ck.expo))
-    k.c_comp = ck.lin_gain - 0.5 * ck.lin_gain * ck.lin_gain
+    k.c_comp = ck.c_comp
     k.kp, k.ki, k.kd = wp.vec3(*ck.kp), wp.vec3(*ck.ki), wp.vec3(*ck.kd)
     k.mix_roll, k.mix_pitch, k.mix_yaw = (wp.vec4(*row) for row in ck.mix)
     k.dt, k.i_scale, k.i_limit, k.d_alpha = ck.dt, ck.i_scale, ck.i_limit, ck.d_alpha
@@ -123,7 +123,7 @@ def make_consts(cfg: SimCfg) -> StepConsts:
     k.rpm_quad, k.rpm_lin = rc.rpm_coef_quad, rc.rpm_coef_lin
     k.thrust_quad, k.thrust_lin = rc.thrust_coef_quad, rc.thrust_coef_lin
     k.torque_quad, k.torque_lin = rc.torque_coef_quad, rc.torque_coef_lin
-    k.reaction = rc.rotor_inertia * RPM_TO_RAD_S / cfg.dt
+    k.reaction = reaction_coef(rc, cfg.dt)
     k.roll_arm = wp.vec4(*(-y for _, y in pos))
     k.pitch_arm = wp.vec4(*(-x for x, _ in pos))
     k.spin = wp.vec4(*rc.directions)

@@ -20,6 +20,13 @@ _EDGE_START = (
 _EDGE_AXIS = (0, 0, 0, 0, 1, 1, 1, 1, 2, 2, 2, 2)
 
 
+def norm3(v: Tensor) -> Tensor:
+    """Euclidean norm over the last dim of size 3 (..., 3) -> (...); on CPU a reduction over a dim of
+    3 costs 2-3x the three multiplies."""
+    x, y, z = v.unbind(-1)
+    return (x * x + y * y + z * z).sqrt()
+
+
 def point_box_sd(p: Tensor, h: Tensor) -> Tensor:
     """Exact signed distance from points to a centred axis-aligned box (negative inside).
 

@@ -5,9 +5,9 @@ The drone collides as one box (original §3.2), oriented with the body. Each que
 float32 broad phase (the env's whole path against bounding spheres and the ground, then each
 sampled pose against each surviving primitive's exact distance bound), then exact float64 pair
 tests (:mod:`dronerace.world._geom_pairs`) on the surviving candidates only; envs whose path
-comes near nothing are never interpolated. Selecting the envs and the candidates (``nonzero``,
-three times) and splitting them by kind synchronise with the device four times per call; there
-is no other host round trip. Frames and quaternion order: :mod:`dronerace.sim.frames`.
+comes near nothing are never interpolated. Selecting the candidates, the envs and the triples
+(``nonzero``, three times) and splitting them by kind synchronise with the device four times
+per call; there is no other host round trip. Frames and quaternion order: :mod:`dronerace.sim.frames`.
 
 A pose that is not finite (or a quaternion of norm below 1e-6) counts as a contact with no
 primitive (``prim = NO_HIT``), so a diverged env terminates instead of silently flying through
@@ -31,6 +31,7 @@ from dronerace.sim.frames import (
     quat_to_rotmat,
 )
 from dronerace.world import _geom_pairs as pairs
+from dronerace.world._geom import norm3
 from dronerace.world.config import DroneBox
 from dronerace.world.scene import Kind, Scene
 
@@ -202,15 +203,6 @@ def out_of_bounds(pos_w: Tensor, lo: Tensor, hi: Tensor) -> Tensor:
     return ~((pos_w >= lo) & (pos_w <= hi)).all(-1)
 
 
-def bounding_radius(scene: Scene) -> Tensor:
-    """Radius of each primitive's bounding sphere about its centre. Returns (N, P) m."""
-    size, kind = scene.size, scene.kind
-    return torch.where(kind == Kind.BOX, size.norm(dim=-1),
-                       torch.where(kind == Kind.CAPSULE, size[..., 0] + size[..., 1],
-                                   torch.where(kind == Kind.CYLINDER, size[..., :2].norm(dim=-1),
-                                               size[..., 0])))
-
-
 def box_pose(pos: Tensor, quat: Tensor, box: DroneBox, dtype: torch.dtype) -> tuple[Tensor, Tensor]:
     """World pose of the collision box.
 
@@ -260,12 +252,14 @@ def _first_contacts(scene: Scene, hull_pos: Tensor, hull_quat: Tensor, num_poses
                     box: DroneBox) -> _FirstContacts:
     """Exact tests of T sampled poses per env against the scene.
 
-    Broad phase in two stages, float32 with ``BROAD_EPS`` slack: first each env's path (the convex
-    hull of ``hull_pos``, which holds every sampled body origin) against each primitive's bounding
-    sphere and the ground; only the envs left (those with a candidate, near the ground or with an
-    invalid pose) get their T poses sampled, and each candidate is tested against each pose with
-    a lower bound on its distance to the box centre (:func:`_gap_bound`). Only the (env, pose,
-    primitive) triples left get the exact float64 test.
+    Broad phase in three stages, float32 with ``BROAD_EPS`` slack: first each env's path (the
+    convex hull of ``hull_pos``, which holds every sampled body origin, inside a ball of radius
+    ``spread`` about its centre) against each primitive's bounding sphere and the ground; then the
+    pairs left against a lower bound on the primitive's distance from that centre
+    (:func:`_gap_bound`; a tree trunk's bounding sphere is metres wider than the trunk). Only the
+    envs left (those with a candidate, near the ground or with an invalid pose) get their T poses
+    sampled, and each candidate is tested against each pose with the same bound from the box
+    centre. Only the (env, pose, primitive) triples left get the exact float64 test.
 
     Args:
         hull_pos: (N, K, 3) m, world frame: body origins whose convex hull holds every sampled origin.
@@ -279,13 +273,16 @@ def _first_contacts(scene: Scene, hull_pos: Tensor, hull_quat: Tensor, num_poses
     h32 = torch.where(bad.unsqueeze(-1), 0.0, h32)
     lo, hi = h32.amin(1), h32.amax(1)
     mid = 0.5 * (lo + hi)
-    spread = (h32 - mid.unsqueeze(1)).norm(dim=-1).amax(1)  # (N,)
-    radius = bounding_radius(scene)  # (N, P)
-    near = scene.active & ((scene.pos_w - mid.unsqueeze(1)).norm(dim=-1)
-                           <= radius + (box.reach + BROAD_EPS + spread).unsqueeze(1))
-    # every box point lies within box.reach of its origin, and the origins within [lo, hi]
+    spread = norm3(h32 - mid.unsqueeze(1)).amax(1)  # (N,)
+    slack = box.reach + BROAD_EPS + spread  # (N,): every sampled box point lies this close to mid
+    near = scene.active & (norm3(scene.pos_w - mid.unsqueeze(1)) <= scene.bounding_radius() + slack.unsqueeze(1))
+    env, prim = near.nonzero().unbind(-1)
+    keep = _gap_bound(scene, env, prim, mid[env].unsqueeze(1)).squeeze(1) <= slack[env]
+    env, prim = env[keep], prim[keep]
     low = lo[:, 2] - box.reach <= scene.ground_z + BROAD_EPS
-    rows = (near.any(1) | low | bad.any(1)).nonzero().squeeze(1)
+    wanted = low | bad.any(1)
+    wanted[env] = True
+    rows = wanted.nonzero().squeeze(1)
     key = torch.full((n,), _NONE, dtype=torch.long, device=device)
     ground = torch.zeros(n, num_poses, dtype=torch.bool, device=device)
     invalid = torch.zeros_like(ground)
@@ -299,8 +296,9 @@ def _first_contacts(scene: Scene, hull_pos: Tensor, hull_quat: Tensor, num_poses
     bad_pose = ~_valid(pos, quat)
     invalid[rows] = bad_pose
     c32 = torch.where(bad_pose.unsqueeze(-1), 0.0, centre).float()
-    local, prim = near[rows].nonzero().unbind(-1)
-    env = rows[local]
+    row_of = torch.full((n,), -1, dtype=torch.long, device=device)
+    row_of[rows] = torch.arange(rows.numel(), device=device)
+    local = row_of[env]  # rows ascend, so the pairs stay in (row, primitive) order
     close = _gap_bound(scene, env, prim, c32[local]) <= box.radius + BROAD_EPS  # (C, T)
     pair, pose = close.nonzero().unbind(-1)
     local, env, prim = local[pair], env[pair], prim[pair]
@@ -325,7 +323,7 @@ def _gap_bound(scene: Scene, env: Tensor, prim: Tensor, point_w: Tensor) -> Tens
                        torch.where((kind == Kind.CYLINDER).unsqueeze(-1), size[:, [0, 0, 1]],
                                    torch.stack((zero, zero, torch.where(kind == Kind.CAPSULE, size[:, 1], zero)), -1)))
     rounding = torch.where((kind == Kind.CAPSULE) | (kind == Kind.SPHERE), size[:, 0], zero)
-    return (local.abs() - core.unsqueeze(1)).clamp_min(0.0).norm(dim=-1) - rounding.unsqueeze(1)
+    return norm3((local.abs() - core.unsqueeze(1)).clamp_min(0.0)) - rounding.unsqueeze(1)
 
 
 def _valid(pos: Tensor, quat: Tensor) -> Tensor:

@@ -12,16 +12,10 @@ import math
 from dataclasses import dataclass, field
 from typing import ClassVar
 
-from dronerace.cfg import Validated, bounded
+from dronerace.cfg import Validated, bounded, check_ordered
 from dronerace.errors import ConfigError
 
 PI = math.pi
-
-
-def check_ordered(name: str, rng: tuple[float, float], source: str) -> None:
-    """Reject a (lo, hi) config range with lo > hi."""
-    if rng[0] > rng[1]:
-        raise ConfigError(f"{source}: {name}: lower bound {rng[0]:g} exceeds upper bound {rng[1]:g}")
 
 
 @dataclass
@@ -174,6 +168,14 @@ class ObstacleCfg(Validated):
     """lateral and vertical wall offsets are U(±r_j/2) times this."""
     std_dev_scale: float = bounded(1.0, 0.0, 10.0)
     """orbit radius std = range_j / 6 times this."""
+    blocker_share: float = bounded(0.0, 0.0, 1.0)
+    """probability that a flown segment holds one blocker: a wall (``sizes.wall_lo/hi``) across the straight
+    line between its gates, between their bars (not in the paper; 0 = none and no slots)."""
+    blocker_offset: float = bounded(0.8, 0.0, 1.0)
+    """blocker centre offset from the straight line, per lateral axis, U(±this) times the wall's half
+    width / height (below 1: the line meets the wall)."""
+    blocker_margin: float = bounded(0.5, 0.0, 20.0)
+    """m: least gap along the segment between a blocker and either waypoint's gate (bars included)."""
     density_scale: tuple[float, float] = bounded((1.0, 1.0), 0.0, 10.0)
     """[lo, hi]: per env, the tree, wall and orbit counts (after the pool cap) are multiplied by one
     factor u ~ U(lo, hi) and rounded up, capped by the pools (a training-time spread of clutter;

@@ -9,6 +9,10 @@ obstacle-free radius of waypoint k and r_j the distance from waypoint j to j+1::
 
 Every slot exists in every env (a fixed P per config); unused or cleared obstacles have
 ``active = False``.
+
+Blockers (``blocker_share > 0``, not in the paper) are one wall slot per flown segment, placed
+across the straight line between the segment's waypoints: the obstacle-free spheres above keep
+every paper obstacle 3-4 m from a gate, while hand-made tracks put walls 1.75 m behind theirs.
 """
 
 from __future__ import annotations
@@ -19,7 +23,7 @@ from dataclasses import dataclass
 import torch
 from torch import Tensor
 
-from dronerace.sim.frames import quat_from_euler, quat_mul, quat_normalize, quat_rotate, rot_x
+from dronerace.sim.frames import quat_from_euler, quat_mul, quat_normalize, quat_rotate, quat_to_rotmat, rot_x
 from dronerace.world import shapes
 from dronerace.world.config import ObstacleCfg, ShapeSizeCfg
 from dronerace.world.sampling import normal, uniform
@@ -42,8 +46,9 @@ def orbit_pools(cfg: ObstacleCfg) -> dict[str, int]:
 def num_prims(cfg: ObstacleCfg, num_waypoints: int) -> int:
     """P of the scenes that :func:`place_obstacles` returns for this config."""
     orbit = sum(n * _PRIMS_PER_SHAPE[s] for s, n in orbit_pools(cfg).items())
+    blockers = num_waypoints - 2 if cfg.blocker_share > 0 else 0
     return (shapes.PRIMS_PER_GATE * (num_waypoints - 2) + shapes.PRIMS_PER_TREE * cfg.num_trees
-            + cfg.num_walls + orbit)
+            + cfg.num_walls + orbit + blockers)
 
 
 def free_radius(waypoints: Waypoints, extra_clearance: float) -> Tensor:
@@ -154,7 +159,8 @@ def place_obstacles(cfg: ObstacleCfg, waypoints: Waypoints, rel_params: dict[str
 
     Returns:
         The scene (P = :func:`num_prims` slots, order: gate bars of waypoints 1..G-2, trees, walls,
-        orbit obstacles by :data:`ORBIT_SHAPES`), and the obstacle-free radius (N, G) m.
+        orbit obstacles by :data:`ORBIT_SHAPES`, blockers of segments 0..G-3), and the obstacle-free
+        radius (N, G) m.
     """
     wp, dev = waypoints, waypoints.device
     n, g = wp.num_envs, wp.num_waypoints
@@ -198,6 +204,13 @@ def place_obstacles(cfg: ObstacleCfg, waypoints: Waypoints, rel_params: dict[str
             cols = slice(start, start + k)
             parts.append(_scene(local.transform(origin[:, cols], quat[:, cols]), active[:, cols], Tag.ORBIT))
             start += k
+    if cfg.blocker_share > 0:
+        local = _wall_prims(cfg.sizes, shape_lead + (n_seg,), shape_gen, dev)
+        reach = gate_reach(wp.quat_w[:, : n_seg + 1], wp.width[:, : n_seg + 1], wp.height[:, : n_seg + 1],
+                           cfg, seg.x_w)
+        half = local.size[..., 0, :].expand(n, n_seg, 3)
+        origin, active = _place_blockers(cfg, seg, reach, half, scale, generator)
+        parts.append(_scene(local.transform(origin, seg.quat_w), active, Tag.WALL))
 
     scene = Scene.cat(parts)
     if cfg.ground:
@@ -261,6 +274,47 @@ def _place_orbit(m: int, count: Tensor, seg: _Segments, std_scale: float,
     origin = _gather(seg.pos_w, j) + radius.unsqueeze(-1) * direction
     quat = quat_normalize(torch.randn((n, m, 4), generator=gen, device=gen.device).to(dev))  # uniform on SO(3)
     return origin, quat, rank < count.unsqueeze(-1)
+
+
+def gate_reach(quat_w: Tensor, width: Tensor, height: Tensor, cfg: ObstacleCfg, x_seg: Tensor) -> Tensor:
+    """Extent of each waypoint's gate box (bars included) along the segment axes that start and end there.
+
+    quat_w: (N, S+1, 4) waypoints 0..S; width, height: (N, S+1) m; x_seg: (N, S, 3) unit segment axes.
+    Returns (N, S, 2) m: the support of waypoint j's gate box along x_seg_j and of waypoint j+1's along it.
+    """
+    half_bar = 0.5 * cfg.gate_bar_length
+    half = torch.stack((torch.full_like(width, 0.5 * cfg.gate_depth),
+                        torch.maximum(0.5 * width + cfg.gate_bar_width, torch.full_like(width, half_bar)),
+                        torch.maximum(0.5 * height + cfg.gate_bar_width, torch.full_like(height, half_bar))), -1)
+    axes = quat_to_rotmat(quat_w)  # (N, S+1, 3, 3), columns = gate axes in world
+
+    def support(k: slice) -> Tensor:  # sum_i |axis_i . x| * half_i
+        return ((axes[:, k] * x_seg.unsqueeze(-1)).sum(-2).abs() * half[:, k]).sum(-1)
+
+    return torch.stack((support(slice(0, -1)), support(slice(1, None))), -1)
+
+
+def _place_blockers(cfg: ObstacleCfg, seg: _Segments, reach: Tensor, half: Tensor, scale: Tensor | float,
+                    gen: torch.Generator) -> tuple[Tensor, Tensor]:
+    """One blocker per segment across its straight line, uniformly along the gap between the gate boxes.
+
+    The wall faces along the segment, so its extent along the axis is its half thickness, and disjoint
+    slabs on that axis (``blocker_margin`` apart) separate it from both gates.
+
+    reach: (N, S, 2) m from :func:`gate_reach`; half: (N, S, 3) m, the wall's half extents (thickness,
+    width, height). Returns origin (N, S, 3) m, world frame, and active (N, S): drawn with probability
+    ``blocker_share`` times the density scale, where the gap holds the wall.
+    """
+    n, s_count, dev = seg.r.shape[0], seg.r.shape[1], seg.r.device
+    lo = reach[..., 0] + cfg.blocker_margin + half[..., 0]
+    hi = seg.r - reach[..., 1] - cfg.blocker_margin - half[..., 0]
+    x = uniform(gen, (n, s_count), lo, torch.maximum(hi, lo), dev)
+    # lateral shift below the half width / height: the straight line meets the wall off its centre
+    side = uniform(gen, (n, s_count, 2), -cfg.blocker_offset, cfg.blocker_offset, dev) * half[..., 1:]
+    local = torch.cat((x.unsqueeze(-1), side), -1)
+    share = (cfg.blocker_share * torch.as_tensor(scale, dtype=x.dtype, device=dev)).clamp(max=1.0).reshape(-1, 1)
+    drawn = uniform(gen, (n, s_count), 0.0, 1.0, dev) < share
+    return seg.pos_w + quat_rotate(seg.quat_w, local), drawn & (hi >= lo)
 
 
 def _scene(prims: Prims, active: Tensor, tag: Tag) -> Scene:

@@ -74,6 +74,20 @@ class Scene:
     """(N,) m, world frame: height of the ground's top surface, -inf for no ground."""
     edits: EditLog = field(default_factory=EditLog, init=False, repr=False, compare=False)
     """The envs changed in place since the scene was built (a new scene starts a fresh log)."""
+    _radius: tuple[int, Tensor] | None = field(default=None, init=False, repr=False, compare=False)
+
+    def bounding_radius(self) -> Tensor:
+        """Radius of each primitive's bounding sphere about its centre. Returns (N, P) m.
+
+        Cached until the next :meth:`assign` (the broad phase of every collision query reads it).
+        """
+        if self._radius is None or self._radius[0] != self.edits.version:
+            x, y, z = self.size.unbind(-1)  # a size-3 reduction is slower than three multiplies on CPU
+            radius = torch.where(self.kind == Kind.BOX, (x * x + y * y + z * z).sqrt(),
+                                 torch.where(self.kind == Kind.CAPSULE, x + y,
+                                             torch.where(self.kind == Kind.CYLINDER, (x * x + y * y).sqrt(), x)))
+            self._radius = (self.edits.version, radius)
+        return self._radius[1]
 
     @property
     def num_envs(self) -> int:

@@ -10,6 +10,7 @@ import math
 from dataclasses import dataclass
 from typing import Any
 
+from dronerace.cfg import MAX_SEED
 from dronerace.errors import ConfigError
 
 POS_LIMIT = 1000.0
@@ -39,8 +40,6 @@ MIN_WAYPOINT_GAP = 0.1
 """m: consecutive waypoints closer than this are refused (a drone cannot pass both gates)."""
 MAX_WAYPOINTS = 1000
 """Most waypoints in a track file (the shipped tracks have up to 12)."""
-MAX_TREE_SEED = 2**62
-"""Largest tree seed (a torch generator takes it; 2^64 and above overflow)."""
 
 
 @dataclass(frozen=True)
@@ -256,7 +255,7 @@ def _obstacle(rd: _Reader, o: Any, where: str) -> ObstacleSpec:
     for key, n in fields.items():
         value, at = o[key], f"{where}.{key}"
         if n < 0:
-            if isinstance(value, bool) or not isinstance(value, int) or not 0 <= value <= MAX_TREE_SEED:
+            if isinstance(value, bool) or not isinstance(value, int) or not 0 <= value <= MAX_SEED:
                 raise rd.fail(at, f"expected an integer in [0, 2^62], got {_show(value)}")
             params[key] = value
         elif n == 0:
