@@ -165,3 +165,12 @@ def test_cross_field_rules_hold_for_configs_built_alone():
     for build, message in cases:
         with pytest.raises(ConfigError, match=message):
             build()
+
+
+def test_overrides_last_wins_and_a_value_used_as_a_section_is_an_error():
+    from dronerace.cfg import parse_overrides
+
+    assert parse_overrides(["a.b=1", "a.c=[1, 2]"]) == {"a": {"b": 1, "c": [1, 2]}}
+    assert parse_overrides(["a.b=1", "a.b=2"]) == {"a": {"b": 2}}  # on a command line the last one wins
+    with pytest.raises(ConfigError, match=r"x: a is given both as a value and as a section"):
+        parse_overrides(["a=1", "a.b=2"], "x")

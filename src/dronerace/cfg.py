@@ -126,15 +126,23 @@ def parse_overrides(items: list[str], source: str = "command line") -> dict:
             value = yaml.safe_load(raw) if raw.strip() else ""
         except yaml.YAMLError:
             value = raw
-        value = _number_or_self(value)
-        node = out
-        parts = key.strip().split(".")
-        for part in parts[:-1]:
-            node = node.setdefault(part, {})
-            if not isinstance(node, dict):
-                raise ConfigError(f"{source}: override {item!r} conflicts with another override")
-        node[parts[-1]] = value
+        set_dotted(out, key.strip(), _number_or_self(value), source, last_wins=True)
     return out
+
+
+def set_dotted(into: dict, key: str, value: Any, source: str, last_wins: bool = False) -> None:
+    """Set ``into[a][b][c] = value`` for ``key = "a.b.c"``. A field that is already a section below
+    ``key``'s path is a ConfigError naming ``source``; one given twice is too, unless ``last_wins``
+    (command lines: a later ``key=value`` replaces an earlier one)."""
+    node = into
+    parts = key.split(".")
+    for i, part in enumerate(parts[:-1]):
+        node = node.setdefault(part, {})
+        if not isinstance(node, dict):
+            raise ConfigError(f"{source}: {'.'.join(parts[:i + 1])} is given both as a value and as a section")
+    if parts[-1] in node and not last_wins:
+        raise ConfigError(f"{source}: {key} is given twice")
+    node[parts[-1]] = value
 
 
 def _number_or_self(value: Any) -> Any:

@@ -19,15 +19,15 @@ env config field, either as a section mapping (``episode={"max_steps": 100}``) o
 
 from __future__ import annotations
 
+from collections.abc import Iterator
 from typing import Any
 
 import gymnasium as gym
 
-from dronerace.cfg import update
+from dronerace.cfg import set_dotted, update
 from dronerace.env.config import EnvCfg, load_env_cfg
 from dronerace.env.gym_adapter import RacingGymEnv
 from dronerace.env.gym_vector import RacingVectorEnv
-from dronerace.errors import ConfigError
 
 ENV_ID = "dronerace/Race-v0"
 """The registered id."""
@@ -42,17 +42,24 @@ def env_cfg(preset: str = "cpu", track: str | None = None, max_episode_steps: in
     Raises:
         ConfigError: unknown preset, unknown field (with the closest name) or out-of-range value.
     """
-    cfg = load_env_cfg(preset)
     data: dict = {}
     if track is not None:
-        data["episode"] = {"mode": "track", "track": track}
+        fields = {"episode.mode": "track", "episode.track": track, **fields}
     if max_episode_steps is not None:
-        _merge(data, {"episode": {"max_steps": max_episode_steps}})
+        fields = {"episode.max_steps": max_episode_steps, **fields}
     for key, value in fields.items():
-        for part in reversed(key.split(".")):
-            value = {part: value}
-        _merge(data, value)
-    return update(cfg, data, SOURCE)
+        for leaf, leaf_value in _leaves(key, value):
+            set_dotted(data, leaf, leaf_value, SOURCE)
+    return update(load_env_cfg(preset), data, SOURCE)
+
+
+def _leaves(key: str, value: Any) -> Iterator[tuple[str, Any]]:
+    """A keyword's (dotted key, value) leaves: a non-empty dict value (``episode={...}``) is a section."""
+    if isinstance(value, dict) and value:
+        for sub, sub_value in value.items():
+            yield from _leaves(f"{key}.{sub}", sub_value)
+    else:
+        yield key, value
 
 
 def make_env(preset: str = "cpu", track: str | None = None, device: str = "cpu", seed: int = 0,
@@ -72,17 +79,6 @@ def register() -> None:
     """Register :data:`ENV_ID` (idempotent)."""
     if ENV_ID not in gym.registry:
         gym.register(ENV_ID, entry_point=make_env, vector_entry_point=make_vector_env)
-
-
-def _merge(into: dict, data: dict) -> None:
-    """Deep-merge nested dict ``data`` into ``into``; a leaf set twice is a ConfigError."""
-    for key, value in data.items():
-        if isinstance(value, dict) and isinstance(into.get(key), dict):
-            _merge(into[key], value)
-        elif key in into:
-            raise ConfigError(f"{SOURCE}: {key} is given twice")
-        else:
-            into[key] = value
 
 
 register()

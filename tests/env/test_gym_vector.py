@@ -150,3 +150,10 @@ def test_final_obs_equals_the_observation_the_env_would_have_shown_without_the_r
     assert keep.any()
     for key in ("policy", "depth"):
         torch.testing.assert_close(final_obs[key][keep], obs[key][keep])
+
+
+def test_track_and_section_keywords_merge():
+    cfg = env_cfg(preset="state", track="kebab", episode={"max_steps": 7}, max_episode_steps=None)
+    assert (cfg.episode.mode.value, cfg.episode.track, cfg.episode.max_steps) == ("track", "kebab", 7)
+    with pytest.raises(ConfigError, match="episode.track is given twice"):
+        env_cfg(preset="state", track="kebab", episode={"track": "turns"})

@@ -58,7 +58,7 @@ def track_cfg(track: str, obstacles: bool = True, camera: bool = False, base: En
     with the camera set by ``camera``.
     """
     cfg = base if base is not None else load_env_cfg("state")
-    steps = int(MAX_FLIGHT_S / (cfg.sim.dt * cfg.sim.substeps))
+    steps = int(MAX_FLIGHT_S / cfg.sim.step_dt)
     episode = replace(cfg.episode, mode=Mode.TRACK, track=track, obstacles=obstacles, max_steps=steps)
     cfg = replace(cfg, episode=episode, init=CALM_INIT, randomize_dynamics=False,
                   sim=replace(cfg.sim, compile=False))
@@ -98,7 +98,7 @@ def fly(cfg: EnvCfg, policy: Policy | str = SCRIPTED, num_envs: int = 1, device:
     # every env has ended: the last step of max_steps times out the rest
     return Flight(reason=[Termination(i).name.lower() for i in reason.tolist()],
                   gates_passed=passed, num_gates=env.num_tracked - 1,
-                  duration_s=steps.float() * cfg.sim.dt * cfg.sim.substeps, max_speed=max_speed,
+                  duration_s=steps.float() * cfg.sim.step_dt, max_speed=max_speed,
                   path_w=torch.stack(path, 0).reshape(1, -1, 3)[:, : int(steps[0]) * cfg.sim.substeps])
 
 

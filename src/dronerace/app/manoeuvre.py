@@ -128,7 +128,7 @@ def _fly(quad: Quadrotor, cfg: SimCfg, duration_s: float, yaw0: float) -> dict[s
     """Run the pilot; returns per-substep logs (t, pos, rates, commanded rates, motor commands)."""
     dev = quad.device
     consts = ControllerConsts.create(cfg)
-    step_dt = cfg.dt * cfg.substeps
+    step_dt = cfg.step_dt
     n_steps = max(1, round(duration_s / step_dt))
     roll_ref, yaw_ref, hold_xy = 0.0, yaw0, None
     log: dict[str, list] = {"t": [], "pos": [], "rate": [], "rate_sp": [], "cmd": [], "vel": [], "phase": []}

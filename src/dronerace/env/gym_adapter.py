@@ -80,7 +80,7 @@ class RacingGymEnv(gym.Env):
                              keep_final_obs=True)
         self.render_mode = render_mode
         self.chase = ChaseCamera(chase) if render_mode == "rgb_array" else None
-        self.metadata = {**self.metadata, "render_fps": round(1.0 / (cfg.sim.dt * cfg.sim.substeps))}
+        self.metadata = {**self.metadata, "render_fps": round(1.0 / cfg.sim.step_dt)}
         self.observation_space = observation_space(cfg)
         self.action_space = action_space()
         self._next_episode_drawn = False

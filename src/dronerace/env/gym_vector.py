@@ -47,7 +47,7 @@ class RacingVectorEnv(VectorEnv):
         self.num_envs = num_envs
         self.render_mode = render_mode
         self.chase = ChaseCamera(chase) if render_mode == "rgb_array" else None
-        self.metadata = {**self.metadata, "render_fps": round(1.0 / (cfg.sim.dt * cfg.sim.substeps))}
+        self.metadata = {**self.metadata, "render_fps": round(1.0 / cfg.sim.step_dt)}
         self.single_observation_space = observation_space(cfg)
         self.single_action_space = action_space()
         self.observation_space = batch_space(self.single_observation_space, num_envs)

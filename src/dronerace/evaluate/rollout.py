@@ -56,7 +56,7 @@ class CaseRollout:
 
 def case_env_cfg(base: EnvCfg, case: Case) -> EnvCfg:
     """The env config of a case: its level or track, the stress initialization, its time limit."""
-    step_dt = base.sim.dt * base.sim.substeps
+    step_dt = base.sim.step_dt
     episode = replace(base.episode, max_steps=max(1, round(case.timeout_s / step_dt)))
     cfg = replace(base, init=STRESS_INIT, randomize_dynamics=False)
     if case.level is not None:
@@ -102,7 +102,7 @@ def fly_case(case: Case, policy_spec: str, base: EnvCfg, device: str,
                                         hold_after(rec.quat_w, rec.end_substep), rec.clearance, episode_id, active,
                                         cfg.drone_box)
     table, samples, trajs = split_episodes(rec, case.episodes_per_env, plot_idx.cpu())
-    step_dt = cfg.sim.dt * cfg.sim.substeps
+    step_dt = cfg.sim.step_dt
     replays = cut_replays(rec, table, case.episodes_per_env, world, step_dt, record) if replayed else []
     world = world.select(plot_idx.cpu())
     return CaseRollout(case, table, samples, trajs, world, plot_envs, step_dt, replays)

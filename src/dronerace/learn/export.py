@@ -112,7 +112,7 @@ def contract(checkpoint: Path, env: EnvCfg, inputs: dict[str, Tensor], policy: P
         "output": {"action": {"shape": ["batch", 4], "dtype": "float32",
                               "meaning": "AETR: aileron (roll rate), elevator (pitch rate), throttle, rudder (yaw "
                                          "rate); clip to [-1, 1] before use (the policy mean may exceed it)"}},
-        "control_rate_hz": 1.0 / (sim.dt * sim.substeps),
+        "control_rate_hz": 1.0 / sim.step_dt,
         "rate_controller": {"frame": "body FRD (roll, pitch, yaw), Betaflight-style",
                             "center_rate_dps": list(ctl.center_rate_dps), "max_rate_dps": list(ctl.max_rate_dps),
                             "expo": list(ctl.expo), "throttle": "stick -1..1 -> (T + 1) / 2 (docs/simulator.md)",

@@ -190,6 +190,11 @@ class SimCfg(Validated):
     controller: ControllerCfg = field(default_factory=ControllerCfg)
     randomization: RandomizationCfg = field(default_factory=RandomizationCfg)
 
+    @property
+    def step_dt(self) -> float:
+        """s: one env (policy) step, ``dt * substeps``."""
+        return self.dt * self.substeps
+
     def check(self, source: str, prefix: str) -> None:
         bad = [d for d in self.rotors.directions if d not in (-1.0, 1.0)]
         if bad:
