@@ -256,7 +256,7 @@ def _first_contacts(scene: Scene, hull_pos: Tensor, hull_quat: Tensor, num_poses
     convex hull of ``hull_pos``, which holds every sampled body origin, inside a ball of radius
     ``spread`` about its centre) against each primitive's bounding sphere and the ground; then the
     pairs left against a lower bound on the primitive's distance from that centre
-    (:func:`_gap_bound`; a tree trunk's bounding sphere is metres wider than the trunk). Only the
+    (:class:`_GapBound`; a tree trunk's bounding sphere is metres wider than the trunk). Only the
     envs left (those with a candidate, near the ground or with an invalid pose) get their T poses
     sampled, and each candidate is tested against each pose with the same bound from the box
     centre. Only the (env, pose, primitive) triples left get the exact float64 test.
@@ -277,8 +277,9 @@ def _first_contacts(scene: Scene, hull_pos: Tensor, hull_quat: Tensor, num_poses
     slack = box.reach + BROAD_EPS + spread  # (N,): every sampled box point lies this close to mid
     near = scene.active & (norm3(scene.pos_w - mid.unsqueeze(1)) <= scene.bounding_radius() + slack.unsqueeze(1))
     env, prim = near.nonzero().unbind(-1)
-    keep = _gap_bound(scene, env, prim, mid[env].unsqueeze(1)).squeeze(1) <= slack[env]
-    env, prim = env[keep], prim[keep]
+    bounds = _GapBound.of(scene, env, prim)
+    keep = bounds.gap(mid[env].unsqueeze(1)).squeeze(1) <= slack[env]
+    env, prim, bounds = env[keep], prim[keep], bounds.select(keep)
     low = lo[:, 2] - box.reach <= scene.ground_z + BROAD_EPS
     wanted = low | bad.any(1)
     wanted[env] = True
@@ -299,7 +300,7 @@ def _first_contacts(scene: Scene, hull_pos: Tensor, hull_quat: Tensor, num_poses
     row_of = torch.full((n,), -1, dtype=torch.long, device=device)
     row_of[rows] = torch.arange(rows.numel(), device=device)
     local = row_of[env]  # rows ascend, so the pairs stay in (row, primitive) order
-    close = _gap_bound(scene, env, prim, c32[local]) <= box.radius + BROAD_EPS  # (C, T)
+    close = bounds.gap(c32[local]) <= box.radius + BROAD_EPS  # (C, T)
     pair, pose = close.nonzero().unbind(-1)
     local, env, prim = local[pair], env[pair], prim[pair]
     touch = pairs.per_kind(_OVERLAPS, scene, centre[local, pose], rot[local, pose], half, env, prim,
@@ -308,22 +309,41 @@ def _first_contacts(scene: Scene, hull_pos: Tensor, hull_quat: Tensor, num_poses
     return _FirstContacts(key=key, ground=ground, invalid=invalid)
 
 
-def _gap_bound(scene: Scene, env: Tensor, prim: Tensor, point_w: Tensor) -> Tensor:
-    """Lower bound on the distance from points to primitives: exact for boxes, capsules and
-    spheres, a cylinder's enclosing box for cylinders; float32.
+class _GapBound(NamedTuple):
+    """A lower bound on the distance from points to C (env, primitive) pairs: exact for boxes, capsules
+    and spheres, a cylinder's enclosing box for cylinders; float32. Built once per query, used by two
+    broad-phase stages."""
 
-    env, prim: (C,) long; point_w: (C, T, 3) m, world frame. Returns (C, T) m (negative inside).
-    """
-    kind, size = scene.kind[env, prim], scene.size[env, prim].float()
-    q = scene.quat_w[env, prim].float()
-    rot = quat_to_rotmat(quat_normalize(q))  # primitive -> world
-    local = (point_w - scene.pos_w[env, prim].unsqueeze(1)) @ rot  # row vectors: R^T (p - c)
-    zero = torch.zeros_like(size[:, 0])
-    core = torch.where((kind == Kind.BOX).unsqueeze(-1), size,  # half-extents of the inner box
-                       torch.where((kind == Kind.CYLINDER).unsqueeze(-1), size[:, [0, 0, 1]],
-                                   torch.stack((zero, zero, torch.where(kind == Kind.CAPSULE, size[:, 1], zero)), -1)))
-    rounding = torch.where((kind == Kind.CAPSULE) | (kind == Kind.SPHERE), size[:, 0], zero)
-    return norm3((local.abs() - core.unsqueeze(1)).clamp_min(0.0)) - rounding.unsqueeze(1)
+    centre: Tensor
+    """(C, 3) m, world frame."""
+    rot: Tensor
+    """(C, 3, 3): primitive -> world."""
+    core: Tensor
+    """(C, 3) m: half-extents of the inner box (the primitive minus its rounding)."""
+    rounding: Tensor
+    """(C,) m: radius added around the core (capsules, spheres)."""
+
+    @staticmethod
+    def of(scene: Scene, env: Tensor, prim: Tensor) -> _GapBound:
+        """env, prim: (C,) long."""
+        kind, size = scene.kind[env, prim], scene.size[env, prim].float()
+        rot = quat_to_rotmat(quat_normalize(scene.quat_w[env, prim].float()))
+        zero = torch.zeros_like(size[:, 0])
+        core = torch.where((kind == Kind.BOX).unsqueeze(-1), size,
+                           torch.where((kind == Kind.CYLINDER).unsqueeze(-1), size[:, [0, 0, 1]],
+                                       torch.stack((zero, zero, torch.where(kind == Kind.CAPSULE, size[:, 1], zero)),
+                                                   -1)))
+        rounding = torch.where((kind == Kind.CAPSULE) | (kind == Kind.SPHERE), size[:, 0], zero)
+        return _GapBound(scene.pos_w[env, prim], rot, core, rounding)
+
+    def select(self, keep: Tensor) -> _GapBound:
+        """The pairs where ``keep`` (C,) bool is True."""
+        return _GapBound(*(t[keep] for t in self))
+
+    def gap(self, point_w: Tensor) -> Tensor:
+        """point_w: (C, T, 3) m, world frame. Returns (C, T) m (negative inside)."""
+        local = (point_w - self.centre.unsqueeze(1)) @ self.rot  # row vectors: R^T (p - c)
+        return norm3((local.abs() - self.core.unsqueeze(1)).clamp_min(0.0)) - self.rounding.unsqueeze(1)
 
 
 def _valid(pos: Tensor, quat: Tensor) -> Tensor:
