@@ -80,8 +80,8 @@ def main() -> None:
     # read the file only now, so that runs validated side by side do not drop each other's rows
     path = RESULTS / "validation.json"
     old = json.loads(path.read_text())["points"] if path.exists() else []
-    key = lambda p: (p["run"], p["iteration"], p.get("episodes", 128))  # noqa: E731
-    points = [p for p in old if key(p) not in {key(r) for r in rows}] + rows
+    new = {(r["run"], r["iteration"], r["episodes"]) for r in rows}
+    points = [p for p in old if (p["run"], p["iteration"], p.get("episodes", 128)) not in new] + rows
     for p in points:  # rows measured before a set existed: the mean of the sets they have
         p.setdefault("episodes", 128)  # rows measured before the count was recorded per row
         have = [k for k in SETS if k in p]

@@ -103,8 +103,8 @@ def _cmd_replay(args: argparse.Namespace) -> None:
     print(f"wrote {export_replay(args.run_dir, args.episode, args.out)}")
 
 
-def _int_in(lo: int, hi: int | None, what: str) -> Callable[[str], int]:
-    """argparse type: an integer in [lo, hi] (no upper bound for None); ``what`` names the option."""
+def _int_in(lo: int, hi: int | None) -> Callable[[str], int]:
+    """argparse type: an integer in [lo, hi] (no upper bound for None)."""
     def parse(text: str) -> int:
         try:
             value = int(text)
@@ -115,12 +115,11 @@ def _int_in(lo: int, hi: int | None, what: str) -> Callable[[str], int]:
             raise argparse.ArgumentTypeError(f"{value} is below {lo}" if hi is None
                                              else f"{value} is out of range [{lo}, {top}]")
         return value
-    parse.__name__ = what  # argparse names the type in its messages
     return parse
 
 
-_seed = _int_in(0, MAX_SEED, "seed")
-_count = _int_in(0, None, "count")
+_seed = _int_in(0, MAX_SEED)
+_count = _int_in(0, None)
 
 
 def build_parser() -> argparse.ArgumentParser:

@@ -284,8 +284,8 @@ def gate_reach(quat_w: Tensor, width: Tensor, height: Tensor, cfg: ObstacleCfg, 
     """
     half_bar = 0.5 * cfg.gate_bar_length
     half = torch.stack((torch.full_like(width, 0.5 * cfg.gate_depth),
-                        torch.maximum(0.5 * width + cfg.gate_bar_width, torch.full_like(width, half_bar)),
-                        torch.maximum(0.5 * height + cfg.gate_bar_width, torch.full_like(height, half_bar))), -1)
+                        (0.5 * width + cfg.gate_bar_width).clamp_min(half_bar),
+                        (0.5 * height + cfg.gate_bar_width).clamp_min(half_bar)), -1)
     axes = quat_to_rotmat(quat_w)  # (N, S+1, 3, 3), columns = gate axes in world
 
     def support(k: slice) -> Tensor:  # sum_i |axis_i . x| * half_i

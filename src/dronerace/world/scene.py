@@ -24,6 +24,7 @@ from dataclasses import dataclass, field, replace
 import torch
 from torch import Tensor
 
+from dronerace.world._geom import norm3
 from dronerace.world.edits import EditLog
 
 
@@ -82,8 +83,8 @@ class Scene:
         Cached until the next :meth:`assign` (the broad phase of every collision query reads it).
         """
         if self._radius is None or self._radius[0] != self.edits.version:
-            x, y, z = self.size.unbind(-1)  # a size-3 reduction is slower than three multiplies on CPU
-            radius = torch.where(self.kind == Kind.BOX, (x * x + y * y + z * z).sqrt(),
+            x, y, _ = self.size.unbind(-1)
+            radius = torch.where(self.kind == Kind.BOX, norm3(self.size),
                                  torch.where(self.kind == Kind.CAPSULE, x + y,
                                              torch.where(self.kind == Kind.CYLINDER, (x * x + y * y).sqrt(), x)))
             self._radius = (self.edits.version, radius)
