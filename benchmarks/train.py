@@ -10,6 +10,7 @@ The ``cpu`` preset uses its shipped DCE (``--encoder`` picks other weights of it
 (``load_policy``) flies one episode on each of ``--episodes`` fresh random segments of the run's
 env config, or with ``--level L`` of evaluation level L (its worlds and stress spawns, the run's
 episode length), a seed the run never used; success = the episode finished (passed waypoint 2).
+``--own-tracks`` (naive runs) flies the run's own fixed training tracks instead, one per env.
 It writes results/NAME.json, results/NAME.png and the NAME section (``--name``, default train_curve).
 """
 
@@ -53,14 +54,20 @@ def measure(preset: str, iterations: int, device: str, quick: bool, encoder: str
             "collection_samples_per_s": samples / collect}
 
 
-def success_rate(checkpoint: Path, env_cfg, episodes: int, seed: int) -> dict:
-    """First-episode outcome of each of ``episodes`` envs under the deterministic policy."""
+def success_rate(checkpoint: Path, env_cfg, episodes: int, seed: int, track_state: torch.Tensor | None = None) -> dict:
+    """First-episode outcome of each of ``episodes`` envs under the deterministic policy.
+
+    ``track_state``: the env generator state a naive run drew its fixed tracks from (its checkpoints'
+    ``track_generator_state``): fly those training tracks instead of fresh ones (``episodes`` must
+    be the run's ``num_envs``)."""
     from dronerace.env.racing_env import RacingEnv
     from dronerace.env.terminations import Termination
     from dronerace.learn.policy import load_policy
 
     policy = load_policy(checkpoint)
     env = RacingEnv(env_cfg, episodes, "cpu", seed)
+    if track_state is not None:
+        env.generator.set_state(track_state)
     obs = env.randomize()
     outcome = torch.full((episodes,), -1)  # -1 running, 0 finish, 1 crash, 2 timeout
     with torch.inference_mode():
@@ -90,7 +97,8 @@ def curve_env_cfg(env_cfg, level: int | None):
     return replace(cfg, episode=replace(cfg.episode, max_steps=env_cfg.episode.max_steps))
 
 
-def curve(run_dir: Path, episodes: int, name: str, every: int, level: int | None = None) -> None:
+def curve(run_dir: Path, episodes: int, name: str, every: int, level: int | None = None,
+          own_tracks: bool = False) -> None:
     import matplotlib
 
     matplotlib.use("Agg")
@@ -105,6 +113,10 @@ def curve(run_dir: Path, episodes: int, name: str, every: int, level: int | None
     cfg.env.sim.compile = False  # bit-identical physics; avoids a recompile per checkpoint
     env_cfg = curve_env_cfg(cfg.env, level)
     where = f"level-{level} random tracks (stress spawns)" if level else f"{cfg.env_preset} env"
+    if own_tracks:
+        if not cfg.run.naive or level:
+            raise SystemExit("--own-tracks: only for a naive run (its fixed training tracks), without --level")
+        episodes, where = cfg.num_envs, f"{cfg.env_preset} env: the run's own fixed training tracks"
     wall = {json.loads(ln)["iteration"]: json.loads(ln)["wall_s"]
             for ln in (run_dir / "progress.jsonl").read_text().splitlines()}
     points = []
@@ -113,7 +125,8 @@ def curve(run_dir: Path, episodes: int, name: str, every: int, level: int | None
         state = torch.load(path, map_location="cpu", weights_only=True)
         it = int(state["iter"])
         points.append({"iteration": it, "wall_s": wall.get(it), "samples": it * cfg.num_envs * cfg.ppo.num_steps_per_env,
-                       **success_rate(path, env_cfg, episodes, seed=987_654_321)})
+                       **success_rate(path, env_cfg, episodes, seed=987_654_321,
+                                      track_state=state["track_generator_state"] if own_tracks else None)})
         print(points[-1])
     fig, ax = plt.subplots(figsize=(6, 3.5))
     minutes = [p["wall_s"] / 60 for p in points]
@@ -133,7 +146,8 @@ def curve(run_dir: Path, episodes: int, name: str, every: int, level: int | None
           f"({cfg.env_preset} env, {cfg.num_envs} envs x {cfg.ppo.num_steps_per_env} steps per iteration, "
           f"initial log-std {cfg.policy.init_log_std:g}, simulator {'compiled' if compiled else 'eager'} in training, "
           f"{cfg.run.torch_threads or 'default'} torch thread(s)) on "
-          f"{episodes} fresh random segments of the {where}, {env_cfg.episode.max_steps}-step episodes; wall time = the run's own training time. Best: "
+          f"{episodes} {'' if own_tracks else 'fresh random '}segments of the {where}, "
+          f"{env_cfg.episode.max_steps}-step episodes; wall time = the run's own training time. Best: "
           f"{100 * best['success']:.0f} % at iteration {best['iteration']} ({best['wall_s'] / 60:.1f} min). "
           f"Plot: results/{name}.png.\n\n| iteration | wall min | success % | crash % | timeout % |\n"
           f"|---|---|---|---|---|\n" + "\n".join(
@@ -156,10 +170,12 @@ def main() -> None:
     parser.add_argument("--name", default="train_curve", help="result name for --curve (json, png, section)")
     parser.add_argument("--level", type=int, default=None, choices=(1, 2, 3, 4),
                         help="--curve on random tracks of this evaluation level (default: the run's env)")
+    parser.add_argument("--own-tracks", action="store_true",
+                        help="--curve of a naive run on its own fixed training tracks instead of fresh ones")
     args = parser.parse_args()
     torch.set_num_threads(args.threads)
     if args.curve is not None:
-        curve(args.curve, args.episodes, args.name, max(1, args.every), args.level)
+        curve(args.curve, args.episodes, args.name, max(1, args.every), args.level, args.own_tracks)
         return
     load = os.getloadavg()[0]
     rows = [measure(p, 1 if args.quick else args.iterations, args.device, args.quick, args.encoder)

@@ -2,7 +2,7 @@
 suites' tracks or seeds.
 
 Each checkpoint's deterministic policy flies one episode on each of ``--episodes`` fresh random
-segments (seed 987654321, which no evaluation suite and no training run uses) of five sets:
+segments (seed 987654321, which no evaluation suite and no training run uses) of six sets:
 
 * ``L1``: evaluation level 1's worlds and stress spawns, 4 waypoints, 150 steps;
 * ``L4``: the same on level 4;
@@ -12,15 +12,22 @@ segments (seed 987654321, which no evaluation suite and no training run uses) of
   extra clearance), legs of 3-18 m, gates of 1.0-2.0 m, 6 waypoints, walls at +-120 m, 200 steps:
   the situation of the hard tracks, on random worlds (added with the ``depth_close`` stage);
 * ``L4block``: ``L4close`` with a blocker on every flown segment (a wall across the straight line
-  between two gates; added with the ``depth_block`` stage).
+  between two gates; added with the ``depth_block`` stage);
+* ``L4slalom``: ``L4block`` with legs of 3-6 m, gates up to 0.6 rad (34 deg) oblique to the path,
+  8 waypoints (6 gates) in 250 steps, and no obstacle but the gates' bars and the blockers: a
+  random slalom of the hard ``walls`` track's kind (short legs, level-4 turns, a wall on every
+  straight line, nothing else; added with the ``depth_slalom`` stage).
 
 The selection score (``score``) is the mean of the sets a checkpoint was measured on, and ``sets``
-says how many: rows measured before ``L4close`` (3) or ``L4block`` (4) existed keep their score. Writes
+says how many: rows measured before ``L4close`` (3), ``L4block`` (4) or ``L4slalom`` (5) existed keep
+their score. Writes
 results/validation.json (merged with the checkpoints measured before) and the ``validation`` section of BENCHMARKS.md.
 
     .venv/bin/python benchmarks/validate.py RUN_DIR ITERATION [ITERATION ...] [--episodes 128]
 
-A row is one (run, iteration, episodes): re-measuring with more episodes adds a row.
+A row is one (run, iteration, episodes, cpu): re-measuring with more episodes or on another CPU
+adds a row (the same policy on another CPU model differs by float rounding, which a closed-loop
+flight can amplify into a different outcome); rows from before the CPU was recorded have none.
 """
 
 from __future__ import annotations
@@ -37,14 +44,15 @@ from train import curve_env_cfg, success_rate
 from dronerace.cfg import load_yaml
 from dronerace.learn.checkpoint import checkpoint_path
 from dronerace.learn.config import train_cfg_from_dict
+from dronerace.world.config import OrbitPoolCfg
 
 SEED = 987_654_321
 WALLS = ((-120.0, -120.0, -60.0), (120.0, 120.0, 100.0))
-SETS = ("L1", "L4", "L1long", "L4close", "L4block")
+SETS = ("L1", "L4", "L1long", "L4close", "L4block", "L4slalom")
 
 
 def validation_cfgs(env_cfg) -> dict:
-    """The five validation env configs built from a run's env (its camera and observations)."""
+    """The validation env configs built from a run's env (its camera and observations)."""
     base = replace(env_cfg, sim=replace(env_cfg.sim, compile=False),
                    episode=replace(env_cfg.episode, max_steps=150))
     l1 = curve_env_cfg(base, 1)
@@ -57,7 +65,11 @@ def validation_cfgs(env_cfg) -> dict:
         l4.world, generator=replace(gen, num_waypoints=6, r_range=(3.0, 18.0), size_range=(1.0, 2.0)),
         obstacles=replace(obstacles, extra_clearance=0.0), bounds_lo=WALLS[0], bounds_hi=WALLS[1]))
     block = replace(close, world=replace(close.world, obstacles=replace(close.world.obstacles, blocker_share=1.0)))
-    return {"L1": l1, "L4": l4, "L1long": long, "L4close": close, "L4block": block}
+    slalom = replace(block, episode=replace(block.episode, max_steps=250), world=replace(
+        block.world, generator=replace(block.world.generator, num_waypoints=8, r_range=(3.0, 6.0),
+                                       gamma_range=(0.0, 0.6)),
+        obstacles=replace(block.world.obstacles, num_trees=0, num_walls=0, num_orbit=OrbitPoolCfg())))
+    return {"L1": l1, "L4": l4, "L1long": long, "L4close": close, "L4block": block, "L4slalom": slalom}
 
 
 def main() -> None:
@@ -69,10 +81,11 @@ def main() -> None:
     torch.set_num_threads(1)
     cfg = train_cfg_from_dict(load_yaml(args.run / "config.yaml"), str(args.run / "config.yaml"))
     cfgs = validation_cfgs(cfg.env)
+    cpu = machine_info("cpu")["cpu"]
     rows = []
     for it in args.iterations:
         ckpt = checkpoint_path(args.run, it)
-        row = {"run": args.run.name, "iteration": it, "episodes": args.episodes,
+        row = {"run": args.run.name, "iteration": it, "episodes": args.episodes, "cpu": cpu,
                **{k: success_rate(ckpt, c, args.episodes, SEED)["success"] for k, c in cfgs.items()}}
         row["score"], row["sets"] = sum(row[k] for k in SETS) / len(SETS), len(SETS)
         print(row, flush=True)
@@ -80,14 +93,18 @@ def main() -> None:
     # read the file only now, so that runs validated side by side do not drop each other's rows
     path = RESULTS / "validation.json"
     old = json.loads(path.read_text())["points"] if path.exists() else []
-    new = {(r["run"], r["iteration"], r["episodes"]) for r in rows}
-    points = [p for p in old if (p["run"], p["iteration"], p.get("episodes", 128)) not in new] + rows
+    new = {_key(r) for r in rows}
+    write([p for p in old if _key(p) not in new] + rows)
+
+
+def write(points: list[dict]) -> None:
+    """results/validation.json and the BENCHMARKS.md section of these rows (scores recomputed)."""
     for p in points:  # rows measured before a set existed: the mean of the sets they have
         p.setdefault("episodes", 128)  # rows measured before the count was recorded per row
         have = [k for k in SETS if k in p]
         p["score"], p["sets"] = sum(p[k] for k in have) / len(have), len(have)
         p.pop("score3", None)
-    points.sort(key=lambda p: (p["run"], p["iteration"], p["episodes"]))
+    points.sort(key=lambda p: (p["run"], p["iteration"], p["episodes"], p.get("cpu") or ""))
     payload = {"machine": machine_info("cpu"), "seed": SEED, "points": points}
     most = max(p["episodes"] for p in points if p["sets"] == len(SETS))
     best = max((p for p in points if p["sets"] == len(SETS) and p["episodes"] == most), key=lambda p: p["score"])
@@ -97,15 +114,23 @@ def main() -> None:
              "levels 1 / 4 (4 waypoints, 150 steps), L1long = level-1 worlds with 8 waypoints and walls at "
              "+-120 m (350 steps), L4close = level-4 worlds with obstacles beside and behind the gates (no "
              "extra clearance, legs 3-18 m, gates 1-2 m, 6 waypoints, 200 steps), L4block = L4close with a "
-             "wall across the straight line of every flown segment; score = the mean of the sets a row "
-             "was measured on (sets: 3 before L4close existed, 4 before L4block). Best of the five-set rows "
+             "wall across the straight line of every flown segment, L4slalom = L4block with legs of 3-6 m, "
+             "gates up to 34 deg oblique, 8 waypoints (250 steps) and no other obstacles; score = the mean of the sets a row "
+             "was measured on (sets: 3 before L4close existed, 4 before L4block, 5 before L4slalom); cpu = "
+             "the CPU model of the row (— = before it was recorded: an Intel Xeon or an AMD EPYC; the same "
+             "policy on another model can differ by a few episodes). Best of the six-set rows "
              f"with the most episodes ({most}): "
              f"`{best['run']}` iteration {best['iteration']} (score {best['score']:.3f}).", "",
-             "| run | iteration | episodes | " + " | ".join(f"{k} %" for k in SETS) + " | sets | score |",
-             "|---|---|---|" + "---|" * (len(SETS) + 2)]
-    lines += [f"| {p['run']} | {p['iteration']} | {p['episodes']} | " + " | ".join(_pct(p.get(k)) for k in SETS)
-              + f" | {p['sets']} | {p['score']:.3f} |" for p in points]
+             "| run | iteration | episodes | cpu | " + " | ".join(f"{k} %" for k in SETS) + " | sets | score |",
+             "|---|---|---|---|" + "---|" * (len(SETS) + 2)]
+    lines += [f"| {p['run']} | {p['iteration']} | {p['episodes']} | {p.get('cpu') or '—'} | "
+              + " | ".join(_pct(p.get(k)) for k in SETS) + f" | {p['sets']} | {p['score']:.3f} |" for p in points]
     print(write_results("validation", payload, "\n".join(lines)))
+
+
+def _key(p: dict) -> tuple:
+    """A row's identity; rows from before ``episodes`` (128) or ``cpu`` (None) were recorded."""
+    return p["run"], p["iteration"], p.get("episodes", 128), p.get("cpu")
 
 
 def _pct(x: float | None) -> str:

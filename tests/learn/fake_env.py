@@ -26,7 +26,7 @@ class PointMassEnv(VecEnv):
         self.pos = torch.zeros(num_envs, 3, device=device)
         self.last_action = torch.zeros(num_envs, 4, device=device)
         self.episode_length_buf = torch.zeros(num_envs, dtype=torch.long, device=device)
-        self.randomize_calls = 0
+        self.randomize_calls = self.reset_calls = 0
 
     def randomize(self, env_ids: Tensor | None = None) -> None:
         ids = torch.arange(self.num_envs, device=self.device) if env_ids is None else env_ids
@@ -34,6 +34,11 @@ class PointMassEnv(VecEnv):
         self.goal[ids] = torch.stack([2.0 + 2.0 * u[:, 0], 2.0 * u[:, 1] - 1.0, 2.0 * u[:, 2] - 1.0], -1)
         self._respawn(ids)
         self.randomize_calls += 1
+
+    def reset(self) -> None:
+        """Re-spawn every env at its current goal."""
+        self._respawn(torch.arange(self.num_envs, device=self.device))
+        self.reset_calls += 1
 
     def _respawn(self, ids: Tensor) -> None:
         self.pos[ids] = 0.1 * torch.randn(len(ids), 3, generator=self.generator, device=self.device)

@@ -31,6 +31,8 @@ def test_rule_rises_falls_and_stays_in_the_preset_range() -> None:
 def test_config_rejects_naive_runs_and_inverted_thresholds() -> None:
     with pytest.raises(ConfigError, match="naive"):
         load_train_cfg("depth", ["curriculum.enabled=true", "run.naive=true"])
+    with pytest.raises(ConfigError, match="run.respawn: only for naive runs"):
+        load_train_cfg("state", ["run.respawn=true"])
     with pytest.raises(ConfigError, match="curriculum.down"):
         load_train_cfg("depth", ["curriculum.down=0.9", "curriculum.up=0.5"])
 

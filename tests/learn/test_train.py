@@ -166,7 +166,14 @@ def test_naive_keeps_one_set_of_tracks(tmp_path: Path, tiny: list[str]) -> None:
 
     train("state", tiny + ["run.iterations=3"], run_dir=tmp_path / "dr", env_factory=factory)
     train("state", tiny + ["run.iterations=3", "run.naive=true"], run_dir=tmp_path / "naive", env_factory=factory)
-    assert [e.randomize_calls for e in envs] == [1 + 3, 1]
+    train("state", tiny + ["run.iterations=3", "run.naive=true", "run.respawn=true"], run_dir=tmp_path / "respawn",
+          env_factory=factory)
+    assert [e.randomize_calls for e in envs] == [1 + 3, 1, 1]
+    assert [e.reset_calls for e in envs] == [0, 0, 3]  # respawn: every rollout starts from fresh spawns
+    goal = envs[2].goal.clone()
+    with torch.inference_mode():  # the state of a run's env is inference tensors
+        envs[2].reset()
+    assert torch.equal(envs[2].goal, goal)  # ... on the same tracks
 
 
 def test_bad_inputs_give_clear_errors(tmp_path: Path, tiny: list[str]) -> None:

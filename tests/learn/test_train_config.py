@@ -54,7 +54,7 @@ def test_preset_file_errors(tmp_path) -> None:
 
 def test_every_shipped_preset_loads_and_the_close_stages_differ_from_long_only_in_their_worlds() -> None:
     cfgs = {name: load_train_cfg(name) for name in preset_names()}
-    assert {"depth", "depth_long", "depth_close", "depth_block"} <= set(cfgs)
+    assert {"depth", "depth_long", "depth_close", "depth_block", "depth_slalom"} <= set(cfgs)
     long, close, block = cfgs["depth_long"], cfgs["depth_close"], cfgs["depth_block"]
     assert close.env.world.obstacles.extra_clearance == 0.0 and long.env.world.obstacles.extra_clearance == 1.0
     assert close.env.world.generator.r_range == (3.0, 18.0) and close.env.world.generator.size_range == (1.0, 2.0)
@@ -65,3 +65,9 @@ def test_every_shipped_preset_loads_and_the_close_stages_differ_from_long_only_i
     assert (block.env.world.generator, block.ppo, block.curriculum) == (close.env.world.generator, close.ppo,
                                                                          close.curriculum)
     assert (block.run.iterations, close.run.iterations) == (62, 45)
+    # the slalom attempt (not shipped) is depth_block with short, oblique legs, every segment blocked
+    slalom = cfgs["depth_slalom"]
+    assert slalom.env.world.generator == dataclasses.replace(block.env.world.generator, r_range=(3.0, 6.0),
+                                                             gamma_range=(0.0, 0.6))
+    assert slalom.env.world.obstacles == dataclasses.replace(block.env.world.obstacles, blocker_share=1.0)
+    assert (slalom.ppo, slalom.curriculum, slalom.env.episode) == (block.ppo, block.curriculum, block.env.episode)

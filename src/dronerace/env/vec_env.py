@@ -48,3 +48,7 @@ class RslRlVecEnv(VecEnv):
     def randomize(self) -> TensorDict:
         """New tracks for every env (call before each rollout, as the paper does)."""
         return self.env.randomize()
+
+    def reset(self) -> TensorDict:
+        """Re-spawn every env on its current track (the naive ablation with ``run.respawn``)."""
+        return self.env.reset()

@@ -159,6 +159,10 @@ class RunCfg(Validated):
     """Periodic checkpoints kept on disk (the newest)."""
     naive: bool = False
     """Ablation: draw the random tracks once and keep them for the whole run (no per-rollout randomize)."""
+    respawn: bool = False
+    """With ``naive``: still re-spawn every env on its fixed track before every rollout, as
+    ``randomize()`` does, so that the tracks (with the camera mounts and dynamics drawn with them) are
+    the only difference from the default run."""
     seed: int = bounded(0, 0, MAX_SEED)
     """Seed of the env, policy-noise, latent-noise and minibatch generators."""
     progress_bar: bool = True
@@ -196,6 +200,9 @@ class TrainCfg(Validated):
         if self.curriculum.enabled and self.run.naive:
             raise ConfigError(f"{source}: {prefix}curriculum.enabled: a naive run never draws new worlds; turn one "
                               "of them off")
+        if self.run.respawn and not self.run.naive:
+            raise ConfigError(f"{source}: {prefix}run.respawn: only for naive runs (the default run re-spawns "
+                              "every env in randomize()); set run.naive=true or drop it")
         if self.policy.privileged_critic and not self.policy.separate_critic:
             raise ConfigError(f"{source}: {prefix}policy.privileged_critic: needs policy.separate_critic=true")
 

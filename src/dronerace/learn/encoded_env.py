@@ -92,6 +92,10 @@ class EncodedEnv(VecEnv):
         """New tracks, obstacles, camera mounts and spawns for every env."""
         self.env.randomize()
 
+    def reset(self) -> None:
+        """New spawns for every env on its current track (``run.respawn``)."""
+        self.env.reset()
+
     def encode(self, obs: TensorDict) -> TensorDict:
         """Replace the (N, 1, H, W) depth group by the (N, F) features; other groups pass through."""
         if DEPTH not in obs:

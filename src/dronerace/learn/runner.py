@@ -5,7 +5,8 @@
 replaces ``learn`` by :meth:`RandomizingRunner.iterate`, one iteration at a time, so that run
 management (checkpoints, logs, Ctrl-C) lives in :mod:`dronerace.learn.train`. The paper's key
 change to the loop (§III-C "Environment Randomization", reference §13): ``env.randomize()``
-before **every** rollout; ``naive=True`` keeps the first tracks for the whole run (ablation).
+before **every** rollout; ``naive=True`` keeps the first tracks for the whole run (ablation), and
+``respawn=True`` with it still re-spawns every env before every rollout (``env.reset()``).
 """
 
 from __future__ import annotations
@@ -67,7 +68,7 @@ class RandomizingRunner(OnPolicyRunner):
                      "obs_groups": {"actor": actor, "critic": critic}, "algorithm": {"class_name": RacingPPO},
                      "actor": {}, "critic": {}, "policy": cfg.policy, "ppo": cfg.ppo, "generator": generator}
         super().__init__(env, train_cfg, log_dir=None, device=device)
-        self.naive = cfg.run.naive
+        self.naive, self.respawn = cfg.run.naive, cfg.run.respawn
         self._episodes = _EpisodeTracker(env.num_envs, device)
 
     def _configure_multi_gpu(self) -> None:
@@ -94,6 +95,9 @@ class RandomizingRunner(OnPolicyRunner):
         with torch.inference_mode():
             if not self.naive:
                 self.env.randomize()
+                self._episodes.restart()
+            elif self.respawn:
+                self.env.reset()
                 self._episodes.restart()
             obs = self.env.get_observations().to(self.device)
             for _ in range(self.cfg["num_steps_per_env"]):

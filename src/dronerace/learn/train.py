@@ -78,8 +78,8 @@ def train(config: str = "cpu", overrides: list[str] | None = None, resume: Path 
     """Train (or resume) a policy; returns the run directory.
 
     Args:
-        config: train preset name (``paper``, ``cpu``, ``state``, ``depth``, ``depth_long``, ``depth_close``, ``depth_block``) or YAML path;
-            ignored on resume.
+        config: train preset name (``paper``, ``cpu``, ``state``, ``depth``, ``depth_long``, ``depth_close``,
+            ``depth_block``, ``depth_slalom``) or YAML path; ignored on resume.
         overrides: ``key.sub=value`` items on top of the preset (on resume: on top of the saved
             config, only :data:`RESUMABLE_RUN_FIELDS`, e.g. ``run.iterations=2000`` to extend a run).
         resume: a run directory; continues from its newest checkpoint.
