@@ -10,23 +10,13 @@ set -euo pipefail
 cd "$(dirname "$0")/.."
 runs=${1:-runs/shipped}
 shift || true
-dronerace=${DRONERACE:-.venv/bin/dronerace}
-
-stage() {  # stage NAME CONFIG [overrides...]: a new run, or --resume of an interrupted one
-  local dir="$runs/$1" config=$2
-  shift 2
-  if [ -d "$dir/checkpoints" ] && [ -n "$(ls -A "$dir/checkpoints")" ]; then
-    "$dronerace" train --resume "$dir" run.progress_bar=false
-  else
-    "$dronerace" train --config "$config" --run-dir "$dir" --seed 0 run.progress_bar=false "$@"
-  fi
-}
+. scripts/stages.sh
 
 stage state state
-state_ckpt=$(ls "$runs/state/checkpoints"/model_*.pt | sort | tail -1)
+state_ckpt=$(newest state)
 stage depth depth "policy.warm_start=$state_ckpt" "$@"
-depth_ckpt=$(ls "$runs/depth/checkpoints"/model_*.pt | sort | tail -1)
+depth_ckpt=$(newest depth)
 stage depth_long depth_long "policy.warm_start=$depth_ckpt" "$@"
-long_ckpt=$(ls "$runs/depth_long/checkpoints"/model_*.pt | sort | tail -1)
+long_ckpt=$(newest depth_long)
 stage depth_block depth_block "policy.warm_start=$long_ckpt" "$@"
-echo "shipped policy candidate: $(ls "$runs/depth_block/checkpoints"/model_*.pt | sort | tail -1)"
+echo "shipped policy candidate: $(newest depth_block)"

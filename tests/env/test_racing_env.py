@@ -228,6 +228,17 @@ def test_critic_group_adds_the_exact_clearance():
     assert ((critic[:, 56] > 0) & (critic[:, 56] <= 1)).all()
 
 
+def test_geometry_group_of_the_env_and_of_a_subset_agree():
+    """The privileged group: K slots of 17 plus the height, the same for the whole batch and for the
+    sub-scene of some envs (as the final observation of ended envs is computed)."""
+    env = make_env("depth", "obs.camera=false", "obs.geometry=4", "world.obstacles.density_scale=[1.0, 1.0]")
+    full = env.get_observations()["geometry"]
+    assert full.shape == (N, 4 * 17 + 1) and bool((full.abs() <= 1).all())
+    assert bool((full[:, 0] > 0).any())  # level-4 clutter: some env has an obstacle within 10 m
+    ids = torch.tensor([2, 0])
+    assert torch.equal(env._observe(ids)["geometry"], full[ids])
+
+
 def test_randomize_draws_dynamics_only_when_enabled():
     on = make_env("state", "randomize_dynamics=true", "sim.randomization.mass_scale=[0.5, 1.5]")
     off = make_env("state", "sim.randomization.mass_scale=[0.5, 1.5]")

@@ -71,3 +71,16 @@ def test_every_shipped_preset_loads_and_the_close_stages_differ_from_long_only_i
                                                              gamma_range=(0.0, 0.6))
     assert slalom.env.world.obstacles == dataclasses.replace(block.env.world.obstacles, blocker_share=1.0)
     assert (slalom.ppo, slalom.curriculum, slalom.env.episode) == (block.ppo, block.curriculum, block.env.episode)
+
+
+def test_teacher_and_student_are_stage_2_with_privileged_geometry_and_dagger() -> None:
+    depth, teacher, student = (load_train_cfg(name) for name in ("depth", "teacher", "student"))
+    # the teacher: stage 2's worlds, curriculum, PPO and warm start, no camera, the privileged group
+    assert teacher.env == dataclasses.replace(depth.env, obs=dataclasses.replace(depth.env.obs, camera=False,
+                                                                                 geometry=16))
+    assert (teacher.ppo, teacher.curriculum, teacher.policy) == (depth.ppo, depth.curriculum, depth.policy)
+    assert not teacher.dagger.teacher
+    # the student: stage 2's deployable policy and worlds, trained by DAgger on the teacher's labels
+    assert student.env == dataclasses.replace(depth.env, obs=dataclasses.replace(depth.env.obs, geometry=16))
+    assert (student.encoder, student.policy, student.curriculum) == (depth.encoder, depth.policy, depth.curriculum)
+    assert student.dagger.teacher == "runs/teacher"

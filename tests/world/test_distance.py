@@ -6,6 +6,7 @@ against hand-computed gaps in test_collision_pairs.py.
 
 from __future__ import annotations
 
+import dataclasses
 import math
 
 import pytest
@@ -22,7 +23,7 @@ from collision_scenes import (
 from dronerace.world.collision import box_pose, collision_info
 from dronerace.world.config import DroneBox
 from dronerace.world.distance import drone_clearance, signed_distance
-from dronerace.world.scene import Kind, Scene
+from dronerace.world.scene import Kind, Scene, Tag
 
 CASES = [
     # kind, pos, quat, size, point, distance
@@ -110,3 +111,51 @@ def test_clearance_of_invalid_pose_is_nan_and_empty_scene_inf():
 def test_bad_inputs_raise_clear_errors(call, message):
     with pytest.raises(ValueError, match=message):
         call(prim_scene([(Kind.SPHERE, (1.0, 0.0, 0.0), IDENTITY, (0.1, 0.0, 0.0))], n=2))
+
+
+def _spheres(centres: list[tuple[float, float, float]], radius: float = 0.5, active: list[bool] | None = None) -> Scene:
+    scene = Scene.empty(1, len(centres))
+    scene.kind[:] = Kind.SPHERE
+    scene.tag[:] = Tag.TRACK
+    scene.pos_w[0] = torch.tensor(centres)
+    scene.size[..., 0] = radius
+    scene.active[0] = torch.tensor(active if active is not None else [True] * len(centres))
+    return scene
+
+
+def test_nearest_primitives_hand_values_and_padding():
+    from dronerace.world.distance import nearest_primitives
+
+    # spheres of radius 0.5 at 5, 2, 9 and 3 m (the last one inactive) from the origin
+    scene = _spheres([(5, 0, 0), (0, 2, 0), (0, 0, 9), (3, 0, 0)], active=[True, True, True, False])
+    origin = torch.zeros(1, 3)
+    sd, idx = nearest_primitives(scene, origin, 2)
+    assert sd.tolist() == [[1.5, 4.5]] and idx.tolist() == [[1, 0]]
+    sd, idx = nearest_primitives(scene, origin, 5)  # more than there are: +inf slots
+    assert sd[0, :3].tolist() == [1.5, 4.5, 8.5] and bool(torch.isinf(sd[0, 3:]).all())
+    sd, _ = nearest_primitives(Scene.empty(2, 0), torch.zeros(2, 3), 3)
+    assert sd.shape == (2, 3) and bool(torch.isinf(sd).all())
+    scene.tag[0, 1] = Tag.GATE  # skipping a tag: the next nearest moves up
+    sd, idx = nearest_primitives(scene, origin, 2, skip_tag=Tag.GATE)
+    assert sd.tolist() == [[4.5, 8.5]] and idx.tolist() == [[0, 2]]
+
+
+def test_nearest_primitives_agree_with_the_full_sdf_on_random_scenes():
+    """Property: the candidate pruning never changes the k smallest distances (random boxes and capsules)."""
+    from dronerace.world.distance import _prim_sdf, nearest_primitives
+
+    g = torch.Generator().manual_seed(4)
+    n, p, k = 16, 60, 6
+    scene = Scene.empty(n, p)
+    scene.kind[:] = torch.randint(0, 4, (n, p), generator=g)
+    scene.pos_w[:] = 10 * torch.rand(n, p, 3, generator=g) - 5
+    scene.quat_w[:] = torch.nn.functional.normalize(torch.randn(n, p, 4, generator=g), dim=-1)
+    scene.size[:] = 0.1 + 2 * torch.rand(n, p, 3, generator=g)
+    scene.active[:] = torch.rand(n, p, generator=g) < 0.8
+    scene.tag[:] = torch.randint(0, 5, (n, p), generator=g)
+    points = 4 * torch.rand(n, 3, generator=g) - 2
+    sd, idx = nearest_primitives(scene, points, k, skip_tag=Tag.GATE)
+    full = _prim_sdf(dataclasses.replace(scene, active=scene.active & (scene.tag != Tag.GATE)),
+                     points.unsqueeze(1))[:, 0]
+    torch.testing.assert_close(sd, full.sort(1).values[:, :k])
+    torch.testing.assert_close(full.gather(1, idx), sd)

@@ -71,7 +71,18 @@ class ObsCfg(Validated):
     critic: bool = False
     """Add the privileged ``critic`` group (state, waypoints, last action, clearance)."""
     clearance_max: float = bounded(5.0, 1e-3, 100.0)
-    """m: scale of the critic's exact obstacle clearance (clamped to [-1, 1])."""
+    """m: scale of the critic's exact obstacle clearance and of the ``geometry`` group's height above
+    the ground (clamped to [-1, 1])."""
+    geometry: int = bounded(0, 0, 64)
+    """Add the privileged ``geometry`` group (training only: a teacher's input): the exact geometry of
+    this many nearest primitives and the height above the ground (``observations.nearest_geometry``);
+    0 = off."""
+    geometry_range: float = bounded(10.0, 1e-3, 1e4)
+    """m: the ``geometry`` group's positions and sizes are divided by this, then clamped to [-1, 1]; a
+    primitive's features fade out linearly with its distance, to zero at this distance."""
+    geometry_lookahead: float = bounded(0.0, 0.0, 10.0)
+    """s: the ``geometry`` group ranks the primitives by their distance from the point the drone
+    reaches in this time at its current velocity (0: from the drone)."""
 
 
 @dataclass

@@ -307,7 +307,7 @@ class RacingEnv:
         sel = slice(None) if ids is None else ids
         pos_w, quat_w, last_action = s.pos_w[sel], s.quat_w[sel], st.last_action[sel]
         # the subset's sub-scene is gathered only for the groups that read geometry
-        scene = self.world.scene if ids is None or not (o.critic or self.camera is not None) \
+        scene = self.world.scene if ids is None or not (o.critic or o.geometry or self.camera is not None) \
             else self.world.scene.select(ids)
         with self._timed("observation"):
             state = obs.drone_state(pos_w, st.spawn_pos_w[sel], quat_w, s.vel_w[sel], s.ang_vel_b[sel], o)
@@ -318,6 +318,8 @@ class RacingEnv:
             if o.critic:
                 clear = drone_clearance(scene, pos_w, quat_w, box=self.cfg.drone_box, ground=True)
                 groups["critic"] = torch.cat((policy, obs.clearance(clear, o)), dim=-1)
+            if o.geometry:
+                groups["geometry"] = obs.nearest_geometry(scene, pos_w, quat_w, s.vel_w[sel], o)
         if self.camera is not None:
             with self._timed("render"):
                 cam_pos, cam_quat = camera_pose_w(pos_w, quat_w, st.mount_pos_b[sel], st.mount_tilt[sel])

@@ -148,6 +148,33 @@ class PPOCfg(Validated):
 
 
 @dataclass
+class DaggerCfg(Validated):
+    """Distillation (DAgger) of a trained teacher into the policy; a PPO run while ``teacher`` is empty.
+
+    Every iteration a share of the envs is flown by the teacher, the rest by the policy (its mean
+    action); the teacher labels every frame of both, and the policy regresses its mean action onto
+    the labels (``ppo.num_learning_epochs`` passes of ``ppo.minibatch_size`` samples over the rollout).
+    """
+
+    teacher: str = ""
+    """A training checkpoint or run directory (its newest checkpoint) whose policy labels the frames;
+    every observation group it reads must be in the env (e.g. ``env.obs.geometry``). Empty: PPO."""
+    teacher_share: float = bounded(0.5, 0.0, 1.0)
+    """Share of the envs the teacher flies in the first iteration (behaviour cloning on its states)."""
+    share_decay: float = bounded(0.8, 0.0, 1.0)
+    """Factor on the teacher's share per iteration (DAgger's beta schedule)."""
+    share_min: float = bounded(0.0625, 0.0, 1.0)
+    """The teacher's share never falls below this (its success stays measured on the same worlds)."""
+    learning_rate: float = bounded(5e-4, 1e-8, 1.0)
+    """Adam learning rate of the regression (fixed)."""
+
+    def check(self, source: str, prefix: str) -> None:
+        if self.share_min > self.teacher_share:
+            raise ConfigError(f"{source}: {prefix}share_min: {self.share_min:g} is above teacher_share "
+                              f"{self.teacher_share:g}")
+
+
+@dataclass
 class RunCfg(Validated):
     """The training loop."""
 
@@ -191,6 +218,8 @@ class TrainCfg(Validated):
     """Training loop."""
     curriculum: CurriculumCfg = field(default_factory=CurriculumCfg)
     """Obstacle-density curriculum (off by default)."""
+    dagger: DaggerCfg = field(default_factory=DaggerCfg)
+    """Teacher -> student distillation instead of PPO (off by default)."""
 
     def check(self, source: str, prefix: str) -> None:
         samples = self.num_envs * self.ppo.num_steps_per_env

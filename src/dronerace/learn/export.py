@@ -23,6 +23,7 @@ from dronerace.learn.checkpoint import checkpoint_env, load_checkpoint
 from dronerace.learn.depth_features import FlatDepth
 from dronerace.learn.encoded_env import DEPTH, LATENT, feature_resolution
 from dronerace.learn.policy import Policy, policy_from_state
+from dronerace.learn.runner import GEOMETRY
 
 INPUTS = ("state", "waypoints", "last_action")
 """The vector inputs, in graph order (``depth`` comes first when present)."""
@@ -51,15 +52,19 @@ def export_onnx(checkpoint: Path, out: Path) -> tuple[Path, Path]:
     """Write ``out`` (ONNX) and ``out`` with suffix ``.json`` (the contract). Returns both paths.
 
     Raises:
-        DroneraceError: unreadable checkpoint, missing ``onnx`` package, or an unwritable output.
+        DroneraceError: unreadable checkpoint, a teacher's checkpoint (privileged input), missing ``onnx``
+            package, or an unwritable output.
     """
+    checkpoint, out = Path(checkpoint), Path(out)
+    state = load_checkpoint(checkpoint)
+    policy = policy_from_state(state, str(checkpoint))
+    if GEOMETRY in policy.groups:
+        raise DroneraceError(f"{checkpoint}: a teacher reads the privileged '{GEOMETRY}' group, which no drone has; "
+                             "it cannot be deployed (export its DAgger student instead)")
     try:
         import onnx  # noqa: F401  (optional: pip install -e ".[export]")
     except ImportError:
         raise DroneraceError('export needs the onnx package: pip install -e ".[export]"') from None
-    checkpoint, out = Path(checkpoint), Path(out)
-    state = load_checkpoint(checkpoint)
-    policy = policy_from_state(state, str(checkpoint))
     env = checkpoint_env(state, str(checkpoint))
     model = ExportedPolicy(policy).eval()
     examples = example_inputs(policy, state["obs_dims"])

@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import os
 import time
+from collections.abc import Iterable
 from dataclasses import dataclass, field
 
 import torch
@@ -29,8 +30,21 @@ FIRST_EPISODE_FINISH = "Train/first_episode_finish"
 episode ended in the rollout. Unlike ``Episode_Termination/finish`` (a share of all ended episodes),
 an env that crashes again and again counts once, so it tracks the success on fresh tracks."""
 
-ACTOR_GROUPS = (LATENT, "state", "waypoints", "last_action")
-"""Policy input groups in the paper's order: latent 64 + state 18 + waypoints 34 + last action 4."""
+TEACHER_FIRST_EPISODE_FINISH = "Teacher/first_episode_finish"
+"""Log key of a DAgger run: :data:`FIRST_EPISODE_FINISH` of the envs the teacher flew."""
+
+GEOMETRY = "geometry"
+"""The env's privileged group (``env.obs.geometry``): a teacher reads it, a deployable policy never."""
+
+ACTOR_GROUPS = (LATENT, GEOMETRY, "state", "waypoints", "last_action")
+"""Policy input groups in the paper's order (latent 64 + state 18 + waypoints 34 + last action 4),
+with a teacher's privileged ``geometry`` after the depth features."""
+
+
+def actor_groups(cfg: TrainCfg, groups: Iterable[str]) -> list[str]:
+    """The groups the trained policy reads, in :data:`ACTOR_GROUPS` order, of the env's ``groups``:
+    all of them but, in a DAgger run, the privileged ``geometry`` (the teacher's input only)."""
+    return [g for g in ACTOR_GROUPS if g in groups and not (cfg.dagger.teacher and g == GEOMETRY)]
 
 
 @dataclass
@@ -62,7 +76,7 @@ class RandomizingRunner(OnPolicyRunner):
             device: torch device of the models.
         """
         obs = env.get_observations()
-        actor = [g for g in ACTOR_GROUPS if g in obs]
+        actor = actor_groups(cfg, obs.keys())
         critic = ["critic"] if cfg.policy.privileged_critic else actor
         train_cfg = {"num_steps_per_env": cfg.ppo.num_steps_per_env, "save_interval": cfg.run.save_interval,
                      "obs_groups": {"actor": actor, "critic": critic}, "algorithm": {"class_name": RacingPPO},
@@ -107,19 +121,23 @@ class RandomizingRunner(OnPolicyRunner):
                 self.alg.process_env_step(obs, rewards, dones, extras)
                 self._episodes.add(rewards, dones, extras)
             _check_finite(self.alg.storage.rewards)
-            _sync(self.device)
+            sync_device(self.device)
             collect_time = time.perf_counter() - start
             start = time.perf_counter()
             self.alg.compute_returns(obs)
         losses = self.alg.update()
-        _sync(self.device)
+        sync_device(self.device)
         self.current_learning_iteration += 1
         return IterationStats(collect_time, time.perf_counter() - start,
                               self.env.num_envs * self.cfg["num_steps_per_env"], losses, self._episodes.summary())
 
 
 class _EpisodeTracker:
-    """Device-side sums of finished-episode returns / lengths and of the env's ``extras["log"]``."""
+    """Device-side sums of finished-episode returns / lengths and of the env's ``extras["log"]``.
+
+    First-episode successes are counted per pilot: the trained policy's envs and, in a DAgger run,
+    the teacher's (``restart(teacher_flies)``).
+    """
 
     def __init__(self, num_envs: int, device: str) -> None:
         self.ret = torch.zeros(num_envs, device=device)
@@ -129,13 +147,16 @@ class _EpisodeTracker:
         self.finished = torch.zeros(3, device=device)  # episodes, return sum, length sum
         self.first = torch.ones(num_envs, dtype=torch.bool, device=device)
         """(N,) the env's first episode of this rollout has not ended yet."""
-        self.first_counts = torch.zeros(2, device=device)  # first episodes ended, of which finished
+        self.teacher = torch.zeros(num_envs, dtype=torch.bool, device=device)
+        """(N,) the teacher flies the env in this rollout."""
+        self.first_counts = torch.zeros(2, 2, device=device)  # [policy, teacher] x [first episodes ended, finished]
 
-    def restart(self) -> None:
-        """randomize() starts new episodes everywhere: drop the partial ones."""
+    def restart(self, teacher_flies: Tensor | None = None) -> None:
+        """randomize() starts new episodes everywhere: drop the partial ones. teacher_flies: (N,) bool."""
         self.ret.zero_()
         self.len.zero_()
         self.first.fill_(True)
+        self.teacher = teacher_flies if teacher_flies is not None else torch.zeros_like(self.first)
 
     def add(self, rewards: Tensor, dones: Tensor, extras: dict) -> None:
         """Per step: rewards (N,) unscaled, dones (N,)."""
@@ -151,7 +172,8 @@ class _EpisodeTracker:
             finished = torch.zeros_like(done).masked_scatter(
                 ended, torch.as_tensor(finish, device=done.device, dtype=done.dtype))
             first = (self.first & ended).float()
-            self.first_counts += torch.stack([first.sum(), (first * finished).sum()])
+            for row, pilot in enumerate((~self.teacher, self.teacher)):
+                self.first_counts[row] += torch.stack([(first * pilot).sum(), (first * finished * pilot).sum()])
             self.first &= ~ended
         for key, value in extras.get("log", {}).items():
             # the env logs one value per ended episode (K,), or a scalar; weight by element
@@ -165,9 +187,10 @@ class _EpisodeTracker:
         out = {"Train/episodes": n}
         if n > 0:
             out |= {"Train/mean_reward": ret / n, "Train/mean_episode_length": length / n}
-        firsts, first_finished = self.first_counts.tolist()
-        if firsts > 0:
-            out[FIRST_EPISODE_FINISH] = first_finished / firsts
+        for key, (firsts, first_finished) in zip((FIRST_EPISODE_FINISH, TEACHER_FIRST_EPISODE_FINISH),
+                                                 self.first_counts.tolist()):
+            if firsts > 0:
+                out[key] = first_finished / firsts
         self.first_counts.zero_()
         for key, total in self.sums.items():
             if self.counts[key]:
@@ -183,6 +206,6 @@ def _check_finite(rewards: Tensor) -> None:
         raise DroneraceError("the env returned non-finite rewards during the rollout")
 
 
-def _sync(device: str) -> None:
+def sync_device(device: str) -> None:
     if torch.device(device).type == "cuda":
         torch.cuda.synchronize()

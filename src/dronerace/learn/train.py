@@ -57,12 +57,13 @@ from dronerace.learn.config import (
     train_cfg_from_dict,
 )
 from dronerace.learn.curriculum import DensityCurriculum
+from dronerace.learn.dagger import DaggerRunner
 from dronerace.learn.depth_features import FlatDepth
 from dronerace.learn.encoded_env import EncodedEnv, feature_dim
 from dronerace.learn.encoder import VAE, load_dce
 from dronerace.learn.models import init_parameters
 from dronerace.learn.ppo import RacingPPO
-from dronerace.learn.runner import FIRST_EPISODE_FINISH, IterationStats, RandomizingRunner
+from dronerace.learn.runner import FIRST_EPISODE_FINISH, GEOMETRY, IterationStats, RandomizingRunner
 from dronerace.learn.warm_start import warm_start
 from dronerace.sim.device import resolve_device
 
@@ -79,7 +80,7 @@ def train(config: str = "cpu", overrides: list[str] | None = None, resume: Path 
 
     Args:
         config: train preset name (``paper``, ``cpu``, ``state``, ``depth``, ``depth_long``, ``depth_close``,
-            ``depth_block``, ``depth_slalom``) or YAML path; ignored on resume.
+            ``depth_block``, ``depth_slalom``, ``teacher``, ``student``) or YAML path; ignored on resume.
         overrides: ``key.sub=value`` items on top of the preset (on resume: on top of the saved
             config, only :data:`RESUMABLE_RUN_FIELDS`, e.g. ``run.iterations=2000`` to extend a run).
         resume: a run directory; continues from its newest checkpoint.
@@ -190,11 +191,14 @@ class _Session:
         else:
             self.vae = self._encoder(obs, state)
         features = self.flat if self.flat is not None else (self.vae.encoder.to(device) if self.vae else None)
+        # a DAgger student's checkpoint must not list the teacher's privileged group: loaders read
+        # the policy's input groups from obs_dims
         self.obs_dims = {("latent" if k == "depth" else k): (feature_dim(features) if k == "depth" else int(v.shape[-1]))
-                         for k, v in obs.items()}
+                         for k, v in obs.items() if not (cfg.dagger.teacher and k == GEOMETRY)}
         self.encoded = EncodedEnv(self.env, features, cfg.encoder.sample_latent,
                                   self.generators["latent"], cfg.encoder.batch_size)
-        self.runner = RandomizingRunner(self.encoded, cfg, self.generators["policy"], device)
+        runner = DaggerRunner if cfg.dagger.teacher else RandomizingRunner
+        self.runner = runner(self.encoded, cfg, self.generators["policy"], device)
         if state is not None:
             self._restore(state)
         else:

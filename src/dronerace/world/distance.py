@@ -20,7 +20,7 @@ from dronerace.world import _geom_pairs as pairs
 from dronerace.world._geom import point_box_sd
 from dronerace.world.collision import DEFAULT_BOX, box_pose, check_tensor
 from dronerace.world.config import DroneBox
-from dronerace.world.scene import Kind, Scene
+from dronerace.world.scene import Kind, Scene, Tag
 
 _SDS = (pairs.box_sd, pairs.capsule_sd, pairs.cylinder_sd, pairs.sphere_sd)  # indexed by Kind
 _PRUNE_EPS = 1e-4
@@ -43,6 +43,47 @@ def signed_distance(scene: Scene, points_w: Tensor, ground: bool = False) -> Ten
     if ground:
         sd = torch.minimum(sd, points_w[..., 2] - scene.ground_z.unsqueeze(-1))
     return sd
+
+
+NEAREST_CANDIDATES = 4
+"""``nearest_primitives`` evaluates the exact SDF of this many times ``k`` candidates per env."""
+
+
+def nearest_primitives(scene: Scene, points_w: Tensor, k: int, skip_tag: Tag | None = None) -> tuple[Tensor, Tensor]:
+    """About the ``k`` active primitives of each env nearest to its point, by signed distance.
+
+    The exact SDF is evaluated only for the ``NEAREST_CANDIDATES * k`` primitives whose bounding
+    spheres come closest (a full SDF over a level-4 scene costs more than rendering it), so a
+    primitive can be missed only when ``4k`` others have bounding spheres nearer than its own (the
+    tests compare with the full SDF on random scenes).
+
+    Args:
+        scene: N envs.
+        points_w: (N, 3) m, world frame: one query point per env.
+        k: how many primitives per env.
+        skip_tag: leave out the primitives of this tag (e.g. the gate bars).
+
+    Returns:
+        sd: (N, k) m, ascending; +inf in the slots an env has no (other) active primitive for.
+        idx: (N, k) long primitive slots (arbitrary where ``sd`` is +inf).
+    """
+    check_tensor(points_w, "points_w", (scene.num_envs, 3), scene)
+    n, p = scene.num_envs, scene.num_prims
+    if p == 0:
+        return points_w.new_full((n, k), math.inf), torch.zeros(n, k, dtype=torch.long, device=scene.device)
+    bound = (scene.pos_w - points_w.unsqueeze(1)).norm(dim=-1) - scene.bounding_radius()
+    keep = scene.active if skip_tag is None else scene.active & (scene.tag != skip_tag)
+    bound = torch.where(keep, bound, math.inf)
+    cand = bound.topk(min(p, NEAREST_CANDIDATES * k), dim=1, largest=False).indices  # (N, C)
+    near = scene.gather(cand)
+    if skip_tag is not None:
+        near.active &= near.tag != skip_tag
+    sdf = _prim_sdf(near, points_w.unsqueeze(1))[:, 0]  # (N, C)
+    if sdf.shape[1] < k:  # fewer slots than asked: pad with empty ones
+        sdf = torch.cat((sdf, sdf.new_full((n, k - sdf.shape[1]), math.inf)), 1)
+        cand = torch.cat((cand, cand.new_zeros(n, k - cand.shape[1])), 1)
+    sd, pick = sdf.topk(k, dim=1, largest=False, sorted=True)
+    return sd, cand.gather(1, pick)
 
 
 def drone_clearance(scene: Scene, pos_w: Tensor, quat_w: Tensor, box: DroneBox = DEFAULT_BOX,

@@ -140,6 +140,13 @@ class Scene:
             ground_z=self.ground_z[env_ids],
         )
 
+    def gather(self, slots: Tensor) -> "Scene":
+        """Per env, the primitives of the given slots (a copy, same N). slots: (N, C) long."""
+        def pick(x: Tensor) -> Tensor:
+            return x.gather(1, slots.view(*slots.shape, *([1] * (x.dim() - 2))).expand(*slots.shape, *x.shape[2:]))
+        return Scene(kind=pick(self.kind), pos_w=pick(self.pos_w), quat_w=pick(self.quat_w), size=pick(self.size),
+                     active=pick(self.active), tag=pick(self.tag), ground_z=self.ground_z.clone())
+
     def assign(self, env_ids: Tensor, other: "Scene") -> None:
         """Overwrite the envs ``env_ids`` with ``other`` (same P) in place; other envs are untouched."""
         for name in ("kind", "pos_w", "quat_w", "size", "active", "tag", "ground_z"):
