@@ -11,7 +11,7 @@ from fake_env import fake_factory
 from test_train import DEPTH_HW, _assert_same_training_state
 
 from dronerace.errors import ConfigError, DroneraceError
-from dronerace.learn.checkpoint import latest_checkpoint, load_checkpoint
+from dronerace.learn.checkpoint import checkpoint_env, latest_checkpoint, load_checkpoint
 from dronerace.learn.config import DaggerCfg, load_train_cfg
 from dronerace.learn.dagger import teacher_share
 from dronerace.learn.export import export_onnx
@@ -121,4 +121,8 @@ def test_real_env_teacher_and_student_presets(tmp_path: Path, tiny: list[str]) -
     assert load_checkpoint(latest_checkpoint(teacher))["obs_dims"]["geometry"] == 16 * 17 + 1
     student = train("student", short + [f"dagger.teacher={teacher}"], run_dir=tmp_path / "student")
     assert load_policy(student).groups == ["latent", "state", "waypoints", "last_action"]
+    # the student's env computed the teacher's group in training; the env it is evaluated in does not
+    s_state, t_state = load_checkpoint(latest_checkpoint(student)), load_checkpoint(latest_checkpoint(teacher))
+    assert s_state["config"]["env"]["obs"]["geometry"] == 16 and checkpoint_env(s_state, "s").obs.geometry == 0
+    assert checkpoint_env(t_state, "t").obs.geometry == 16
     assert "Student/action_gap" in _lines(student)[-1]

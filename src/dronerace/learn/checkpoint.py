@@ -106,8 +106,13 @@ def load_checkpoint(path: Path, device: str | torch.device = "cpu") -> dict:
 
 
 def checkpoint_env(state: dict, source: str) -> EnvCfg:
-    """The env config a loaded checkpoint was trained with (``source`` names it in errors)."""
-    return update(EnvCfg(), state["config"]["env"], f"{source}: config.env")
+    """The env config a loaded checkpoint's policy flies in (``source`` names it in errors): the one
+    it was trained with, less the privileged ``geometry`` group when the policy does not read it (a
+    DAgger student's env computed it for the teacher only)."""
+    cfg = update(EnvCfg(), state["config"]["env"], f"{source}: config.env")
+    if "geometry" not in state["obs_dims"]:
+        cfg.obs.geometry = 0
+    return cfg
 
 
 REQUIRED_KEYS = ("actor_state_dict", "config", "obs_dims", "iter")
