@@ -101,6 +101,9 @@ def clearance(distance: Tensor, cfg: ObsCfg) -> Tensor:
     return (distance / cfg.clearance_max).clamp(-1.0, 1.0).unsqueeze(-1)
 
 
+GEOMETRY = "geometry"
+"""Name of the privileged group :func:`nearest_geometry` fills (``obs.geometry`` > 0)."""
+
 PRIMITIVE_DIM = 17
 """Features of one primitive in the privileged ``geometry`` group (see :func:`nearest_geometry`)."""
 

@@ -319,7 +319,7 @@ class RacingEnv:
                 clear = drone_clearance(scene, pos_w, quat_w, box=self.cfg.drone_box, ground=True)
                 groups["critic"] = torch.cat((policy, obs.clearance(clear, o)), dim=-1)
             if o.geometry:
-                groups["geometry"] = obs.nearest_geometry(scene, pos_w, quat_w, s.vel_w[sel], o)
+                groups[obs.GEOMETRY] = obs.nearest_geometry(scene, pos_w, quat_w, s.vel_w[sel], o)
         if self.camera is not None:
             with self._timed("render"):
                 cam_pos, cam_quat = camera_pose_w(pos_w, quat_w, st.mount_pos_b[sel], st.mount_tilt[sel])

@@ -19,6 +19,7 @@ import torch
 
 from dronerace.cfg import update
 from dronerace.env.config import EnvCfg
+from dronerace.env.observations import GEOMETRY
 from dronerace.errors import DroneraceError
 
 CHECKPOINT_DIR = "checkpoints"
@@ -110,7 +111,7 @@ def checkpoint_env(state: dict, source: str) -> EnvCfg:
     it was trained with, less the privileged ``geometry`` group when the policy does not read it (a
     DAgger student's env computed it for the teacher only)."""
     cfg = update(EnvCfg(), state["config"]["env"], f"{source}: config.env")
-    if "geometry" not in state["obs_dims"]:
+    if GEOMETRY not in state["obs_dims"]:
         cfg.obs.geometry = 0
     return cfg
 

@@ -79,7 +79,6 @@ class DaggerRunner(RandomizingRunner):
             raise DroneraceError("dagger.teacher: a DAgger run trains in one process (no torchrun)")
         self.dagger = cfg.dagger
         self.teacher = load_teacher(cfg.dagger.teacher, env.get_observations().to(device), device)
-        self.generator = generator
         self.epochs, self.minibatch = cfg.ppo.num_learning_epochs, cfg.ppo.minibatch_size
         self.alg.learning_rate = cfg.dagger.learning_rate
         for group in self.alg.optimizer.param_groups:
@@ -91,15 +90,14 @@ class DaggerRunner(RandomizingRunner):
         actor, n = self.alg.actor, self.env.num_envs
         share = teacher_share(self.dagger, self.current_learning_iteration)
         start = time.perf_counter()
+        generator = self.alg.generator
         with torch.inference_mode():
-            if not self.naive:
-                self.env.randomize()
-            elif self.respawn:
-                self.env.reset()
+            self.renew_worlds()
             teacher_flies = torch.zeros(n, dtype=torch.bool, device=self.device)
-            teacher_flies[torch.randperm(n, generator=self.generator, device=self.generator.device)
+            teacher_flies[torch.randperm(n, generator=generator, device=generator.device)
                           [:round(share * n)].to(self.device)] = True
-            self._episodes.restart(teacher_flies)
+            self._episodes.restart(teacher_flies)  # always: the pilots change every rollout
+            student = (~teacher_flies).float()
             obs = self.env.get_observations().to(self.device)
             inputs, labels = [], []
             gap = torch.zeros(2, device=self.device)  # sum of ||a_s - a_t|| over student frames, frames
@@ -108,7 +106,6 @@ class DaggerRunner(RandomizingRunner):
                 own = actor(obs)
                 inputs.append(obs.select(*actor.obs_groups))
                 labels.append(label)
-                student = (~teacher_flies).float()
                 gap += torch.stack([((own - label).norm(dim=-1) * student).sum(), student.sum()])
                 actions = torch.where(teacher_flies.unsqueeze(-1), label, own)
                 obs, rewards, dones, extras = self.env.step(actions.to(self.env.device))
@@ -132,12 +129,10 @@ class DaggerRunner(RandomizingRunner):
 
     def _regress(self, inputs: TensorDict, labels: Tensor) -> float:
         """Minibatch MSE of the student's mean action on the teacher's labels; returns the mean loss."""
-        actor, total = self.alg.actor, labels.shape[0]
-        if total % self.minibatch:
-            raise DroneraceError(f"ppo.minibatch_size {self.minibatch} does not divide the {total} frames of a rollout")
-        losses = []
+        actor, total, generator = self.alg.actor, labels.shape[0], self.alg.generator
+        losses = []  # TrainCfg.check makes ppo.minibatch_size divide the N * T frames
         for _ in range(self.epochs):
-            perm = torch.randperm(total, generator=self.generator, device=self.generator.device).to(self.device)
+            perm = torch.randperm(total, generator=generator, device=generator.device).to(self.device)
             for mb in perm.view(-1, self.minibatch):
                 actor.update_distribution(inputs[mb])  # (its mean; the logged std reads the distribution)
                 loss = (actor.distribution.mean - labels[mb]).square().sum(-1).mean()

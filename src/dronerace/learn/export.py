@@ -18,12 +18,12 @@ import torch
 from torch import Tensor, nn
 
 from dronerace.env.config import EnvCfg
+from dronerace.env.observations import GEOMETRY
 from dronerace.errors import DroneraceError
 from dronerace.learn.checkpoint import checkpoint_env, load_checkpoint
 from dronerace.learn.depth_features import FlatDepth
 from dronerace.learn.encoded_env import DEPTH, LATENT, feature_resolution
 from dronerace.learn.policy import Policy, policy_from_state
-from dronerace.learn.runner import GEOMETRY
 
 INPUTS = ("state", "waypoints", "last_action")
 """The vector inputs, in graph order (``depth`` comes first when present)."""

@@ -20,6 +20,7 @@ import torch
 from rsl_rl.runners import OnPolicyRunner
 from torch import Tensor
 
+from dronerace.env.observations import GEOMETRY
 from dronerace.errors import DroneraceError
 from dronerace.learn.config import TrainCfg
 from dronerace.learn.encoded_env import LATENT, EncodedEnv
@@ -33,18 +34,20 @@ an env that crashes again and again counts once, so it tracks the success on fre
 TEACHER_FIRST_EPISODE_FINISH = "Teacher/first_episode_finish"
 """Log key of a DAgger run: :data:`FIRST_EPISODE_FINISH` of the envs the teacher flew."""
 
-GEOMETRY = "geometry"
-"""The env's privileged group (``env.obs.geometry``): a teacher reads it, a deployable policy never."""
-
 ACTOR_GROUPS = (LATENT, GEOMETRY, "state", "waypoints", "last_action")
 """Policy input groups in the paper's order (latent 64 + state 18 + waypoints 34 + last action 4),
 with a teacher's privileged ``geometry`` after the depth features."""
 
 
+def teacher_only(cfg: TrainCfg, group: str) -> bool:
+    """Whether ``group`` is, in this run, the teacher's input alone: the privileged ``geometry`` of a
+    DAgger run (its student never reads it, and its checkpoint does not list it)."""
+    return bool(cfg.dagger.teacher) and group == GEOMETRY
+
+
 def actor_groups(cfg: TrainCfg, groups: Iterable[str]) -> list[str]:
-    """The groups the trained policy reads, in :data:`ACTOR_GROUPS` order, of the env's ``groups``:
-    all of them but, in a DAgger run, the privileged ``geometry`` (the teacher's input only)."""
-    return [g for g in ACTOR_GROUPS if g in groups and not (cfg.dagger.teacher and g == GEOMETRY)]
+    """The groups the trained policy reads, in :data:`ACTOR_GROUPS` order, of the env's ``groups``."""
+    return [g for g in ACTOR_GROUPS if g in groups and not teacher_only(cfg, g)]
 
 
 @dataclass
@@ -102,16 +105,22 @@ class RandomizingRunner(OnPolicyRunner):
         if not torch.distributed.is_initialized():
             torch.distributed.init_process_group(backend="gloo", rank=self.gpu_global_rank, world_size=world)
 
+    def renew_worlds(self) -> bool:
+        """New tracks and spawns before a rollout (``randomize()``), or only new spawns on the fixed
+        tracks (``naive`` with ``respawn``), or nothing (``naive``). Returns whether every env starts
+        a new episode."""
+        if not self.naive:
+            self.env.randomize()
+        elif self.respawn:
+            self.env.reset()
+        return not self.naive or self.respawn
+
     def iterate(self) -> IterationStats:
         """One PPO iteration: (randomize), rollout of T steps, GAE, update."""
         self.alg.train_mode()
         start = time.perf_counter()
         with torch.inference_mode():
-            if not self.naive:
-                self.env.randomize()
-                self._episodes.restart()
-            elif self.respawn:
-                self.env.reset()
+            if self.renew_worlds():
                 self._episodes.restart()
             obs = self.env.get_observations().to(self.device)
             for _ in range(self.cfg["num_steps_per_env"]):
@@ -172,8 +181,8 @@ class _EpisodeTracker:
             finished = torch.zeros_like(done).masked_scatter(
                 ended, torch.as_tensor(finish, device=done.device, dtype=done.dtype))
             first = (self.first & ended).float()
-            for row, pilot in enumerate((~self.teacher, self.teacher)):
-                self.first_counts[row] += torch.stack([(first * pilot).sum(), (first * finished * pilot).sum()])
+            pilots = torch.stack((~self.teacher, self.teacher)).float()  # (2, N): policy, teacher
+            self.first_counts += pilots @ torch.stack((first, first * finished), -1)
             self.first &= ~ended
         for key, value in extras.get("log", {}).items():
             # the env logs one value per ended episode (K,), or a scalar; weight by element

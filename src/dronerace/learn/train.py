@@ -63,7 +63,7 @@ from dronerace.learn.encoded_env import EncodedEnv, feature_dim
 from dronerace.learn.encoder import VAE, load_dce
 from dronerace.learn.models import init_parameters
 from dronerace.learn.ppo import RacingPPO
-from dronerace.learn.runner import FIRST_EPISODE_FINISH, GEOMETRY, IterationStats, RandomizingRunner
+from dronerace.learn.runner import FIRST_EPISODE_FINISH, IterationStats, RandomizingRunner, teacher_only
 from dronerace.learn.warm_start import warm_start
 from dronerace.sim.device import resolve_device
 
@@ -194,7 +194,7 @@ class _Session:
         # a DAgger student's checkpoint must not list the teacher's privileged group: loaders read
         # the policy's input groups from obs_dims
         self.obs_dims = {("latent" if k == "depth" else k): (feature_dim(features) if k == "depth" else int(v.shape[-1]))
-                         for k, v in obs.items() if not (cfg.dagger.teacher and k == GEOMETRY)}
+                         for k, v in obs.items() if not teacher_only(cfg, k)}
         self.encoded = EncodedEnv(self.env, features, cfg.encoder.sample_latent,
                                   self.generators["latent"], cfg.encoder.batch_size)
         runner = DaggerRunner if cfg.dagger.teacher else RandomizingRunner

@@ -76,8 +76,7 @@ def nearest_primitives(scene: Scene, points_w: Tensor, k: int, skip_tag: Tag | N
     bound = torch.where(keep, bound, math.inf)
     cand = bound.topk(min(p, NEAREST_CANDIDATES * k), dim=1, largest=False).indices  # (N, C)
     near = scene.gather(cand)
-    if skip_tag is not None:
-        near.active &= near.tag != skip_tag
+    near.active = keep.gather(1, cand)
     sdf = _prim_sdf(near, points_w.unsqueeze(1))[:, 0]  # (N, C)
     if sdf.shape[1] < k:  # fewer slots than asked: pad with empty ones
         sdf = torch.cat((sdf, sdf.new_full((n, k - sdf.shape[1]), math.inf)), 1)
