@@ -1,10 +1,12 @@
-"""End-to-end PPO throughput of the ``state`` and ``cpu`` presets: samples/s, collection vs update time.
+"""End-to-end PPO throughput of the training presets: samples/s, collection vs update time.
 
-Runs ``dronerace.learn.train.train`` for a few iterations per preset (the first is warm-up and
-not counted) on the real racing env and reads the per-iteration times from progress.jsonl.
-The ``cpu`` preset uses its shipped DCE (``--encoder`` picks other weights of its resolution).
+Runs ``dronerace.learn.train.train`` for a few iterations per preset and thread count (the first
+is warm-up and not counted) on the real racing env and reads the per-iteration times from
+progress.jsonl. The ``cpu`` preset uses its shipped DCE (``--encoder`` picks other weights of its
+resolution); ``depth`` is the shipped policy's stage 2 at full obstacle density (its curriculum
+off: level-4 worlds, where most of that stage's iterations run).
 
-    .venv/bin/python benchmarks/train.py [--quick] [--device cpu] [--threads 1]
+    .venv/bin/python benchmarks/train.py [--quick] [--device cpu] [--presets state cpu depth] [--threads 1 2]
 
 ``--curve RUN_DIR`` instead evaluates every checkpoint of a training run: the deterministic policy
 (``load_policy``) flies one episode on each of ``--episodes`` fresh random segments of the run's
@@ -29,12 +31,15 @@ from _common import RESULTS, machine_info, write_results
 from dronerace.learn.config import load_train_cfg
 from dronerace.learn.train import train
 
-PRESETS = ("state", "cpu")
+PRESETS = ("state", "cpu", "depth")
+PRESET_OVERRIDES = {"depth": ["curriculum.enabled=false"]}
+"""per preset: what makes its measured iterations representative (depth: full density from the start)."""
 
 
-def measure(preset: str, iterations: int, device: str, quick: bool, encoder: str | None) -> dict:
+def measure(preset: str, iterations: int, device: str, quick: bool, encoder: str | None, threads: int) -> dict:
     cfg = load_train_cfg(preset)
-    overrides = [f"run.iterations={iterations + 1}", "run.progress_bar=false", f"run.save_interval={10**6}"]
+    overrides = [f"run.iterations={iterations + 1}", "run.progress_bar=false", f"run.save_interval={10**6}",
+                 f"run.torch_threads={threads}", *PRESET_OVERRIDES.get(preset, [])]
     if quick:
         overrides += ["num_envs=8", "ppo.num_steps_per_env=16", "ppo.minibatch_size=32", "ppo.num_learning_epochs=1"]
     if encoder:
@@ -46,7 +51,8 @@ def measure(preset: str, iterations: int, device: str, quick: bool, encoder: str
     collect = statistics.median(ln["Perf/collection_time"] for ln in lines)
     learn = statistics.median(ln["Perf/learning_time"] for ln in lines)
     samples = cfg_run.num_envs * cfg_run.ppo.num_steps_per_env
-    return {"preset": preset, "num_envs": cfg_run.num_envs, "horizon": cfg_run.ppo.num_steps_per_env,
+    return {"preset": preset, "threads": threads, "num_envs": cfg_run.num_envs,
+            "horizon": cfg_run.ppo.num_steps_per_env,
             "epochs": cfg_run.ppo.num_learning_epochs, "minibatch": cfg_run.ppo.minibatch_size,
             "camera": f"{cfg.env.camera.height}x{cfg.env.camera.width}" if cfg.env.obs.camera else "none",
             "iterations_measured": len(lines), "samples_per_iteration": samples,
@@ -160,7 +166,10 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--quick", action="store_true", help="tiny sizes, to validate the script")
     parser.add_argument("--device", default="cpu")
-    parser.add_argument("--threads", type=int, default=1, help="torch CPU threads (default 1)")
+    parser.add_argument("--threads", type=int, nargs="+", default=[1],
+                        help="torch CPU threads, one measurement per count (default 1)")
+    parser.add_argument("--presets", nargs="+", choices=PRESETS, default=["state", "cpu"],
+                        help="presets to measure (default state cpu)")
     parser.add_argument("--iterations", type=int, default=3, help="measured iterations per preset")
     parser.add_argument("--encoder", default=None, help="DCE weights for the cpu preset (36x64)")
     parser.add_argument("--curve", type=Path, default=None, metavar="RUN_DIR",
@@ -173,23 +182,23 @@ def main() -> None:
     parser.add_argument("--own-tracks", action="store_true",
                         help="--curve of a naive run on its own fixed training tracks instead of fresh ones")
     args = parser.parse_args()
-    torch.set_num_threads(args.threads)
+    torch.set_num_threads(args.threads[0])
     if args.curve is not None:
         curve(args.curve, args.episodes, args.name, max(1, args.every), args.level, args.own_tracks)
         return
     load = os.getloadavg()[0]
-    rows = [measure(p, 1 if args.quick else args.iterations, args.device, args.quick, args.encoder)
-            for p in PRESETS]
+    rows = [measure(p, 1 if args.quick else args.iterations, args.device, args.quick, args.encoder, t)
+            for p in args.presets for t in args.threads]
     payload = {"machine": machine_info(args.device), "load_avg_1min_at_start": load, "quick": args.quick,
                "results": rows}
-    table = ["| preset | envs x horizon | camera | samples/s | collection s/it | update s/it |",
-             "|---|---|---|---|---|---|"]
-    table += [f"| {r['preset']} | {r['num_envs']} x {r['horizon']} | {r['camera']} | {r['samples_per_s']:.0f} | "
-              f"{r['collection_s']:.2f} | {r['update_s']:.2f} |" for r in rows]
+    table = ["| preset | torch threads | envs x horizon | camera | samples/s | collection s/it | update s/it |",
+             "|---|---|---|---|---|---|---|"]
+    table += [f"| {r['preset']} | {r['threads']} | {r['num_envs']} x {r['horizon']} | {r['camera']} | "
+              f"{r['samples_per_s']:.0f} | {r['collection_s']:.2f} | {r['update_s']:.2f} |" for r in rows]
     info = payload["machine"]
     md = (f"## train\n\nEnd-to-end PPO (rollout incl. randomize + GAE + update), median of "
           f"{rows[0]['iterations_measured']} iterations after one warm-up; {info['cpu']}, "
-          f"{args.threads} torch thread(s), device {args.device}, load average {load:.1f} at start"
+          f"device {args.device}, 1-min load average {load:.1f} at start"
           f"{' (QUICK sizes, not representative)' if args.quick else ''}.\n\n" + "\n".join(table) + "\n")
     if args.quick:
         print(md)

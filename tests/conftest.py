@@ -20,3 +20,22 @@ def device() -> torch.device:
 def gen() -> torch.Generator:
     """A CPU generator with a fixed seed."""
     return torch.Generator().manual_seed(1234)
+
+
+BLOCKED_TRACK = """
+name: blocked
+waypoints:
+  - {position: [0, 0, 1.5], rpy_deg: [0, 0, 0], size: 1.8, gate: false}
+  - {position: [6, 0, 1.5], rpy_deg: [0, 0, 0], size: 1.8, gate: true}
+  - {position: [12, 0, 1.5], rpy_deg: [0, 0, 0], size: 1.8, gate: true}
+obstacles:
+  - {shape: box, position: [3, 0, 1.5], size: [0.2, 4, 4]}
+"""
+
+
+@pytest.fixture
+def blocked_track(tmp_path):
+    """A track file whose one obstacle, a wall, stands across the straight line to gate 1."""
+    path = tmp_path / "blocked.yaml"
+    path.write_text(BLOCKED_TRACK)
+    return path

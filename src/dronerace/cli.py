@@ -36,7 +36,8 @@ def _cmd_fly(args: argparse.Namespace) -> None:
                                      "(its env config sets the camera) or 'scripted'")
             act = resolve_policy(args.policy, None, args.device)
         print(fly_track(track=args.track, policy=args.policy, plot_path=args.plot,
-                        device=args.device, seed=args.seed, act=act, base=base))
+                        device=args.device, seed=args.seed, act=act, base=base,
+                        obstacles=not args.without_obstacles))
 
 
 def _cmd_track_show(args: argparse.Namespace) -> None:
@@ -82,7 +83,8 @@ def _cmd_eval(args: argparse.Namespace) -> None:
     run_dir = evaluate(suite=args.suite, policy=args.policy, out_dir=args.out, quick=args.quick,
                        device=args.device, seed=args.seed, episodes=args.episodes,
                        tracks_per_level=args.tracks_per_level, level=args.level, track=args.track,
-                       preset=args.preset, overrides=args.overrides, record=args.record)
+                       preset=args.preset, overrides=args.overrides, record=args.record,
+                       without_obstacles=args.without_obstacles)
     print(f"report: {run_dir / 'report.html'}")
 
 
@@ -139,6 +141,8 @@ def build_parser() -> argparse.ArgumentParser:
     fly.add_argument("--plot", type=Path, default=None, help="save a PNG plot of the flight here")
     fly.add_argument("--device", default="cpu", help="torch device (default cpu)")
     fly.add_argument("--seed", type=_seed, default=0)
+    fly.add_argument("--without-obstacles", action="store_true",
+                     help="fly --track with its gates only, the track file's obstacles left out")
     fly.set_defaults(func=_cmd_fly)
 
     track = sub.add_parser("track", help="inspect tracks")
@@ -192,6 +196,8 @@ def build_parser() -> argparse.ArgumentParser:
     ev.add_argument("overrides", nargs="*", metavar="key.sub=value", help="env config overrides")
     ev.add_argument("--track", default=None, help="evaluate one track file or shipped track name")
     ev.add_argument("--level", type=int, default=None, help="evaluate random tracks of one level (1-4)")
+    ev.add_argument("--without-obstacles", action="store_true",
+                    help="fly --suite hard or --track with gates only, the track file's obstacles left out")
     ev.add_argument("--episodes", type=int, default=None, help="episodes per track")
     ev.add_argument("--tracks-per-level", type=int, default=None, help="random tracks per level")
     ev.add_argument("--device", default="cpu")

@@ -39,6 +39,14 @@ def test_fly_track_summary_and_plot(tmp_path):
     assert out.stat().st_size > 1000
 
 
+def test_fly_track_without_obstacles_leaves_the_files_obstacles_out(blocked_track):
+    """A wall across the line to gate 1: the scripted pilot hits it, and flies through with gates only."""
+    blocked = fly_track(str(blocked_track), "scripted", None, "cpu", 0)
+    assert "did not finish (collision)" in blocked and "gates passed: 0 of 2" in blocked
+    free = fly_track(str(blocked_track), "scripted", None, "cpu", 0, obstacles=False)
+    assert "(gates only) with the scripted policy" in free and "gates passed: 0 of 2" not in free
+
+
 @pytest.mark.parametrize(("track", "policy", "message"), [
     ("nosuch", "scripted", "unknown track 'nosuch'"),
     ("kebab", "neural", "unknown policy 'neural'; available: scripted"),

@@ -110,3 +110,24 @@ def test_cli_eval(tiny_track: Path, tmp_path: Path, capsys) -> None:
     assert main(["eval", "--suite", "nope", "--out", str(tmp_path)]) == 2
     err = capsys.readouterr().err
     assert "unknown suite 'nope'" in err and "Traceback" not in err
+    assert main(["eval", "--suite", "levels", "--without-obstacles", "--out", str(tmp_path)]) == 2
+    err = capsys.readouterr().err
+    assert "--without-obstacles applies to --suite hard or --track only" in err and "Traceback" not in err
+
+
+def test_without_obstacles_leaves_the_track_files_obstacles_out(blocked_track: Path, tmp_path: Path,
+                                                               monkeypatch) -> None:
+    """A wall across the line to the first gate: the scripted pilot (straight at the gate) hits it, and
+    with --without-obstacles the same flight meets no obstacle (default run directory: ``-gates-only``)."""
+    import dronerace.app.evaluate as app
+
+    monkeypatch.setattr(app, "DEFAULT_OUT", tmp_path / "runs")
+    cases = {}
+    for gates_only in (False, True):
+        run = evaluate(policy="scripted", out_dir=None if gates_only else tmp_path / "with", quick=True, seed=0,
+                       episodes=2, track=str(blocked_track), progress=False, without_obstacles=gates_only)
+        (cases[gates_only],) = json.loads((run / "summary.json").read_text())["cases"]
+    assert cases[False]["case"] == "blocked" and cases[False]["crash_with"]["track"] == 2
+    assert cases[True]["case"] == "blocked (gates only)" and not cases[True]["obstacles"]
+    assert cases[True]["crash_with"]["track"] == 0 and cases[True]["gates_passed"]["mean"] > 0
+    assert run == tmp_path / "runs" / "eval-blocked-gates-only-quick-scripted-seed0"

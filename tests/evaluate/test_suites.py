@@ -40,3 +40,20 @@ def test_overrides_and_single_cases() -> None:
 def test_bad_suite_arguments(kwargs: dict, match: str) -> None:
     with pytest.raises(DroneraceError, match=match):
         build_cases(size=QUICK, seed=0, **kwargs)
+
+
+def test_without_obstacles_flies_the_hard_tracks_and_a_track_with_gates_only() -> None:
+    hard = {c.track: c for c in build_cases("hard", FULL, seed=0)}
+    gates = build_cases("hard", FULL, seed=0, without_obstacles=True)
+    assert {c.name for c in gates} == {f"{t} (gates only)" for t in hard}
+    for c in gates:
+        assert not c.obstacles and (c.suite, c.seed, c.episodes) == ("hard", 0, hard[c.track].episodes)
+    (tr,) = build_cases("all", QUICK, seed=3, track="walls", without_obstacles=True)
+    assert (tr.name, tr.track, tr.obstacles, tr.seed) == ("walls (gates only)", "walls", False, 3)
+
+
+@pytest.mark.parametrize("kwargs", [{"suite": "levels"}, {"suite": "tracks"}, {"suite": "all"},
+                                    {"suite": "hard", "level": 2}])
+def test_without_obstacles_refuses_cases_it_does_not_apply_to(kwargs: dict) -> None:
+    with pytest.raises(DroneraceError, match="--without-obstacles applies to --suite hard or --track only"):
+        build_cases(size=QUICK, seed=0, without_obstacles=True, **kwargs)

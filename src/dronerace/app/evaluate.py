@@ -43,7 +43,7 @@ def evaluate(suite: str = "all", policy: str | None = None, out_dir: Path | None
              quick: bool = False, device: str = "cpu", seed: int = 0, episodes: int | None = None,
              tracks_per_level: int | None = None, level: int | None = None, track: str | None = None,
              preset: str | None = None, overrides: list[str] | None = None,
-             progress: bool = True, record: int = 0) -> Path:
+             progress: bool = True, record: int = 0, without_obstacles: bool = False) -> Path:
     """Evaluate a policy on a suite and write the run directory.
 
     Args:
@@ -64,6 +64,8 @@ def evaluate(suite: str = "all", policy: str | None = None, out_dir: Path | None
         progress: show a tqdm progress bar.
         record: episodes per case to keep for ``dronerace replay`` (``replays/<id>.npz`` and a
             viewer ``replays/<id>.html`` each, linked from the report); 0 = none.
+        without_obstacles: fly the hard tracks or ``track`` with gates only, the file's obstacles
+            left out (a diagnosis: geometry or obstacles?).
 
     Returns:
         The run directory.
@@ -76,10 +78,13 @@ def evaluate(suite: str = "all", policy: str | None = None, out_dir: Path | None
         raise DroneraceError(f"--record must be >= 0 episodes per case, got {record}")
     spec = policy if policy is not None else default_policy()
     print(f"dronerace eval: policy {spec}" + ("" if policy is not None else " (default)"))
-    cases = build_cases(suite, QUICK if quick else FULL, seed, episodes, tracks_per_level, level, track)
-    label = suite if level is None and track is None else cases[0].name
+    cases = build_cases(suite, QUICK if quick else FULL, seed, episodes, tracks_per_level, level, track,
+                        without_obstacles)
+    label = cases[0].name if level is not None or track is not None else (
+        f"{suite} (gates only)" if without_obstacles else suite)
     run_dir = Path(out_dir) if out_dir is not None else (
-        DEFAULT_OUT / f"eval-{label}{'-quick' if quick else ''}-{slug(policy_label(spec))}-seed{seed}")
+        DEFAULT_OUT / f"eval-{slug(label.replace(' (gates only)', '-gates-only'))}{'-quick' if quick else ''}-"
+                      f"{slug(policy_label(spec))}-seed{seed}")
     created = not run_dir.exists()
     try:
         run_dir.mkdir(parents=True, exist_ok=True)

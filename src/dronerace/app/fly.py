@@ -103,7 +103,7 @@ def fly(cfg: EnvCfg, policy: Policy | str = SCRIPTED, num_envs: int = 1, device:
 
 
 def fly_track(track: str, policy: str, plot_path: Path | None, device: str, seed: int,
-              act: Policy | None = None, base: EnvCfg | None = None) -> str:
+              act: Policy | None = None, base: EnvCfg | None = None, obstacles: bool = True) -> str:
     """Fly ``track`` (a shipped name or a track YAML) with ``policy`` and return a printable summary.
 
     Args:
@@ -111,17 +111,19 @@ def fly_track(track: str, policy: str, plot_path: Path | None, device: str, seed
         act: the policy (``policy(obs) -> actions``; the command line builds it from a checkpoint);
             None for scripted.
         base: the env config ``act`` was trained with (camera, observation settings).
+        obstacles: False flies the track's gates only, its file's obstacles left out.
     """
     if act is None and policy != SCRIPTED:
         raise DroneraceError(f"unknown policy {policy!r}; available: {SCRIPTED}")
     load_track(track)  # a clear DroneraceError for an unknown track before any work
-    cfg = track_cfg(track, base=base)
+    cfg = track_cfg(track, obstacles=obstacles, base=base)
     flight = fly(cfg, SCRIPTED if act is None else act, 1, device, seed)
     if plot_path is not None:
         _plot(cfg, flight, Path(plot_path), device)
     finished = flight.reason[0] == "finish"
     lines = [
-        f"track {track} with the {policy} policy: {'finished' if finished else 'did not finish'} "
+        f"track {track}{'' if obstacles else ' (gates only)'} with the {policy} policy: "
+        f"{'finished' if finished else 'did not finish'} "
         f"({flight.reason[0]})",
         f"gates passed: {int(flight.gates_passed[0])} of {flight.num_gates}",
         f"lap time: {float(flight.duration_s[0]):.2f} s" if finished

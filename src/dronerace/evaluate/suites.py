@@ -12,11 +12,14 @@ Suites (paper §IV, reference §14):
 * ``hard``: the shipped tracks tagged ``hard``, with obstacles, 100 episodes each.
 * ``all``: levels, tracks and hard.
 * ``--track FILE|NAME`` or ``--level N --seed S`` replace the suite by that single case.
+* ``without_obstacles`` (``--without-obstacles``) flies the hard tracks or ``--track`` with their
+  gates and bars only, the file's obstacles left out: it separates a track's gate geometry from its
+  obstacles when a policy fails there (case names get `` (gates only)``).
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from pathlib import Path
 
 from dronerace.errors import DroneraceError
@@ -85,7 +88,7 @@ class Case:
 
 def build_cases(suite: str, size: SuiteSize, seed: int, episodes: int | None = None,
                 tracks_per_level: int | None = None, level: int | None = None,
-                track: str | None = None) -> list[Case]:
+                track: str | None = None, without_obstacles: bool = False) -> list[Case]:
     """The cases of a suite, or the single case ``--track`` / ``--level`` asks for.
 
     Args:
@@ -95,9 +98,11 @@ def build_cases(suite: str, size: SuiteSize, seed: int, episodes: int | None = N
             cases use ``seed``.
         episodes: overrides the episodes per random track (levels) or per named track.
         tracks_per_level: overrides the random tracks per level.
+        without_obstacles: fly the track cases without their files' obstacles (``hard`` or ``track`` only).
 
     Raises:
-        DroneraceError: unknown suite or level, both ``level`` and ``track``, or a bad count.
+        DroneraceError: unknown suite or level, both ``level`` and ``track``, a bad count, or
+            ``without_obstacles`` with random levels or a suite other than ``hard``.
     """
     for name, value in (("episodes", episodes), ("tracks_per_level", tracks_per_level)):
         if value is not None and not 1 <= value <= MAX_COUNT:
@@ -105,6 +110,17 @@ def build_cases(suite: str, size: SuiteSize, seed: int, episodes: int | None = N
                                  "batch; split a larger evaluation over several seeds)")
     if level is not None and track is not None:
         raise DroneraceError("give either --level or --track, not both")
+    if without_obstacles and (level is not None or (track is None and suite != "hard")):
+        raise DroneraceError("--without-obstacles applies to --suite hard or --track only (random levels draw "
+                             "their own obstacles; --suite tracks already flies the obstacle-free named tracks)")
+    cases = _cases(suite, size, seed, episodes, tracks_per_level, level, track)
+    if without_obstacles:
+        return [replace(c, name=f"{c.name} (gates only)", obstacles=False) for c in cases]
+    return cases
+
+
+def _cases(suite: str, size: SuiteSize, seed: int, episodes: int | None, tracks_per_level: int | None,
+           level: int | None, track: str | None) -> list[Case]:
     per_level = tracks_per_level or size.tracks_per_level
     per_track = episodes or size.episodes_per_track
     per_named = episodes or size.episodes_per_named_track
