@@ -128,6 +128,6 @@ def test_without_obstacles_leaves_the_track_files_obstacles_out(blocked_track: P
                        episodes=2, track=str(blocked_track), progress=False, without_obstacles=gates_only)
         (cases[gates_only],) = json.loads((run / "summary.json").read_text())["cases"]
     assert cases[False]["case"] == "blocked" and cases[False]["crash_with"]["track"] == 2
-    assert cases[True]["case"] == "blocked (gates only)" and not cases[True]["obstacles"]
+    assert cases[True]["case"] == "blocked-gates-only" and not cases[True]["obstacles"]
     assert cases[True]["crash_with"]["track"] == 0 and cases[True]["gates_passed"]["mean"] > 0
     assert run == tmp_path / "runs" / "eval-blocked-gates-only-quick-scripted-seed0"

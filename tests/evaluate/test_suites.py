@@ -45,11 +45,11 @@ def test_bad_suite_arguments(kwargs: dict, match: str) -> None:
 def test_without_obstacles_flies_the_hard_tracks_and_a_track_with_gates_only() -> None:
     hard = {c.track: c for c in build_cases("hard", FULL, seed=0)}
     gates = build_cases("hard", FULL, seed=0, without_obstacles=True)
-    assert {c.name for c in gates} == {f"{t} (gates only)" for t in hard}
+    assert {c.name for c in gates} == {f"{t}-gates-only" for t in hard}
     for c in gates:
         assert not c.obstacles and (c.suite, c.seed, c.episodes) == ("hard", 0, hard[c.track].episodes)
     (tr,) = build_cases("all", QUICK, seed=3, track="walls", without_obstacles=True)
-    assert (tr.name, tr.track, tr.obstacles, tr.seed) == ("walls (gates only)", "walls", False, 3)
+    assert (tr.name, tr.track, tr.obstacles, tr.seed) == ("walls-gates-only", "walls", False, 3)
 
 
 @pytest.mark.parametrize("kwargs", [{"suite": "levels"}, {"suite": "tracks"}, {"suite": "all"},

@@ -81,10 +81,9 @@ def evaluate(suite: str = "all", policy: str | None = None, out_dir: Path | None
     cases = build_cases(suite, QUICK if quick else FULL, seed, episodes, tracks_per_level, level, track,
                         without_obstacles)
     label = cases[0].name if level is not None or track is not None else (
-        f"{suite} (gates only)" if without_obstacles else suite)
+        f"{suite}-gates-only" if without_obstacles else suite)
     run_dir = Path(out_dir) if out_dir is not None else (
-        DEFAULT_OUT / f"eval-{slug(label.replace(' (gates only)', '-gates-only'))}{'-quick' if quick else ''}-"
-                      f"{slug(policy_label(spec))}-seed{seed}")
+        DEFAULT_OUT / f"eval-{slug(label)}{'-quick' if quick else ''}-{slug(policy_label(spec))}-seed{seed}")
     created = not run_dir.exists()
     try:
         run_dir.mkdir(parents=True, exist_ok=True)

@@ -14,7 +14,7 @@ Suites (paper §IV, reference §14):
 * ``--track FILE|NAME`` or ``--level N --seed S`` replace the suite by that single case.
 * ``without_obstacles`` (``--without-obstacles``) flies the hard tracks or ``--track`` with their
   gates and bars only, the file's obstacles left out: it separates a track's gate geometry from its
-  obstacles when a policy fails there (case names get `` (gates only)``).
+  obstacles when a policy fails there (case names get ``-gates-only``).
 """
 
 from __future__ import annotations
@@ -115,7 +115,7 @@ def build_cases(suite: str, size: SuiteSize, seed: int, episodes: int | None = N
                              "their own obstacles; --suite tracks already flies the obstacle-free named tracks)")
     cases = _cases(suite, size, seed, episodes, tracks_per_level, level, track)
     if without_obstacles:
-        return [replace(c, name=f"{c.name} (gates only)", obstacles=False) for c in cases]
+        return [replace(c, name=f"{c.name}-gates-only", obstacles=False) for c in cases]
     return cases
 
 
