@@ -189,8 +189,9 @@ def main() -> None:
     load = os.getloadavg()[0]
     rows = [measure(p, 1 if args.quick else args.iterations, args.device, args.quick, args.encoder, t)
             for p in args.presets for t in args.threads]
-    payload = {"machine": machine_info(args.device), "load_avg_1min_at_start": load, "quick": args.quick,
-               "results": rows}
+    # each row ran with its own thread count (train() sets it per run): record the counts, not the last one
+    payload = {"machine": machine_info(args.device) | {"torch_threads": args.threads}, "load_avg_1min_at_start": load,
+               "quick": args.quick, "results": rows}
     table = ["| preset | torch threads | envs x horizon | camera | samples/s | collection s/it | update s/it |",
              "|---|---|---|---|---|---|---|"]
     table += [f"| {r['preset']} | {r['threads']} | {r['num_envs']} x {r['horizon']} | {r['camera']} | "
