@@ -84,7 +84,7 @@ def _cmd_eval(args: argparse.Namespace) -> None:
                        device=args.device, seed=args.seed, episodes=args.episodes,
                        tracks_per_level=args.tracks_per_level, level=args.level, track=args.track,
                        preset=args.preset, overrides=args.overrides, record=args.record,
-                       without_obstacles=args.without_obstacles)
+                       without_obstacles=args.without_obstacles, ablate=args.ablate)
     print(f"report: {run_dir / 'report.html'}")
 
 
@@ -198,6 +198,9 @@ def build_parser() -> argparse.ArgumentParser:
     ev.add_argument("--level", type=int, default=None, help="evaluate random tracks of one level (1-4)")
     ev.add_argument("--without-obstacles", action="store_true",
                     help="fly --suite hard or --track with gates only, the track file's obstacles left out")
+    ev.add_argument("--ablate", action="store_true",
+                    help="fly --track with gates only, with each of its obstacles alone (file order, from 0) "
+                         "and with all: which obstacle fails the policy")
     ev.add_argument("--episodes", type=int, default=None, help="episodes per track")
     ev.add_argument("--tracks-per-level", type=int, default=None, help="random tracks per level")
     ev.add_argument("--device", default="cpu")

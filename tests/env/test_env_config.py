@@ -66,3 +66,13 @@ def test_env_configs_are_checked_when_built_in_code():
         DroneBox(size=(0.3, 0.3, 0.0))
     with pytest.raises(ConfigError, match=r"cpu\.yaml \+ command line: world\.bounds_lo\[0\]: 30 must be below bounds_hi\[0\]"):
         load_env_cfg("cpu", ["world.bounds_lo=[30, -20, -40]"])
+
+
+def test_only_obstacles_is_a_list_of_indices_or_null():
+    assert load_env_cfg("state").episode.only_obstacles is None
+    assert load_env_cfg("state", ["episode.only_obstacles=[2,0]"]).episode.only_obstacles == (2, 0)
+    with pytest.raises(ConfigError,
+                       match=r"command line: episode\.only_obstacles\[0\]: -1 is out of range \[0, 9999\]"):
+        load_env_cfg("state", ["episode.only_obstacles=[-1]"])
+    with pytest.raises(ConfigError, match=r"episode\.only_obstacles: expected a list, got 3"):
+        load_env_cfg("state", ["episode.only_obstacles=3"])

@@ -131,3 +131,23 @@ def test_without_obstacles_leaves_the_track_files_obstacles_out(blocked_track: P
     assert cases[True]["case"] == "blocked-gates-only" and not cases[True]["obstacles"]
     assert cases[True]["crash_with"]["track"] == 0 and cases[True]["gates_passed"]["mean"] > 0
     assert run == tmp_path / "runs" / "eval-blocked-gates-only-quick-scripted-seed0"
+
+
+def test_ablate_flies_each_obstacle_of_the_file_alone(blocked_track: Path, tmp_path: Path, monkeypatch,
+                                                      capsys) -> None:
+    """The wall across the line (obstacle 0) and a sphere 8 m off it (obstacle 1): the scripted pilot
+    crashes wherever the wall stands (alone or with the sphere) and nowhere else; default run directory
+    ``-ablation``. A CLI call on a track without obstacles exits 2 without a traceback."""
+    import dronerace.app.evaluate as app
+    from dronerace.cli import main
+
+    track = tmp_path / "two.yaml"
+    track.write_text(blocked_track.read_text() + "  - {shape: sphere, position: [3, 8, 1.5], radius: 0.5}\n")
+    monkeypatch.setattr(app, "DEFAULT_OUT", tmp_path / "runs")
+    run = evaluate(policy="scripted", quick=True, seed=0, episodes=2, track=str(track), progress=False, ablate=True)
+    assert run == tmp_path / "runs" / "eval-two-ablation-quick-scripted-seed0"
+    crashes = {c["case"]: c["crash_with"]["track"] for c in json.loads((run / "summary.json").read_text())["cases"]}
+    assert crashes == {"two-gates-only": 0, "two-only-0": 2, "two-only-1": 0, "two": 2}
+    assert main(["eval", "--track", "kebab", "--ablate", "--policy", "scripted", "--out", str(tmp_path / "k")]) == 2
+    err = capsys.readouterr().err
+    assert "the track kebab has no obstacles to leave out" in err and "Traceback" not in err

@@ -57,3 +57,24 @@ def test_without_obstacles_flies_the_hard_tracks_and_a_track_with_gates_only() -
 def test_without_obstacles_refuses_cases_it_does_not_apply_to(kwargs: dict) -> None:
     with pytest.raises(DroneraceError, match="--without-obstacles applies to --suite hard or --track only"):
         build_cases(size=QUICK, seed=0, without_obstacles=True, **kwargs)
+
+
+def test_ablate_flies_gates_only_each_obstacle_alone_then_all() -> None:
+    """wavy_eight_obstacles has 7 obstacles: 9 cases, same seed and size, names in file order."""
+    cases = build_cases("all", QUICK, seed=2, track="wavy_eight_obstacles", ablate=True)
+    name = "wavy_eight_obstacles"
+    assert [c.name for c in cases] == [f"{name}-gates-only"] + [f"{name}-only-{i}" for i in range(7)] + [name]
+    assert [(c.obstacles, c.only_obstacles) for c in cases] == ([(False, None)] + [(True, (i,)) for i in range(7)]
+                                                                + [(True, None)])
+    assert {(c.track, c.seed, c.episodes, c.suite) for c in cases} == {("wavy_eight_obstacles", 2, 4, "custom")}
+
+
+@pytest.mark.parametrize("kwargs, match", [
+    ({"suite": "hard"}, "--ablate applies to --track only"),
+    ({"suite": "all", "track": "walls", "without_obstacles": True},
+     "--ablate applies to --track only, without --without-obstacles"),
+    ({"suite": "all", "track": "kebab"}, "the track kebab has no obstacles to leave out"),
+])
+def test_ablate_refuses_what_it_does_not_apply_to(kwargs: dict, match: str) -> None:
+    with pytest.raises(DroneraceError, match=match):
+        build_cases(size=QUICK, seed=0, ablate=True, **kwargs)

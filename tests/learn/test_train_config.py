@@ -54,7 +54,7 @@ def test_preset_file_errors(tmp_path) -> None:
 
 def test_every_shipped_preset_loads_and_the_close_stages_differ_from_long_only_in_their_worlds() -> None:
     cfgs = {name: load_train_cfg(name) for name in preset_names()}
-    assert {"depth", "depth_long", "depth_close", "depth_block", "depth_slalom"} <= set(cfgs)
+    assert {"depth", "depth_long", "depth_close", "depth_block", "depth_slalom", "depth_cage"} <= set(cfgs)
     long, close, block = cfgs["depth_long"], cfgs["depth_close"], cfgs["depth_block"]
     assert close.env.world.obstacles.extra_clearance == 0.0 and long.env.world.obstacles.extra_clearance == 1.0
     assert close.env.world.generator.r_range == (3.0, 18.0) and close.env.world.generator.size_range == (1.0, 2.0)
@@ -71,6 +71,13 @@ def test_every_shipped_preset_loads_and_the_close_stages_differ_from_long_only_i
                                                              gamma_range=(0.0, 0.6))
     assert slalom.env.world.obstacles == dataclasses.replace(block.env.world.obstacles, blocker_share=1.0)
     assert (slalom.ppo, slalom.curriculum, slalom.env.episode) == (block.ppo, block.curriculum, block.env.episode)
+    # the cage attempt (not shipped) is depth_block with cages and poles at half the gates, 55 iterations
+    cage = cfgs["depth_cage"]
+    dressing = dataclasses.replace(block.env.world.obstacles.dressing, cage_share=0.5, pole_share=0.5)
+    assert cage.env.world.obstacles == dataclasses.replace(block.env.world.obstacles, dressing=dressing)
+    assert cage.env.world.generator == block.env.world.generator and cage.run.iterations == 55
+    assert (cage.ppo, cage.curriculum, cage.env.episode, cage.policy) == (block.ppo, block.curriculum,
+                                                                          block.env.episode, block.policy)
 
 
 def test_teacher_and_student_are_stage_2_with_privileged_geometry_and_dagger() -> None:

@@ -1,4 +1,5 @@
-"""Obstacle manager: counts, obstacle-free spheres, hidden slots, blueprints, determinism, ground."""
+"""Obstacle manager: counts, obstacle-free spheres, hidden slots, blueprints, determinism, ground, blockers,
+cages and poles."""
 
 from __future__ import annotations
 
@@ -10,10 +11,11 @@ import torch
 from torch.testing import assert_close
 
 from dronerace.cfg import update
-from dronerace.sim.frames import quat_rotate
-from dronerace.world.config import ObstacleCfg, OrbitPoolCfg, ShapeSizeCfg, WaypointGenCfg, WorldCfg
+from dronerace.errors import ConfigError
+from dronerace.sim.frames import quat_conj, quat_rotate
+from dronerace.world.config import GateDressingCfg, ObstacleCfg, OrbitPoolCfg, ShapeSizeCfg, WaypointGenCfg, WorldCfg
 from dronerace.world.generator import generate_waypoints
-from dronerace.world.obstacles import num_prims, obstacle_counts, place_obstacles, segment_ranges
+from dronerace.world.obstacles import gate_half_extents, num_prims, obstacle_counts, place_obstacles, segment_ranges
 from dronerace.world.scene import Kind, Tag
 from dronerace.world.waypoints import Waypoints
 
@@ -293,9 +295,105 @@ def test_blocker_share_and_density_scale():
 
 
 def test_blocker_fields_are_checked():
-    from dronerace.errors import ConfigError
-
     with pytest.raises(ConfigError, match=r"x\.yaml: obstacles\.blocker_share: 1\.5 is out of range \[0, 1\]"):
         update(WorldCfg(), {"obstacles": {"blocker_share": 1.5}}, "x.yaml")
     with pytest.raises(ConfigError, match=r"blocker_offset: -0\.1 is out of range"):
         ObstacleCfg(blocker_offset=-0.1)
+
+
+BARE = ObstacleCfg(num_trees=0, num_walls=0)
+FIXED = GateDressingCfg(cage_share=1.0, cage_gap=(0.5, 0.5), cage_length=(3.0, 3.0), cage_bar=(0.4, 0.4),
+                        pole_share=1.0, pole_dist=(2.0, 2.0), pole_offset=0.0, pole_radius=(0.2, 0.2),
+                        pole_length=(3.0, 3.0))
+CAGES, POLES = slice(8, 32), slice(32, 34)  # after the 8 gate-bar slots of waypoints 1-2 (line track)
+
+
+def test_cage_and_pole_hand_computed():
+    """Line track, a 1.5 m gate at waypoint 1 = (10, 0, 20) facing +x: its box reaches max(0.75 + 0.225, 1.0)
+    = 1.0 m in the plane, so with a 0.5 m gap and 0.4 m bars the cage is 3.0 x 3.8 x 3.8 m and its bars
+    along x run at y, z = ±(1.9 - 0.2) = ±1.7 m; the pole's centre is 2 m behind the gate on its axis.
+    Waypoint 2 has no gate: no cage, no pole."""
+    wp, params = _line_track(3)
+    cfg = dataclasses.replace(BARE, dressing=FIXED)
+    scene, _ = place_obstacles(cfg, wp, params, torch.Generator().manual_seed(0))
+    assert scene.num_prims == num_prims(cfg, 4) == num_prims(BARE, 4) + 2 * 12 + 2
+    assert scene.active[:, 8:20].all() and not scene.active[:, 20:32].any()
+    assert scene.active[:, 32].all() and not scene.active[:, 33].any()
+    assert (scene.tag[:, CAGES] == int(Tag.WALL)).all() and (scene.tag[:, POLES] == int(Tag.WALL)).all()
+    along_x = scene.pos_w[0, 8:12]  # wireframe order: the 4 bars along x first
+    assert_close(along_x[:, 0], torch.full((4,), 10.0))
+    assert_close(along_x[:, 1].abs(), torch.full((4,), 1.7))
+    assert_close((along_x[:, 2] - 20.0).abs(), torch.full((4,), 1.7), atol=1e-5, rtol=0)
+    assert_close(scene.size[0, 8], torch.tensor([1.5, 0.2, 0.2]))
+    assert_close(scene.pos_w[:, 32], torch.tensor([12.0, 0.0, 20.0]).expand(3, 3))
+    assert_close(scene.size[:, 32], torch.tensor([0.2, 1.5, 0.0]).expand(3, 3))
+    axis = quat_rotate(scene.quat_w[:, 32], torch.tensor([0.0, 0.0, 1.0]).expand(3, 3))
+    assert_close(axis[:, 0], torch.zeros(3), atol=1e-6, rtol=0)  # the pole lies parallel to the gate
+
+
+def test_dressing_clears_other_gates_and_leaves_the_gate_open():
+    """Property on level-4 style worlds: every active cage and pole keeps its bounding sphere off the
+    bounding sphere of every other waypoint's gate box, and every cage bar lies beside its gate's box in
+    the gate plane (|y| or |z| beyond it), so the gate and its straight passage stay free."""
+    gen_cfg = WaypointGenCfg(num_waypoints=6, r_range=(3.0, 18.0), size_range=(1.0, 2.0), gate_flag=1,
+                             psi_range=(-1.0, 1.0), theta_range=(-0.4, 0.4), gamma_range=(0.0, 0.3))
+    n, g = 200, 6
+    wp, params = generate_waypoints(gen_cfg, n, torch.Generator().manual_seed(3), "cpu",
+                                    gate_bar_width=BARE.gate_bar_width)
+    cfg = dataclasses.replace(BARE, extra_clearance=0.0, dressing=GateDressingCfg(cage_share=1.0, pole_share=1.0))
+    scene, _ = place_obstacles(cfg, wp, params, torch.Generator().manual_seed(4))
+    bars, n_gate = 4 * (g - 2), g - 2
+    cage = slice(bars, bars + 12 * n_gate)
+    pole = slice(cage.stop, cage.stop + n_gate)
+    assert scene.num_prims == pole.stop
+    cage_on = scene.active[:, cage].reshape(n, n_gate, 12)[..., 0]
+    pole_on = scene.active[:, pole]
+    assert 0.3 < cage_on.float().mean() < 1.0 and 0.3 < pole_on.float().mean() < 1.0  # most, not all
+    gate_half = gate_half_extents(wp.width, wp.height, cfg)  # (N, G, 3)
+    gate_r = gate_half.norm(dim=-1)
+    # cages: the wireframe's bounding radius is the norm of its outer half extents
+    c_pos = scene.pos_w[:, cage].reshape(n, n_gate, 12, 3)
+    c_half = scene.size[:, cage].reshape(n, n_gate, 12, 3)
+    for k in range(n_gate):
+        q = wp.quat_w[:, k + 1].unsqueeze(1).expand(n, 12, 4)
+        local = quat_rotate(quat_conj(q), c_pos[:, k] - wp.pos_w[:, k + 1].unsqueeze(1))  # gate frame
+        # bar k of the wireframe in the gate frame: axis-aligned there, half extents c_half
+        beside = ((local[..., 1].abs() - c_half[:, k, :, 1] >= gate_half[:, k + 1, 1:2] - 1e-4)
+                  | (local[..., 2].abs() - c_half[:, k, :, 2] >= gate_half[:, k + 1, 2:3] - 1e-4))
+        assert beside[cage_on[:, k]].all()
+        outer = (local.abs() + c_half[:, k]).amax(1)  # (N, 3) the cage's half extents
+        for centre, radius, on in ((wp.pos_w[:, k + 1], outer.norm(dim=-1), cage_on[:, k]),
+                                   (scene.pos_w[:, pole.start + k], scene.size[:, pole.start + k, :2].norm(dim=-1),
+                                    pole_on[:, k])):
+            others = [j for j in range(g) if j != k + 1]
+            dist = (centre.unsqueeze(1) - wp.pos_w[:, others]).norm(dim=-1)
+            assert (dist > radius.unsqueeze(1) + gate_r[:, others] - 1e-4)[on].all()
+
+
+def test_dressing_share_density_scale_and_default_off():
+    n = 400
+    wp, params = _line_track(n)
+    half = dataclasses.replace(FIXED, cage_share=0.5, pole_share=0.5)
+
+    def on(c: ObstacleCfg) -> tuple[torch.Tensor, torch.Tensor]:
+        scene = place_obstacles(c, wp, params, torch.Generator().manual_seed(1))[0]
+        return scene.active[:, 8], scene.active[:, 32]
+
+    for got in on(dataclasses.replace(BARE, dressing=half)):
+        assert abs(got.float().mean().item() - 0.5) < 0.06
+    assert not any(x.any() for x in on(dataclasses.replace(BARE, dressing=half, density_scale=(0.0, 0.0))))
+    assert all(x.all() for x in on(dataclasses.replace(BARE, dressing=half, density_scale=(2.0, 2.0))))
+    # off by default: no slots, and the draws of everything else are untouched
+    assert num_prims(ObstacleCfg(), 4) == num_prims(dataclasses.replace(ObstacleCfg(), dressing=GateDressingCfg()), 4)
+    only_pole = dataclasses.replace(FIXED, cage_share=0.0)
+    assert num_prims(dataclasses.replace(BARE, dressing=only_pole), 4) == num_prims(BARE, 4) + 2
+
+
+def test_dressing_fields_are_checked():
+    with pytest.raises(ConfigError, match=r"x\.yaml: obstacles\.dressing\.cage_share: 1\.5 is out of range \[0, 1\]"):
+        update(WorldCfg(), {"obstacles": {"dressing": {"cage_share": 1.5}}}, "x.yaml")
+    with pytest.raises(ConfigError, match=r"x\.yaml: obstacles\.dressing\.pole_dist: lower bound 3 exceeds upper "
+                                          r"bound 2"):
+        update(WorldCfg(), {"obstacles": {"dressing": {"pole_dist": [3.0, 2.0]}}}, "x.yaml")
+    with pytest.raises(ConfigError, match=r"obstacles\.dressing\.colour"):
+        update(WorldCfg(), {"obstacles": {"dressing": {"colour": 1}}}, "x.yaml")

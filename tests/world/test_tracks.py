@@ -198,3 +198,15 @@ def test_unflyable_track_geometry_is_refused(tmp_path, edit, message):
     path.write_text(yaml.safe_dump(data))
     with pytest.raises(ConfigError, match=message):
         load_track(path)
+
+
+def test_only_obstacles_keeps_the_listed_ones_in_order_and_names_a_bad_index():
+    spec = load_track("wavy_eight_obstacles")
+    kept = spec.only_obstacles((5, 0))
+    assert kept.obstacles == [spec.obstacles[5], spec.obstacles[0]] and kept.waypoints == spec.waypoints
+    assert len(spec.obstacles) == 7  # the original is untouched
+    with pytest.raises(DroneraceError, match=r"wavy_eight_obstacles\.yaml: no obstacle 7: the file has 7 "
+                                             r"obstacles \(indices 0-6\)"):
+        spec.only_obstacles((7,))
+    with pytest.raises(DroneraceError, match="no obstacle -1"):
+        spec.only_obstacles((-1,))

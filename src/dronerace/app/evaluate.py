@@ -43,7 +43,8 @@ def evaluate(suite: str = "all", policy: str | None = None, out_dir: Path | None
              quick: bool = False, device: str = "cpu", seed: int = 0, episodes: int | None = None,
              tracks_per_level: int | None = None, level: int | None = None, track: str | None = None,
              preset: str | None = None, overrides: list[str] | None = None,
-             progress: bool = True, record: int = 0, without_obstacles: bool = False) -> Path:
+             progress: bool = True, record: int = 0, without_obstacles: bool = False,
+             ablate: bool = False) -> Path:
     """Evaluate a policy on a suite and write the run directory.
 
     Args:
@@ -66,6 +67,8 @@ def evaluate(suite: str = "all", policy: str | None = None, out_dir: Path | None
             viewer ``replays/<id>.html`` each, linked from the report); 0 = none.
         without_obstacles: fly the hard tracks or ``track`` with gates only, the file's obstacles
             left out (a diagnosis: geometry or obstacles?).
+        ablate: fly ``track`` with gates only, with each of its obstacles alone and with all of them
+            (a diagnosis: which obstacle?).
 
     Returns:
         The run directory.
@@ -79,9 +82,13 @@ def evaluate(suite: str = "all", policy: str | None = None, out_dir: Path | None
     spec = policy if policy is not None else default_policy()
     print(f"dronerace eval: policy {spec}" + ("" if policy is not None else " (default)"))
     cases = build_cases(suite, QUICK if quick else FULL, seed, episodes, tracks_per_level, level, track,
-                        without_obstacles)
-    label = cases[0].name if level is not None or track is not None else (
-        f"{suite}-gates-only" if without_obstacles else suite)
+                        without_obstacles, ablate)
+    if ablate:
+        label = f"{cases[-1].name}-ablation"
+    elif level is not None or track is not None:
+        label = cases[0].name
+    else:
+        label = f"{suite}-gates-only" if without_obstacles else suite
     run_dir = Path(out_dir) if out_dir is not None else (
         DEFAULT_OUT / f"eval-{slug(label)}{'-quick' if quick else ''}-{slug(policy_label(spec))}-seed{seed}")
     created = not run_dir.exists()

@@ -49,6 +49,9 @@ class EpisodeCfg(Validated):
     """m: distance of the gate-less dummy waypoint after a track's last waypoint."""
     obstacles: bool = True
     """Keep a track file's obstacles (False: only its gates); mode = track only."""
+    only_obstacles: tuple[int, ...] | None = bounded(None, 0, 9999)
+    """With ``obstacles``: indices (file order, from 0) of the track file's obstacles to keep, the
+    others left out (None: all); mode = track only."""
     collision_samples: int = bounded(4, 1, 16)
     """drone-box poses tested per physics substep by the swept collision check (4: no miss of any
     obstacle up to ~48 m/s, see docs/collision.md; fewer is faster and coarser)."""

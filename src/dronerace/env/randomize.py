@@ -26,7 +26,8 @@ def new_worlds(cfg: EnvCfg, num_envs: int, generator: torch.Generator, device: t
 
 def track_world(cfg: EnvCfg, num_envs: int, device: torch.device) -> World:
     """The track file of ``cfg.episode.track`` in every env, plus the dummy waypoint (original §14.1)."""
-    world = load_track(cfg.episode.track).to_world(num_envs, device)
+    spec, keep = load_track(cfg.episode.track), cfg.episode.only_obstacles
+    world = (spec if keep is None else spec.only_obstacles(keep)).to_world(num_envs, device)
     if not cfg.episode.obstacles:
         world.scene.active &= world.scene.tag != int(Tag.TRACK)
     radius = world.obstacle_free_radius

@@ -61,7 +61,8 @@ def case_env_cfg(base: EnvCfg, case: Case) -> EnvCfg:
     cfg = replace(base, init=STRESS_INIT, randomize_dynamics=False)
     if case.level is not None:
         return replace(cfg, world=load_level(case.level), episode=replace(episode, mode=Mode.SEGMENT))
-    return replace(cfg, episode=replace(episode, mode=Mode.TRACK, track=case.track, obstacles=case.obstacles))
+    return replace(cfg, episode=replace(episode, mode=Mode.TRACK, track=case.track, obstacles=case.obstacles,
+                                        only_obstacles=case.only_obstacles))
 
 
 def fly_case(case: Case, policy_spec: str, base: EnvCfg, device: str,

@@ -15,6 +15,9 @@ Suites (paper §IV, reference §14):
 * ``without_obstacles`` (``--without-obstacles``) flies the hard tracks or ``--track`` with their
   gates and bars only, the file's obstacles left out: it separates a track's gate geometry from its
   obstacles when a policy fails there (case names get ``-gates-only``).
+* ``ablate`` (``--ablate``) flies ``--track`` once with gates only, once with each of the file's
+  obstacles alone (``-only-<i>``, file order from 0) and once with all of them: which obstacle a
+  policy fails on.
 """
 
 from __future__ import annotations
@@ -75,6 +78,8 @@ class Case:
     """seed of the env's generator (tracks, spawns)."""
     timeout_s: float
     """s: episode time limit."""
+    only_obstacles: tuple[int, ...] | None = None
+    """with ``obstacles``: the track file's obstacles kept (file order, from 0); None = all."""
 
     @property
     def episodes(self) -> int:
@@ -88,7 +93,7 @@ class Case:
 
 def build_cases(suite: str, size: SuiteSize, seed: int, episodes: int | None = None,
                 tracks_per_level: int | None = None, level: int | None = None,
-                track: str | None = None, without_obstacles: bool = False) -> list[Case]:
+                track: str | None = None, without_obstacles: bool = False, ablate: bool = False) -> list[Case]:
     """The cases of a suite, or the single case ``--track`` / ``--level`` asks for.
 
     Args:
@@ -99,10 +104,12 @@ def build_cases(suite: str, size: SuiteSize, seed: int, episodes: int | None = N
         episodes: overrides the episodes per random track (levels) or per named track.
         tracks_per_level: overrides the random tracks per level.
         without_obstacles: fly the track cases without their files' obstacles (``hard`` or ``track`` only).
+        ablate: ``track`` with gates only, with each of its obstacles alone, and with all of them.
 
     Raises:
         DroneraceError: unknown suite or level, both ``level`` and ``track``, a bad count, or
-            ``without_obstacles`` with random levels or a suite other than ``hard``.
+            ``without_obstacles`` with random levels or a suite other than ``hard``, ``ablate``
+            without ``track``, with ``without_obstacles``, or on a track without obstacles.
     """
     for name, value in (("episodes", episodes), ("tracks_per_level", tracks_per_level)):
         if value is not None and not 1 <= value <= MAX_COUNT:
@@ -113,7 +120,12 @@ def build_cases(suite: str, size: SuiteSize, seed: int, episodes: int | None = N
     if without_obstacles and (level is not None or (track is None and suite != "hard")):
         raise DroneraceError("--without-obstacles applies to --suite hard or --track only (random levels draw "
                              "their own obstacles; --suite tracks already flies the obstacle-free named tracks)")
+    if ablate and (track is None or without_obstacles):
+        raise DroneraceError("--ablate applies to --track only, without --without-obstacles (it flies the "
+                             "gates-only case itself)")
     cases = _cases(suite, size, seed, episodes, tracks_per_level, level, track)
+    if ablate:
+        return _ablation(cases[0])
     if without_obstacles:
         return [replace(c, name=f"{c.name}-gates-only", obstacles=False) for c in cases]
     return cases
@@ -152,6 +164,17 @@ def _cases(suite: str, size: SuiteSize, seed: int, episodes: int | None, tracks_
     if not cases:
         raise DroneraceError(f"suite {suite!r} has no case: no shipped track is tagged for it")
     return cases
+
+
+def _ablation(case: Case) -> list[Case]:
+    """``case`` (a track file) with gates only, with each of its obstacles alone, and with all."""
+    from dronerace.world.tracks import load_track
+
+    n = len(load_track(case.track).obstacles)
+    if n == 0:
+        raise DroneraceError(f"--ablate: the track {case.track} has no obstacles to leave out")
+    return ([replace(case, name=f"{case.name}-gates-only", obstacles=False)]
+            + [replace(case, name=f"{case.name}-only-{i}", only_obstacles=(i,)) for i in range(n)] + [case])
 
 
 def _check_level(level: int) -> None:

@@ -145,6 +145,40 @@ class TreeCfg(Validated):
 
 
 @dataclass
+class GateDressingCfg(Validated):
+    """Cages and poles at the gates (not in the paper; off by default). Hand-made tracks put obstacles
+    right at a gate (``wavy_eight_obstacles``: a wireframe cage around it, a pole 3 m behind it), which the
+    paper's obstacle-free spheres keep out of its worlds. Each gate of waypoints 1..G-2 gets a cage with
+    probability ``cage_share`` and a pole with ``pole_share``, both times the density scale."""
+
+    cage_share: float = bounded(0.0, 0.0, 1.0)
+    """probability that a gate sits inside a wireframe cage centred on it, aligned with it (0 = none and
+    no slots)."""
+    cage_gap: tuple[float, float] = bounded((0.5, 2.0), 0.0, 20.0)
+    """m: free space between the gate box (bars included) and the cage's bars, in the gate plane, on each
+    side; one draw per in-plane axis."""
+    cage_length: tuple[float, float] = bounded((2.0, 5.0), 0.1, 20.0)
+    """m: cage edge along the gate normal."""
+    cage_bar: tuple[float, float] = bounded((0.3, 1.0), 0.01, 5.0)
+    """m: cage bar cross-section edge."""
+    pole_share: float = bounded(0.0, 0.0, 1.0)
+    """probability that a pole (a cylinder lying in a plane parallel to the gate, at a uniform angle)
+    stands behind a gate (0 = none and no slots)."""
+    pole_dist: tuple[float, float] = bounded((1.5, 4.0), 0.5, 20.0)
+    """m: distance of the pole axis behind the gate plane, along the gate normal."""
+    pole_offset: float = bounded(0.5, 0.0, 5.0)
+    """m: the pole axis passes U(±this) from the gate's normal axis, per in-plane axis."""
+    pole_radius: tuple[float, float] = bounded((0.1, 0.4), 0.01, 2.0)
+    """m."""
+    pole_length: tuple[float, float] = bounded((2.0, 4.0), 0.1, 20.0)
+    """m."""
+
+    def check(self, source: str, prefix: str) -> None:
+        for name in ("cage_gap", "cage_length", "cage_bar", "pole_dist", "pole_radius", "pole_length"):
+            check_ordered(f"{prefix}{name}", getattr(self, name), source)
+
+
+@dataclass
 class ObstacleCfg(Validated):
     """Obstacle manager settings (paper §III-C, original §10)."""
 
@@ -200,6 +234,8 @@ class ObstacleCfg(Validated):
     """seed of the fixed blueprints."""
     tree: TreeCfg = field(default_factory=TreeCfg)
     """procedural tree statistics."""
+    dressing: GateDressingCfg = field(default_factory=GateDressingCfg)
+    """cages and poles at the gates."""
 
     def check(self, source: str, prefix: str) -> None:
         check_ordered(f"{prefix}ground_dist", self.ground_dist, source)

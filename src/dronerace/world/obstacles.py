@@ -13,6 +13,8 @@ Every slot exists in every env (a fixed P per config); unused or cleared obstacl
 Blockers (``blocker_share > 0``, not in the paper) are one wall slot per flown segment, placed
 across the straight line between the segment's waypoints: the obstacle-free spheres above keep
 every paper obstacle 3-4 m from a gate, while hand-made tracks put walls 1.75 m behind theirs.
+Cages and poles (``dressing``, not in the paper either) go right at the gates of waypoints 1..G-2:
+a wireframe around the gate, a cylinder behind it.
 """
 
 from __future__ import annotations
@@ -46,9 +48,12 @@ def orbit_pools(cfg: ObstacleCfg) -> dict[str, int]:
 def num_prims(cfg: ObstacleCfg, num_waypoints: int) -> int:
     """P of the scenes that :func:`place_obstacles` returns for this config."""
     orbit = sum(n * _PRIMS_PER_SHAPE[s] for s, n in orbit_pools(cfg).items())
-    blockers = num_waypoints - 2 if cfg.blocker_share > 0 else 0
-    return (shapes.PRIMS_PER_GATE * (num_waypoints - 2) + shapes.PRIMS_PER_TREE * cfg.num_trees
-            + cfg.num_walls + orbit + blockers)
+    n_gate, d = num_waypoints - 2, cfg.dressing
+    blockers = n_gate if cfg.blocker_share > 0 else 0
+    cages = n_gate * shapes.PRIMS_PER_WIREFRAME if d.cage_share > 0 else 0
+    poles = n_gate if d.pole_share > 0 else 0
+    return (shapes.PRIMS_PER_GATE * n_gate + shapes.PRIMS_PER_TREE * cfg.num_trees
+            + cfg.num_walls + orbit + blockers + cages + poles)
 
 
 def free_radius(waypoints: Waypoints, extra_clearance: float) -> Tensor:
@@ -159,8 +164,9 @@ def place_obstacles(cfg: ObstacleCfg, waypoints: Waypoints, rel_params: dict[str
 
     Returns:
         The scene (P = :func:`num_prims` slots, order: gate bars of waypoints 1..G-2, trees, walls,
-        orbit obstacles by :data:`ORBIT_SHAPES`, blockers of segments 0..G-3), and the obstacle-free
-        radius (N, G) m.
+        orbit obstacles by :data:`ORBIT_SHAPES`, blockers of segments 0..G-3, cages, then poles of
+        waypoints 1..G-2), and the obstacle-free radius (N, G) m. Cage and pole sizes are drawn per
+        env even with ``fixed_blueprints`` (a cage is sized to its gate).
     """
     wp, dev = waypoints, waypoints.device
     n, g = wp.num_envs, wp.num_waypoints
@@ -211,6 +217,8 @@ def place_obstacles(cfg: ObstacleCfg, waypoints: Waypoints, rel_params: dict[str
         half = local.size[..., 0, :].expand(n, n_seg, 3)
         origin, active = _place_blockers(cfg, seg, reach, half, scale, generator)
         parts.append(_scene(local.transform(origin, seg.quat_w), active, Tag.WALL))
+    if cfg.dressing.cage_share > 0 or cfg.dressing.pole_share > 0:
+        parts += _dress_gates(cfg, wp, scale, generator)
 
     scene = Scene.cat(parts)
     if cfg.ground:
@@ -276,16 +284,24 @@ def _place_orbit(m: int, count: Tensor, seg: _Segments, std_scale: float,
     return origin, quat, rank < count.unsqueeze(-1)
 
 
+def gate_half_extents(width: Tensor, height: Tensor, cfg: ObstacleCfg) -> Tensor:
+    """Half extents of a waypoint's gate box, bars included, in its frame (x normal, y width, z height).
+
+    width, height: (...) m. Returns (..., 3) m.
+    """
+    half_bar = 0.5 * cfg.gate_bar_length
+    return torch.stack((torch.full_like(width, 0.5 * cfg.gate_depth),
+                        (0.5 * width + cfg.gate_bar_width).clamp_min(half_bar),
+                        (0.5 * height + cfg.gate_bar_width).clamp_min(half_bar)), -1)
+
+
 def gate_reach(quat_w: Tensor, width: Tensor, height: Tensor, cfg: ObstacleCfg, x_seg: Tensor) -> Tensor:
     """Extent of each waypoint's gate box (bars included) along the segment axes that start and end there.
 
     quat_w: (N, S+1, 4) waypoints 0..S; width, height: (N, S+1) m; x_seg: (N, S, 3) unit segment axes.
     Returns (N, S, 2) m: the support of waypoint j's gate box along x_seg_j and of waypoint j+1's along it.
     """
-    half_bar = 0.5 * cfg.gate_bar_length
-    half = torch.stack((torch.full_like(width, 0.5 * cfg.gate_depth),
-                        (0.5 * width + cfg.gate_bar_width).clamp_min(half_bar),
-                        (0.5 * height + cfg.gate_bar_width).clamp_min(half_bar)), -1)
+    half = gate_half_extents(width, height, cfg)
     axes = quat_to_rotmat(quat_w)  # (N, S+1, 3, 3), columns = gate axes in world
 
     def support(k: slice) -> Tensor:  # sum_i |axis_i . x| * half_i
@@ -315,6 +331,51 @@ def _place_blockers(cfg: ObstacleCfg, seg: _Segments, reach: Tensor, half: Tenso
     share = (cfg.blocker_share * torch.as_tensor(scale, dtype=x.dtype, device=dev)).clamp(max=1.0).reshape(-1, 1)
     drawn = uniform(gen, (n, s_count), 0.0, 1.0, dev) < share
     return seg.pos_w + quat_rotate(seg.quat_w, local), drawn & (hi >= lo)
+
+
+def _dress_gates(cfg: ObstacleCfg, wp: Waypoints, scale: Tensor | float, gen: torch.Generator) -> list[Scene]:
+    """Cages around, and poles behind, the gates of waypoints 1..G-2 (``cfg.dressing``).
+
+    A cage is a wireframe centred on the gate, in its frame: ``cage_length`` along the normal and, in the
+    gate plane, the gate box plus ``cage_gap`` plus the bar on each side, so every bar lies beside the
+    gate box and the faces along the normal stay open. A pole is a cylinder whose axis lies in a plane
+    parallel to the gate, ``pole_dist`` behind it. Either is dropped where its bounding sphere would
+    meet the bounding sphere of another waypoint's gate box (so neither touches another gate).
+    Returns the cage scene (if ``cage_share > 0``), then the pole scene (if ``pole_share > 0``).
+    """
+    d, n, g, dev = cfg.dressing, wp.num_envs, wp.num_waypoints, wp.device
+    ids, lead = slice(1, g - 1), (n, g - 2)
+    pos, quat = wp.pos_w[:, ids], wp.quat_w[:, ids]
+    gate_r = gate_half_extents(wp.width, wp.height, cfg).norm(dim=-1)  # (N, G) bounding radius
+    other = torch.ones(g - 2, g, dtype=torch.bool, device=dev)
+    other[torch.arange(g - 2), torch.arange(1, g - 1)] = False  # waypoint k is not "another" gate of k
+    share = torch.as_tensor(scale, dtype=pos.dtype, device=dev).reshape(-1, 1).expand(lead)
+
+    def keep(p: float, centre: Tensor, radius: Tensor) -> Tensor:
+        """centre: (N, G-2, 3) m, radius: (N, G-2) m of the obstacles. Returns active (N, G-2)."""
+        dist = (centre.unsqueeze(2) - wp.pos_w.unsqueeze(1)).norm(dim=-1)  # (N, G-2, G)
+        touches = (dist <= radius.unsqueeze(-1) + gate_r.unsqueeze(1)) & other
+        drawn = uniform(gen, lead, 0.0, 1.0, dev) < (p * share).clamp(max=1.0)
+        return wp.gate[:, ids] & drawn & ~touches.any(-1)
+
+    parts = []
+    if d.cage_share > 0:
+        bar = uniform(gen, lead, *d.cage_bar, dev)
+        inner = (gate_half_extents(wp.width[:, ids], wp.height[:, ids], cfg)[..., 1:]
+                 + uniform(gen, lead + (2,), *d.cage_gap, dev))  # (N, G-2, 2) m, half opening
+        size = torch.cat((uniform(gen, lead + (1,), *d.cage_length, dev), 2.0 * (inner + bar.unsqueeze(-1))), -1)
+        cage = shapes.wireframe(size, bar).transform(pos, quat)
+        parts.append(_scene(cage, keep(d.cage_share, pos, 0.5 * size.norm(dim=-1)), Tag.WALL))
+    if d.pole_share > 0:
+        radius, length = uniform(gen, lead, *d.pole_radius, dev), uniform(gen, lead, *d.pole_length, dev)
+        local = torch.cat((uniform(gen, lead + (1,), *d.pole_dist, dev),
+                           uniform(gen, lead + (2,), -d.pole_offset, d.pole_offset, dev)), -1)
+        centre = pos + quat_rotate(quat, local)
+        q_pole = quat_mul(quat, rot_x(uniform(gen, lead, 0.0, math.pi, dev)))
+        reach = torch.sqrt((0.5 * length) ** 2 + radius**2)
+        parts.append(_scene(shapes.cylinder(radius, length).transform(centre, q_pole),
+                            keep(d.pole_share, centre, reach), Tag.WALL))
+    return parts
 
 
 def _scene(prims: Prims, active: Tensor, tag: Tag) -> Scene:

@@ -8,7 +8,8 @@ the opening.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from collections.abc import Sequence
+from dataclasses import dataclass, replace
 from pathlib import Path
 
 import torch
@@ -57,6 +58,15 @@ class TrackSpec:
     bounds: tuple[tuple[float, ...], tuple[float, ...]] | None
     """(lo, hi) m, world frame, or None for :data:`DEFAULT_BOUNDS`."""
     start: StartSpec
+
+    def only_obstacles(self, ids: Sequence[int]) -> TrackSpec:
+        """The same track with only its obstacles ``ids`` (file order, from 0), in that order."""
+        n = len(self.obstacles)
+        for i in ids:
+            if not 0 <= i < n:
+                raise DroneraceError(f"{self.path}: no obstacle {i}: the file has {n} obstacles"
+                                     + (f" (indices 0-{n - 1})" if n else ""))
+        return replace(self, obstacles=[self.obstacles[i] for i in ids])
 
     def to_world(self, num_envs: int, device: torch.device | str = "cpu") -> World:
         """The same track in every env. Gate frames first (Tag.GATE), then obstacles (Tag.TRACK)."""
