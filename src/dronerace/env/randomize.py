@@ -10,7 +10,6 @@ import torch
 
 from dronerace.env.config import EnvCfg, Mode
 from dronerace.world.levels import random_world
-from dronerace.world.scene import Tag
 from dronerace.world.tracks import load_track
 from dronerace.world.world import World
 
@@ -26,10 +25,12 @@ def new_worlds(cfg: EnvCfg, num_envs: int, generator: torch.Generator, device: t
 
 def track_world(cfg: EnvCfg, num_envs: int, device: torch.device) -> World:
     """The track file of ``cfg.episode.track`` in every env, plus the dummy waypoint (original §14.1)."""
-    spec, keep = load_track(cfg.episode.track), cfg.episode.only_obstacles
-    world = (spec if keep is None else spec.only_obstacles(keep)).to_world(num_envs, device)
+    spec = load_track(cfg.episode.track)
+    if cfg.episode.only_obstacles is not None:
+        spec = spec.only_obstacles(cfg.episode.only_obstacles)
     if not cfg.episode.obstacles:
-        world.scene.active &= world.scene.tag != int(Tag.TRACK)
+        spec = spec.only_obstacles(())
+    world = spec.to_world(num_envs, device)
     radius = world.obstacle_free_radius
     world.waypoints = world.waypoints.append_dummy(cfg.episode.append_dummy_dist)
     world.obstacle_free_radius = torch.cat((radius, radius[:, -1:]), dim=1)

@@ -127,7 +127,7 @@ def build_cases(suite: str, size: SuiteSize, seed: int, episodes: int | None = N
     if ablate:
         return _ablation(cases[0])
     if without_obstacles:
-        return [replace(c, name=f"{c.name}-gates-only", obstacles=False) for c in cases]
+        return [_gates_only(c) for c in cases]
     return cases
 
 
@@ -173,8 +173,13 @@ def _ablation(case: Case) -> list[Case]:
     n = len(load_track(case.track).obstacles)
     if n == 0:
         raise DroneraceError(f"--ablate: the track {case.track} has no obstacles to leave out")
-    return ([replace(case, name=f"{case.name}-gates-only", obstacles=False)]
-            + [replace(case, name=f"{case.name}-only-{i}", only_obstacles=(i,)) for i in range(n)] + [case])
+    return ([_gates_only(case)] + [replace(case, name=f"{case.name}-only-{i}", only_obstacles=(i,))
+                                   for i in range(n)] + [case])
+
+
+def _gates_only(case: Case) -> Case:
+    """``case`` without its track file's obstacles (name ``<name>-gates-only``)."""
+    return replace(case, name=f"{case.name}-gates-only", obstacles=False)
 
 
 def _check_level(level: int) -> None:
