@@ -59,7 +59,7 @@ class IterationStats:
     learn_time: float
     """s spent in returns + PPO update."""
     samples: int
-    """N * T transitions collected."""
+    """N * T transitions collected, summed over the distributed ranks."""
     losses: dict[str, float]
     """PPO losses, KL and learning rate."""
     episodes: dict[str, float] = field(default_factory=dict)
@@ -86,7 +86,7 @@ class RandomizingRunner(OnPolicyRunner):
                      "actor": {}, "critic": {}, "policy": cfg.policy, "ppo": cfg.ppo, "generator": generator}
         super().__init__(env, train_cfg, log_dir=None, device=device)
         self.naive, self.respawn = cfg.run.naive, cfg.run.respawn
-        self._episodes = _EpisodeTracker(env.num_envs, device)
+        self._episodes = _EpisodeTracker(env.num_envs, device, reduce=self.is_distributed)
 
     def _configure_multi_gpu(self) -> None:
         """rsl_rl's setup (NCCL, ``cuda:LOCAL_RANK``) on GPUs; CPU processes use the gloo backend.
@@ -138,17 +138,22 @@ class RandomizingRunner(OnPolicyRunner):
         sync_device(self.device)
         self.current_learning_iteration += 1
         return IterationStats(collect_time, time.perf_counter() - start,
-                              self.env.num_envs * self.cfg["num_steps_per_env"], losses, self._episodes.summary())
+                              self.gpu_world_size * self.env.num_envs * self.cfg["num_steps_per_env"], losses,
+                              self._episodes.summary())
 
 
 class _EpisodeTracker:
     """Device-side sums of finished-episode returns / lengths and of the env's ``extras["log"]``.
 
     First-episode successes are counted per pilot: the trained policy's envs and, in a DAgger run,
-    the teacher's (``restart(teacher_flies)``).
+    the teacher's (``restart(teacher_flies)``). With ``reduce`` (torchrun) the episode counts, returns,
+    lengths and first-episode successes are summed over the ranks, so that every rank's curriculum
+    moves on the same success and the log describes all envs; the env's ``extras["log"]`` means
+    stay this rank's (their keys differ between ranks: a key appears when an episode ends with it).
     """
 
-    def __init__(self, num_envs: int, device: str) -> None:
+    def __init__(self, num_envs: int, device: str, reduce: bool = False) -> None:
+        self.reduce = reduce
         self.ret = torch.zeros(num_envs, device=device)
         self.len = torch.zeros(num_envs, device=device)
         self.sums: dict[str, Tensor] = {}
@@ -192,6 +197,11 @@ class _EpisodeTracker:
 
     def summary(self) -> dict[str, float]:
         """Means since the last summary, then reset the sums."""
+        if self.reduce:  # one collective of fixed size, in the same order on every rank
+            totals = torch.cat((self.finished, self.first_counts.flatten()))
+            torch.distributed.all_reduce(totals)
+            self.finished.copy_(totals[:3])
+            self.first_counts.copy_(totals[3:].view(2, 2))
         n, ret, length = self.finished.tolist()
         out = {"Train/episodes": n}
         if n > 0:

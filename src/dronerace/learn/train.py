@@ -289,10 +289,16 @@ class _Session:
         """A detached copy of the training state at the end of the last completed iteration."""
         alg = self.runner.alg
         state = copy.deepcopy(alg.save())
-        state |= {"iter": self.runner.current_learning_iteration, "infos": None,
-                  "generator_states": {k: g.get_state() for k, g in self.generators.items()},
-                  "track_generator_state": self.track_state, "config": to_dict(self.cfg),
-                  "obs_dims": self.obs_dims}
+        own = {"generator_states": {k: g.get_state() for k, g in self.generators.items()},
+               "track_generator_state": self.track_state}
+        state |= {"iter": self.runner.current_learning_iteration, "infos": None, "config": to_dict(self.cfg),
+                  "obs_dims": self.obs_dims} | own
+        if self.runner.is_distributed:
+            # every rank's generators, so that a resume continues each rank's own streams (the top-level
+            # fields are rank 0's, as in a single-process checkpoint)
+            ranks: list[dict | None] = [None] * self.runner.gpu_world_size
+            torch.distributed.all_gather_object(ranks, own)
+            state["rank_states"] = ranks
         if self.vae is not None:
             state["encoder_state_dict"] = copy.deepcopy(self.vae.encoder.state_dict())
             state["encoder_resolution"] = list(self.vae.resolution)
@@ -317,10 +323,11 @@ class _Session:
                                  "Start a new run from it with policy.warm_start=CHECKPOINT")
         runner.alg.load(state, None, strict=True)
         runner.current_learning_iteration = int(state["iter"])
-        gens = state["generator_states"]
+        own = _rank_state(state, _rank(), runner.gpu_world_size, self.run_dir)
+        gens = own["generator_states"]
         if self.cfg.run.naive:
             # the fixed tracks of a naive run: regenerate them from the saved pre-track state
-            self.track_state = state["track_generator_state"]
+            self.track_state = own["track_generator_state"]
             self.generators["env"].set_state(self.track_state.cpu())
             with torch.inference_mode():
                 self.env.randomize()
@@ -404,6 +411,21 @@ RESUMABLE_RUN_FIELDS = ("iterations", "save_interval", "keep_checkpoints", "prog
 def _default_run_dir(config: str) -> Path:
     name = preset_path(config).stem
     return Path("runs") / f"{name}-{time.strftime('%Y%m%d-%H%M%S')}"
+
+
+def _rank_state(state: dict, rank: int, world: int, run_dir: Path) -> dict:
+    """Rank ``rank``'s generator states in a checkpoint (a single process saves rank 0's only).
+
+    Raises:
+        DroneraceError (on every rank alike): the checkpoint was written by fewer than ``world`` processes.
+    """
+    ranks = state.get("rank_states") or [state]
+    if world > len(ranks):
+        raise DroneraceError(
+            f"{run_dir}: its checkpoint was written by {len(ranks)} process{'es' if len(ranks) > 1 else ''}, "
+            f"so {world} processes cannot each continue their own generators; resume it with at most "
+            f"{len(ranks)} (torchrun --nproc_per_node), or start a new run from it with policy.warm_start=CHECKPOINT")
+    return state if rank == 0 else ranks[rank]
 
 
 def _seed(seed: int, rank: int, stream: int) -> int:
