@@ -7,6 +7,11 @@ resolution); ``depth`` is the shipped policy's stage 2 at full obstacle density 
 off: level-4 worlds, where most of that stage's iterations run).
 
     .venv/bin/python benchmarks/train.py [--quick] [--device cpu] [--presets state cpu depth] [--threads 1 2]
+                                         [--ranks 1 2]
+
+``--ranks R`` runs the preset on R torchrun processes (CPU: gloo), each with 1/R of its envs and
+minibatch, so that an iteration collects and learns from the same samples as one process; the
+times are rank 0's, the samples all ranks'.
 
 ``--curve RUN_DIR`` instead evaluates every checkpoint of a training run: the deterministic policy
 (``load_policy``) flies one episode on each of ``--episodes`` fresh random segments of the run's
@@ -22,6 +27,8 @@ import argparse
 import json
 import os
 import statistics
+import subprocess
+import sys
 import tempfile
 from pathlib import Path
 
@@ -36,7 +43,8 @@ PRESET_OVERRIDES = {"depth": ["curriculum.enabled=false"]}
 """per preset: what makes its measured iterations representative (depth: full density from the start)."""
 
 
-def measure(preset: str, iterations: int, device: str, quick: bool, encoder: str | None, threads: int) -> dict:
+def measure(preset: str, iterations: int, device: str, quick: bool, encoder: str | None, threads: int,
+            ranks: int = 1) -> dict:
     cfg = load_train_cfg(preset)
     overrides = [f"run.iterations={iterations + 1}", "run.progress_bar=false", f"run.save_interval={10**6}",
                  f"run.torch_threads={threads}", *PRESET_OVERRIDES.get(preset, [])]
@@ -44,16 +52,26 @@ def measure(preset: str, iterations: int, device: str, quick: bool, encoder: str
         overrides += ["num_envs=8", "ppo.num_steps_per_env=16", "ppo.minibatch_size=32", "ppo.num_learning_epochs=1"]
     if encoder:
         overrides.append(f"encoder.weights={encoder}")
+    total = load_train_cfg(preset, overrides)
+    if total.num_envs % ranks or total.ppo.minibatch_size % ranks:
+        raise SystemExit(f"--ranks {ranks}: {preset}'s num_envs and minibatch must divide by it")
+    per_rank = [f"num_envs={total.num_envs // ranks}", f"ppo.minibatch_size={total.ppo.minibatch_size // ranks}"]
     with tempfile.TemporaryDirectory() as tmp:
-        run = train(preset, overrides, run_dir=Path(tmp) / preset, device=device, seed=0)
+        run = Path(tmp) / preset
+        if ranks == 1:
+            train(preset, overrides, run_dir=run, device=device, seed=0)
+        else:
+            cmd = [sys.executable, "-m", "torch.distributed.run", "--standalone", f"--nproc_per_node={ranks}",
+                   "-m", "dronerace.cli", "train", "--config", preset, "--run-dir", str(run), "--seed", "0",
+                   "--device", device, *overrides, *per_rank]
+            subprocess.run(cmd, check=True, env=os.environ | {"OMP_NUM_THREADS": str(threads)})
         lines = [json.loads(ln) for ln in (run / "progress.jsonl").read_text().splitlines()][1:]
-    cfg_run = load_train_cfg(preset, overrides)
     collect = statistics.median(ln["Perf/collection_time"] for ln in lines)
     learn = statistics.median(ln["Perf/learning_time"] for ln in lines)
-    samples = cfg_run.num_envs * cfg_run.ppo.num_steps_per_env
-    return {"preset": preset, "threads": threads, "num_envs": cfg_run.num_envs,
-            "horizon": cfg_run.ppo.num_steps_per_env,
-            "epochs": cfg_run.ppo.num_learning_epochs, "minibatch": cfg_run.ppo.minibatch_size,
+    samples = total.num_envs * total.ppo.num_steps_per_env
+    return {"preset": preset, "threads": threads, "ranks": ranks, "num_envs": total.num_envs,
+            "horizon": total.ppo.num_steps_per_env,
+            "epochs": total.ppo.num_learning_epochs, "minibatch": total.ppo.minibatch_size,
             "camera": f"{cfg.env.camera.height}x{cfg.env.camera.width}" if cfg.env.obs.camera else "none",
             "iterations_measured": len(lines), "samples_per_iteration": samples,
             "collection_s": collect, "update_s": learn, "samples_per_s": samples / (collect + learn),
@@ -168,6 +186,8 @@ def main() -> None:
     parser.add_argument("--device", default="cpu")
     parser.add_argument("--threads", type=int, nargs="+", default=[1],
                         help="torch CPU threads, one measurement per count (default 1)")
+    parser.add_argument("--ranks", type=int, nargs="+", default=[1],
+                        help="torchrun processes, one measurement per count (default 1; envs and minibatch split)")
     parser.add_argument("--presets", nargs="+", choices=PRESETS, default=["state", "cpu"],
                         help="presets to measure (default state cpu)")
     parser.add_argument("--iterations", type=int, default=3, help="measured iterations per preset")
@@ -187,14 +207,14 @@ def main() -> None:
         curve(args.curve, args.episodes, args.name, max(1, args.every), args.level, args.own_tracks)
         return
     load = os.getloadavg()[0]
-    rows = [measure(p, 1 if args.quick else args.iterations, args.device, args.quick, args.encoder, t)
-            for p in args.presets for t in args.threads]
+    rows = [measure(p, 1 if args.quick else args.iterations, args.device, args.quick, args.encoder, t, r)
+            for p in args.presets for t in args.threads for r in args.ranks]
     # each row ran with its own thread count (train() sets it per run): record the counts, not the last one
     payload = {"machine": machine_info(args.device) | {"torch_threads": args.threads}, "load_avg_1min_at_start": load,
                "quick": args.quick, "results": rows}
-    table = ["| preset | torch threads | envs x horizon | camera | samples/s | collection s/it | update s/it |",
-             "|---|---|---|---|---|---|---|"]
-    table += [f"| {r['preset']} | {r['threads']} | {r['num_envs']} x {r['horizon']} | {r['camera']} | "
+    table = ["| preset | torch threads | processes | envs x horizon (all processes) | camera | samples/s | "
+             "collection s/it | update s/it |", "|---|---|---|---|---|---|---|---|"]
+    table += [f"| {r['preset']} | {r['threads']} | {r['ranks']} | {r['num_envs']} x {r['horizon']} | {r['camera']} | "
               f"{r['samples_per_s']:.0f} | {r['collection_s']:.2f} | {r['update_s']:.2f} |" for r in rows]
     info = payload["machine"]
     md = (f"## train\n\nEnd-to-end PPO (rollout incl. randomize + GAE + update), median of "

@@ -2,15 +2,43 @@
 # trains one stage in "$runs/NAME" with `dronerace train --config CONFIG --seed 0`, or resumes it
 # (--resume) when it already holds checkpoints; a finished stage returns at once.
 # Needs $runs (the pipeline's runs directory); the CLI is $DRONERACE (default .venv/bin/dronerace).
+# RANKS=N (default 1) trains every stage with torchrun on N CPU processes (one torch thread each),
+# each with 1/N of the preset's envs and minibatch: the same samples per iteration, N cores
+# (docs/learning.md, "Two processes on two cores"). A run resumes with the RANKS it started with.
 dronerace=${DRONERACE:-.venv/bin/dronerace}
+python=${PYTHON:-.venv/bin/python}
+
+train() {  # train ARGS...: `dronerace train ARGS`, on $RANKS torchrun processes when RANKS > 1
+  if [ "${RANKS:-1}" -gt 1 ]; then
+    OMP_NUM_THREADS=1 "$python" -m torch.distributed.run --standalone --nproc_per_node="$RANKS" \
+      -m dronerace.cli train "$@"
+  else
+    "$dronerace" train "$@"
+  fi
+}
+
+split() {  # split CONFIG: the per-rank num_envs and ppo.minibatch_size overrides (nothing for one rank)
+  [ "${RANKS:-1}" -gt 1 ] || return 0
+  "$python" - "$1" "$RANKS" <<'EOF'
+import sys
+from dronerace.learn.config import load_train_cfg
+cfg, ranks = load_train_cfg(sys.argv[1]), int(sys.argv[2])
+if cfg.num_envs % ranks or cfg.ppo.minibatch_size % ranks:
+    sys.exit(f"RANKS={ranks}: {sys.argv[1]}'s num_envs {cfg.num_envs} and ppo.minibatch_size "
+             f"{cfg.ppo.minibatch_size} must both divide by it")
+print(f"num_envs={cfg.num_envs // ranks} ppo.minibatch_size={cfg.ppo.minibatch_size // ranks}")
+EOF
+}
 
 stage() {
-  local dir="$runs/$1" config=$2
+  local dir="$runs/$1" config=$2 per_rank
   shift 2
   if [ -d "$dir/checkpoints" ] && [ -n "$(ls -A "$dir/checkpoints")" ]; then
-    "$dronerace" train --resume "$dir" run.progress_bar=false
+    train --resume "$dir" run.progress_bar=false
   else
-    "$dronerace" train --config "$config" --run-dir "$dir" --seed 0 run.progress_bar=false "$@"
+    per_rank=$(split "$config")
+    # shellcheck disable=SC2086  # two overrides, or none
+    train --config "$config" --run-dir "$dir" --seed 0 run.progress_bar=false $per_rank "$@"
   fi
 }
 

@@ -54,7 +54,7 @@ def test_preset_file_errors(tmp_path) -> None:
 
 def test_every_shipped_preset_loads_and_the_close_stages_differ_from_long_only_in_their_worlds() -> None:
     cfgs = {name: load_train_cfg(name) for name in preset_names()}
-    assert {"depth", "depth_long", "depth_close", "depth_block", "depth_slalom", "depth_cage"} <= set(cfgs)
+    assert {"depth", "depth_long", "depth_close", "depth_block", "depth_slalom", "depth_cage", "depth_mix"} <= set(cfgs)
     long, close, block = cfgs["depth_long"], cfgs["depth_close"], cfgs["depth_block"]
     assert close.env.world.obstacles.extra_clearance == 0.0 and long.env.world.obstacles.extra_clearance == 1.0
     assert close.env.world.generator.r_range == (3.0, 18.0) and close.env.world.generator.size_range == (1.0, 2.0)
@@ -78,6 +78,15 @@ def test_every_shipped_preset_loads_and_the_close_stages_differ_from_long_only_i
     assert cage.env.world.generator == block.env.world.generator and cage.run.iterations == 55
     assert (cage.ppo, cage.curriculum, cage.env.episode, cage.policy) == (block.ppo, block.curriculum,
                                                                           block.env.episode, block.policy)
+    # the fifth stage is depth_block with a tight segment (the mix's default ranges) on half the tracks
+    mix = cfgs["depth_mix"]
+    tight = dataclasses.replace(block.env.world.generator.mix, share=0.5)
+    assert mix.env.world.generator == dataclasses.replace(block.env.world.generator, mix=tight)
+    assert (tight.psi_range, tight.theta_range, tight.gamma_range, tight.r_range) == ((-1.57, 1.57), (-0.8, 0.8),
+                                                                                      (0.0, 0.8), (3.0, 8.0))
+    assert mix.env.world.obstacles == block.env.world.obstacles and mix.run.iterations == 200
+    assert (mix.ppo, mix.curriculum, mix.env.episode) == (block.ppo, block.curriculum, block.env.episode)
+    assert mix.policy.warm_start == "policies/shipped.pt"
 
 
 def test_teacher_and_student_are_stage_2_with_privileged_geometry_and_dagger() -> None:

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
+import re
 
 import pytest
 import torch
@@ -13,7 +14,7 @@ from torch.testing import assert_close
 
 from dronerace.errors import ConfigError
 from dronerace.sim.frames import quat_rotate
-from dronerace.world.config import ObstacleCfg, WaypointGenCfg
+from dronerace.world.config import ObstacleCfg, SegmentMixCfg, WaypointGenCfg
 from dronerace.world.generator import chain_poses, clearance_radius, generate_waypoints
 
 N = 128
@@ -121,6 +122,57 @@ def test_deterministic_with_seed(device):
     assert a.pos_w.device.type == torch.device(device).type
     assert torch.equal(a.pos_w, b.pos_w) and torch.equal(a.quat_w, b.quat_w) and torch.equal(pa["r"], pb["r"])
     assert not torch.equal(a.pos_w, c.pos_w)
+
+
+def _tight(p: dict) -> torch.Tensor:
+    """(N,) whether an env's segment came from the mix's ranges (test_tight_segment_mix's disjoint ranges)."""
+    return p["psi"].abs().min(dim=1).values > 1.0
+
+
+def test_tight_segment_mix():
+    # disjoint ranges: the generator's |psi| <= 0.3, r >= 6; the mix's |psi| in [1.2, 1.5], r in [3, 4]
+    mix = SegmentMixCfg(share=0.5, psi_range=(1.2, 1.5), theta_range=(-0.8, 0.8), gamma_range=(0.6, 0.8),
+                        r_range=(3.0, 4.0))
+    cfg = WaypointGenCfg(num_waypoints=6, size_range=(1.0, 1.0), gate_flag=0, mix=mix)
+    _, p = generate_waypoints(cfg, 2000, torch.Generator().manual_seed(0), "cpu", gate_bar_width=BAR_WIDTH)
+    tight = _tight(p)
+    assert 0.45 < tight.float().mean() < 0.55  # per env, share 1/2 (2000 envs: 5 standard errors)
+    for name, lo, hi in (("psi", 1.2, 1.5), ("theta", -0.8, 0.8), ("gamma", 0.6, 0.8), ("r", 3.0, 4.0)):
+        assert (p[name][tight] >= lo - 1e-6).all() and (p[name][tight] <= hi + 1e-6).all(), name
+    for name, lo, hi in (("psi", -0.3, 0.3), ("theta", -0.3, 0.3), ("gamma", 0.0, 0.2), ("r", 6.0, 18.0)):
+        assert (p[name][~tight] >= lo - 1e-6).all() and (p[name][~tight] <= hi + 1e-6).all(), name
+    _, all_tight = generate_waypoints(dataclasses.replace(cfg, mix=dataclasses.replace(mix, share=1.0)), 64,
+                                      torch.Generator().manual_seed(0), "cpu", gate_bar_width=BAR_WIDTH)
+    assert _tight(all_tight).all()
+
+
+def test_tight_mix_raises_r_where_gates_would_overlap():
+    # 10 m barred gates need 14.78 m between centres (test_r_lower_bound_from_gate_sizes), above the mix's 3-4 m
+    cfg = WaypointGenCfg(size_range=(10.0, 10.0), gate_flag=1, mix=SegmentMixCfg(share=1.0, r_range=(3.0, 4.0)))
+    _, p = generate_waypoints(cfg, 16, torch.Generator().manual_seed(0), "cpu", gate_bar_width=BAR_WIDTH)
+    assert_close(p["r"], torch.full_like(p["r"], 2 * (0.5 * math.sqrt(200.0) + math.sqrt(2.0) * 0.225)))
+
+
+def test_mix_off_draws_nothing():
+    # share 0 (the default) leaves every world of every existing config as it was: same draws
+    a, pa = generate_waypoints(WaypointGenCfg(), 64, torch.Generator().manual_seed(3), "cpu", gate_bar_width=BAR_WIDTH)
+    g = torch.Generator().manual_seed(3)
+    cfg = WaypointGenCfg(mix=SegmentMixCfg(share=0.0, psi_range=(1.0, 1.5)))
+    b, pb = generate_waypoints(cfg, 64, g, "cpu", gate_bar_width=BAR_WIDTH)
+    assert torch.equal(a.pos_w, b.pos_w) and torch.equal(a.quat_w, b.quat_w) and torch.equal(pa["r"], pb["r"])
+    after = torch.Generator().manual_seed(3)
+    generate_waypoints(WaypointGenCfg(), 64, after, "cpu", gate_bar_width=BAR_WIDTH)
+    assert torch.equal(g.get_state(), after.get_state())
+
+
+@pytest.mark.parametrize("change, message", [
+    (dict(share=1.5), "share: 1.5 is out of range [0, 1]"),
+    (dict(psi_range=(1.0, -1.0)), "psi_range: lower bound 1 exceeds upper bound -1"),
+    (dict(r_range=(8.0, 3.0)), "r_range: lower bound 8 exceeds"),
+])
+def test_bad_mix_is_rejected(change, message):
+    with pytest.raises(ConfigError, match="SegmentMixCfg: " + re.escape(message)):
+        SegmentMixCfg(**change)
 
 
 @pytest.mark.parametrize("change, message", [

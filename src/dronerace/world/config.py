@@ -19,6 +19,30 @@ PI = math.pi
 
 
 @dataclass
+class SegmentMixCfg(Validated):
+    """Tight segments mixed into the generator's (not in the paper; off by default). The hard tracks
+    turn sharply between close gates (``walls``: 4 m legs turning 60° at gates 30° oblique to both;
+    ``multistory``: a 110° entry), which the paper's ranges never draw; a fine-tuning on such
+    ranges alone forgets the long segments (docs/recipes.md). Each env draws its segment's ψ, θ, γ
+    and r from these ranges with probability ``share``, else from the generator's own."""
+
+    share: float = bounded(0.0, 0.0, 1.0)
+    """probability per env and track (0 = never, and no extra random draws)."""
+    psi_range: tuple[float, float] = bounded((-1.57, 1.57), -PI, PI)
+    """rad: ψ, heading change of the flight direction."""
+    theta_range: tuple[float, float] = bounded((-0.8, 0.8), -PI / 2, PI / 2)
+    """rad: θ, climb of the flight direction."""
+    gamma_range: tuple[float, float] = bounded((0.0, 0.8), 0.0, PI / 2)
+    """rad: γ, tilt of the next normal away from the flight direction."""
+    r_range: tuple[float, float] = bounded((3.0, 8.0), 0.0, 100.0)
+    """m: distance between consecutive waypoint centres (raised where the gates would overlap)."""
+
+    def check(self, source: str, prefix: str) -> None:
+        for name in ("psi_range", "theta_range", "gamma_range", "r_range"):
+            check_ordered(f"{prefix}{name}", getattr(self, name), source)
+
+
+@dataclass
 class WaypointGenCfg(Validated):
     """Ranges of the random track segments (paper §III-C, original §8.2)."""
 
@@ -49,6 +73,8 @@ class WaypointGenCfg(Validated):
     """Index of the waypoint pinned to ``anchor_pos`` (below num_waypoints)."""
     anchor_pos: tuple[float, float, float] = bounded((0.0, 0.0, 20.0), -1000.0, 1000.0)
     """m, world frame: where waypoint ``anchor_id`` is placed (the centre of the 40 m env cube)."""
+    mix: SegmentMixCfg = field(default_factory=SegmentMixCfg)
+    """tight segments drawn instead for a share of the envs."""
 
     def check(self, source: str, prefix: str) -> None:
         for name in ("size_range", "init_roll_range", "init_pitch_range", "init_yaw_range", "psi_range",

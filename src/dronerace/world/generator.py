@@ -78,9 +78,17 @@ def generate_waypoints(cfg: WaypointGenCfg, num_envs: int, generator: torch.Gene
         "alpha": uniform(generator, seg, *cfg.alpha_range, device),
         "gamma": uniform(generator, seg, *cfg.gamma_range, device),
     }
+    r_min, r_max = (torch.full((n, 1), bound, device=device) for bound in cfg.r_range)
+    if cfg.mix.share > 0.0:  # no draws when off: the worlds of every existing config stay as they were
+        tight = (torch.rand((n, 1), generator=generator, device=generator.device).to(device) < cfg.mix.share)
+        for name in ("psi", "theta", "gamma"):
+            params[name] = torch.where(tight, uniform(generator, seg, *getattr(cfg.mix, f"{name}_range"), device),
+                                       params[name])
+        r_min = torch.where(tight, cfg.mix.r_range[0], r_min)
+        r_max = torch.where(tight, cfg.mix.r_range[1], r_max)
     rho = clearance_radius(width, height, gate, gate_bar_width)
-    r_lo = torch.clamp_min(rho[:, :-1] + rho[:, 1:], cfg.r_range[0])  # consecutive gates never overlap
-    r_hi = torch.maximum(r_lo, torch.full_like(r_lo, cfg.r_range[1]))
+    r_lo = torch.maximum(rho[:, :-1] + rho[:, 1:], r_min)  # consecutive gates never overlap
+    r_hi = torch.maximum(r_lo, r_max)
     params["r"] = uniform(generator, seg, r_lo, r_hi, device)
 
     pos, quat = chain_poses(torch.zeros(n, 3, device=device), quat_from_euler(roll, pitch, yaw),
