@@ -6,6 +6,9 @@
 #   stage 4: `depth_block` preset, warm-started from stage 3      -> the shipped depth policy
 # Re-running the script after an interruption resumes the stage it was in (--resume); a finished
 # stage is skipped. Usage: scripts/train_shipped.sh [RUNS_DIR] [extra overrides for stages 2-4 ...]
+# RANKS=2 scripts/train_shipped.sh ... runs every stage as two torchrun processes of half the envs
+# (scripts/stages.sh); stages 2-4 so took 51 + 26 + 15 min (docs/recipes.md, *Two processes on two
+# cores*; stage 1 was not run so). A stage resumes with the RANKS it started with.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 runs=${1:-runs/shipped}

@@ -84,7 +84,7 @@ def test_every_shipped_preset_loads_and_the_close_stages_differ_from_long_only_i
     assert mix.env.world.generator == dataclasses.replace(block.env.world.generator, mix=tight)
     assert (tight.psi_range, tight.theta_range, tight.gamma_range, tight.r_range) == ((-1.57, 1.57), (-0.8, 0.8),
                                                                                       (0.0, 0.8), (3.0, 8.0))
-    assert mix.env.world.obstacles == block.env.world.obstacles and mix.run.iterations == 200
+    assert mix.env.world.obstacles == block.env.world.obstacles and mix.run.iterations == 150
     assert (mix.ppo, mix.curriculum, mix.env.episode) == (block.ppo, block.curriculum, block.env.episode)
     assert mix.policy.warm_start == "policies/shipped.pt"
 

@@ -40,7 +40,7 @@ ppo:
   minibatch_size: 25600
   num_learning_epochs: 5
 run:
-  iterations: 200
+  iterations: 150
   save_interval: 5
   keep_checkpoints: 1000
   torch_threads: 1
