@@ -35,7 +35,8 @@ from pathlib import Path
 import torch
 from _common import RESULTS, machine_info, write_results
 
-from dronerace.learn.config import load_train_cfg
+from dronerace.errors import ConfigError
+from dronerace.learn.config import load_train_cfg, per_rank_overrides
 from dronerace.learn.train import train
 
 PRESETS = ("state", "cpu", "depth")
@@ -53,9 +54,10 @@ def measure(preset: str, iterations: int, device: str, quick: bool, encoder: str
     if encoder:
         overrides.append(f"encoder.weights={encoder}")
     total = load_train_cfg(preset, overrides)
-    if total.num_envs % ranks or total.ppo.minibatch_size % ranks:
-        raise SystemExit(f"--ranks {ranks}: {preset}'s num_envs and minibatch must divide by it")
-    per_rank = [f"num_envs={total.num_envs // ranks}", f"ppo.minibatch_size={total.ppo.minibatch_size // ranks}"]
+    try:
+        per_rank = per_rank_overrides(total, preset, ranks)
+    except ConfigError as e:
+        raise SystemExit(f"--ranks {ranks}: {e}") from None
     with tempfile.TemporaryDirectory() as tmp:
         run = Path(tmp) / preset
         if ranks == 1:

@@ -21,12 +21,13 @@ split() {  # split CONFIG: the per-rank num_envs and ppo.minibatch_size override
   [ "${RANKS:-1}" -gt 1 ] || return 0
   "$python" - "$1" "$RANKS" <<'EOF'
 import sys
-from dronerace.learn.config import load_train_cfg
-cfg, ranks = load_train_cfg(sys.argv[1]), int(sys.argv[2])
-if cfg.num_envs % ranks or cfg.ppo.minibatch_size % ranks:
-    sys.exit(f"RANKS={ranks}: {sys.argv[1]}'s num_envs {cfg.num_envs} and ppo.minibatch_size "
-             f"{cfg.ppo.minibatch_size} must both divide by it")
-print(f"num_envs={cfg.num_envs // ranks} ppo.minibatch_size={cfg.ppo.minibatch_size // ranks}")
+from dronerace.errors import ConfigError
+from dronerace.learn.config import load_train_cfg, per_rank_overrides
+name, ranks = sys.argv[1], int(sys.argv[2])
+try:
+    print(" ".join(per_rank_overrides(load_train_cfg(name), name, ranks)))
+except ConfigError as e:
+    sys.exit(f"RANKS={ranks}: {e}")
 EOF
 }
 

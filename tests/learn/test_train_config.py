@@ -100,3 +100,13 @@ def test_teacher_and_student_are_stage_2_with_privileged_geometry_and_dagger() -
     assert student.env == dataclasses.replace(depth.env, obs=dataclasses.replace(depth.env.obs, geometry=16))
     assert (student.encoder, student.policy, student.curriculum) == (depth.encoder, depth.policy, depth.curriculum)
     assert student.dagger.teacher == "runs/teacher"
+
+
+def test_per_rank_overrides_split_envs_and_minibatch() -> None:
+    from dronerace.learn.config import per_rank_overrides
+
+    block = load_train_cfg("depth_block")  # 512 envs, minibatches of 25600
+    assert per_rank_overrides(block, "depth_block", 2) == ["num_envs=256", "ppo.minibatch_size=12800"]
+    assert per_rank_overrides(block, "depth_block", 1) == ["num_envs=512", "ppo.minibatch_size=25600"]
+    with pytest.raises(ConfigError, match="depth_block's num_envs 512 and ppo.minibatch_size 25600 must both divide"):
+        per_rank_overrides(block, "depth_block", 3)

@@ -246,6 +246,20 @@ def load_train_cfg(preset: str = "paper", overrides: list[str] | None = None) ->
     return train_cfg_from_dict(load_yaml(path), str(path), parse_overrides(list(overrides or [])))
 
 
+def per_rank_overrides(cfg: TrainCfg, name: str, ranks: int) -> list[str]:
+    """The ``num_envs`` and ``ppo.minibatch_size`` overrides that split ``cfg`` (named ``name`` in the
+    message) over ``ranks`` torchrun processes, so that an iteration collects and learns from the same
+    samples as one process.
+
+    Raises:
+        ConfigError: either count does not divide by ``ranks``.
+    """
+    if cfg.num_envs % ranks or cfg.ppo.minibatch_size % ranks:
+        raise ConfigError(f"{name}'s num_envs {cfg.num_envs} and ppo.minibatch_size {cfg.ppo.minibatch_size} "
+                          "must both divide by it")
+    return [f"num_envs={cfg.num_envs // ranks}", f"ppo.minibatch_size={cfg.ppo.minibatch_size // ranks}"]
+
+
 def train_cfg_from_dict(data: dict, source: str, overrides: dict | None = None) -> TrainCfg:
     """Build and validate a TrainCfg from a preset mapping (``source`` names it in errors) and overrides."""
     overrides = overrides or {}

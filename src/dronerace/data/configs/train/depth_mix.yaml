@@ -1,10 +1,10 @@
-# Recipe "flat depth, tight segments" (docs/recipes.md, *Two processes, and a fifth stage*): a fifth
+# Recipe "flat depth, tight segments" (docs/recipes.md, *Two processes on two cores*): a fifth
 # stage, the stage-4 policy fine-tuned on the `depth_block` worlds where half the envs (per track)
 # draw a tight segment instead (world.generator.mix: legs of 3-8 m, turns up to ±90°, climbs up to
 # ±0.8 rad, normals up to 0.8 rad oblique), the geometry of the hard tracks' gate sequences; the
 # other half keeps stage 4's, so that the long segments are not displaced (a fine-tuning on the tight
 # ranges alone forgot them: docs/recipes.md, *Where the hard tracks fail*). Sized for two processes
-# (RANKS=2 scripts/train_shipped.sh: ~10 s per iteration on two cores).
+# (RANKS=2 in scripts/stages.sh: 8-13 s per iteration on two cores in the measured run; not part of train_shipped.sh).
 env_preset: depth
 num_envs: 512
 env:
@@ -28,7 +28,7 @@ encoder:
   kind: flat
 policy:
   init_log_std: -1.2
-  warm_start: policies/shipped.pt   # scripts/train_shipped.sh passes its own stage-4 run
+  warm_start: policies/shipped.pt   # the measured run started from policies/two_process/stage4.pt
   warm_start_std: true
 curriculum:
   enabled: true
