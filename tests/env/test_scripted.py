@@ -47,6 +47,18 @@ def test_fly_track_without_obstacles_leaves_the_files_obstacles_out(blocked_trac
     assert "(gates only) with the scripted policy" in free and "gates passed: 0 of 2" not in free
 
 
+@pytest.mark.parametrize("obstacles", [True, False])
+def test_fly_track_plot_draws_the_obstacles_flown(blocked_track, tmp_path, monkeypatch, obstacles):
+    import dronerace.app.fly as fly_module
+    from dronerace.world.scene import Tag
+
+    drawn = []
+    monkeypatch.setattr(fly_module, "track_views", lambda world, *args: drawn.append(world) or "figure")
+    monkeypatch.setattr(fly_module, "save_png", lambda *args: None)
+    fly_track(str(blocked_track), "scripted", tmp_path / "p.png", "cpu", 0, obstacles=obstacles)
+    assert bool((drawn[0].scene.tag == int(Tag.TRACK)).any()) == obstacles  # the wall, only when flown
+
+
 @pytest.mark.parametrize(("track", "policy", "message"), [
     ("nosuch", "scripted", "unknown track 'nosuch'"),
     ("kebab", "neural", "unknown policy 'neural'; available: scripted"),

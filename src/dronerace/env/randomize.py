@@ -10,7 +10,7 @@ import torch
 
 from dronerace.env.config import EnvCfg, Mode
 from dronerace.world.levels import random_world
-from dronerace.world.tracks import load_track
+from dronerace.world.tracks import TrackSpec, load_track
 from dronerace.world.world import World
 
 
@@ -23,14 +23,19 @@ def new_worlds(cfg: EnvCfg, num_envs: int, generator: torch.Generator, device: t
             return track_world(cfg, num_envs, device)
 
 
-def track_world(cfg: EnvCfg, num_envs: int, device: torch.device) -> World:
-    """The track file of ``cfg.episode.track`` in every env, plus the dummy waypoint (original §14.1)."""
+def flown_track(cfg: EnvCfg) -> TrackSpec:
+    """The track file of ``cfg.episode.track`` with the obstacles the episode keeps (all, some or none)."""
     spec = load_track(cfg.episode.track)
     if cfg.episode.only_obstacles is not None:
         spec = spec.only_obstacles(cfg.episode.only_obstacles)
     if not cfg.episode.obstacles:
         spec = spec.only_obstacles(())
-    world = spec.to_world(num_envs, device)
+    return spec
+
+
+def track_world(cfg: EnvCfg, num_envs: int, device: torch.device) -> World:
+    """The track file of ``cfg.episode.track`` in every env, plus the dummy waypoint (original §14.1)."""
+    world = flown_track(cfg).to_world(num_envs, device)
     radius = world.obstacle_free_radius
     world.waypoints = world.waypoints.append_dummy(cfg.episode.append_dummy_dist)
     world.obstacle_free_radius = torch.cat((radius, radius[:, -1:]), dim=1)
