@@ -54,7 +54,8 @@ def test_preset_file_errors(tmp_path) -> None:
 
 def test_every_shipped_preset_loads_and_the_close_stages_differ_from_long_only_in_their_worlds() -> None:
     cfgs = {name: load_train_cfg(name) for name in preset_names()}
-    assert {"depth", "depth_long", "depth_close", "depth_block", "depth_slalom", "depth_cage", "depth_mix"} <= set(cfgs)
+    assert {"depth", "depth_long", "depth_close", "depth_block", "depth_slalom", "depth_cage", "depth_mix",
+            "depth_ground"} <= set(cfgs)
     long, close, block = cfgs["depth_long"], cfgs["depth_close"], cfgs["depth_block"]
     assert close.env.world.obstacles.extra_clearance == 0.0 and long.env.world.obstacles.extra_clearance == 1.0
     assert close.env.world.generator.r_range == (3.0, 18.0) and close.env.world.generator.size_range == (1.0, 2.0)
@@ -87,6 +88,13 @@ def test_every_shipped_preset_loads_and_the_close_stages_differ_from_long_only_i
     assert mix.env.world.obstacles == block.env.world.obstacles and mix.run.iterations == 150
     assert (mix.ppo, mix.curriculum, mix.env.episode) == (block.ppo, block.curriculum, block.env.episode)
     assert mix.policy.warm_start == "policies/shipped.pt"
+    # the sixth stage is depth_mix with the ground nearer the gates, from depth_mix's end, 60 iterations
+    ground = cfgs["depth_ground"]
+    assert ground.env.world == dataclasses.replace(
+        mix.env.world, obstacles=dataclasses.replace(mix.env.world.obstacles, ground_dist=(-1.5, 2.0)))
+    assert (ground.ppo, ground.env.episode, ground.encoder) == (mix.ppo, mix.env.episode, mix.encoder)
+    assert ground.curriculum == dataclasses.replace(mix.curriculum, start=0.5) and ground.run.iterations == 60
+    assert ground.policy.warm_start == "policies/two_process/stage5.pt"
 
 
 def test_teacher_and_student_are_stage_2_with_privileged_geometry_and_dagger() -> None:

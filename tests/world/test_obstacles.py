@@ -156,6 +156,22 @@ def test_ground_below_lowest_free_sphere():
     assert ((gap >= 2.0 - 1e-5) | (scene.ground_z == -20.0)).all() and (gap <= 5.0 + 1e-5).all()
 
 
+def test_ground_closer_than_free_radius_stays_below_half_of_it():
+    gen = torch.Generator().manual_seed(4)
+    wp, params = generate_waypoints(WaypointGenCfg(), 128, gen, "cpu", gate_bar_width=BAR_WIDTH)
+    scene, rho = place_obstacles(ObstacleCfg(ground_dist=(-1.0, -1.0)), wp, params, gen)
+    z = wp.pos_w[..., 2]
+    # top = min(z - rho) + 1, capped at min(z - rho / 2): hand-computed per env
+    want = torch.minimum((z - rho).min(-1).values + 1.0, (z - rho / 2).min(-1).values).clamp_min(-20.0)
+    assert_close(scene.ground_z, want)
+    assert (scene.ground_z > (z - rho).min(-1).values).any()  # some ground lifted above the old floor
+
+
+def test_ground_dist_below_range_is_refused():
+    with pytest.raises(ConfigError, match="ground_dist"):
+        ObstacleCfg(ground_dist=(-11.0, 0.0))
+
+
 def test_gate_bars_sit_around_waypoint():
     wp, params = _line_track(1)
     scene, _ = place_obstacles(ObstacleCfg(num_trees=0, num_walls=0), wp, params, torch.Generator())

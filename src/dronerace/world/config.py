@@ -242,8 +242,10 @@ class ObstacleCfg(Validated):
     (1, 1) = off and draws nothing)."""
     ground: bool = True
     """place the ground below the track (False: no ground)."""
-    ground_dist: tuple[float, float] = bounded((2.0, 5.0), 0.0, 100.0)
-    """m: ground top = min_k(z_k - ρ_k) - U(ground_dist)."""
+    ground_dist: tuple[float, float] = bounded((2.0, 5.0), -10.0, 100.0)
+    """m: ground top = min_k(z_k - ρ_k) - U(ground_dist), never above min_k(z_k - ρ_k / 2) (negative values
+    bring the ground within ρ of the lowest gate, as on hand-made tracks whose gates stand 1-2 m above it;
+    not in the paper)."""
     ground_z_min: float = bounded(-20.0, -1000.0, 1000.0)
     """m, world frame: the ground top never goes below this."""
     gate_depth: float = bounded(0.15, 0.01, 2.0)

@@ -222,7 +222,10 @@ def place_obstacles(cfg: ObstacleCfg, waypoints: Waypoints, rel_params: dict[str
 
     scene = Scene.cat(parts)
     if cfg.ground:
-        top = (wp.pos_w[..., 2] - rho).min(-1).values - uniform(generator, (n,), *cfg.ground_dist, dev)
+        z = wp.pos_w[..., 2]
+        top = (z - rho).min(-1).values - uniform(generator, (n,), *cfg.ground_dist, dev)
+        # a negative ground_dist may lift it; half the free radius keeps it below every gate's opening
+        top = torch.minimum(top, (z - rho / 2).min(-1).values)
         scene.ground_z = top.clamp_min(cfg.ground_z_min)
     return scene, rho
 
