@@ -55,7 +55,7 @@ def test_preset_file_errors(tmp_path) -> None:
 def test_every_shipped_preset_loads_and_the_close_stages_differ_from_long_only_in_their_worlds() -> None:
     cfgs = {name: load_train_cfg(name) for name in preset_names()}
     assert {"depth", "depth_long", "depth_close", "depth_block", "depth_slalom", "depth_cage", "depth_mix",
-            "depth_ground"} <= set(cfgs)
+            "depth_ground", "depth_bounds"} <= set(cfgs)
     long, close, block = cfgs["depth_long"], cfgs["depth_close"], cfgs["depth_block"]
     assert close.env.world.obstacles.extra_clearance == 0.0 and long.env.world.obstacles.extra_clearance == 1.0
     assert close.env.world.generator.r_range == (3.0, 18.0) and close.env.world.generator.size_range == (1.0, 2.0)
@@ -95,6 +95,12 @@ def test_every_shipped_preset_loads_and_the_close_stages_differ_from_long_only_i
     assert (ground.ppo, ground.env.episode, ground.encoder) == (mix.ppo, mix.env.episode, mix.encoder)
     assert ground.curriculum == dataclasses.replace(mix.curriculum, start=0.5) and ground.run.iterations == 60
     assert ground.policy.warm_start == "policies/two_process/stage5.pt"
+    # its variant closes the virtual walls in to 3-8 m beyond the track's outermost waypoints
+    bounds = cfgs["depth_bounds"]
+    assert bounds.env.world == dataclasses.replace(ground.env.world, bounds_margin=(3.0, 8.0))
+    # and starts at a tenth of the default learning rate (from 1e-3 the first update wrecked it)
+    assert bounds.ppo == dataclasses.replace(ground.ppo, learning_rate=1e-4)
+    assert dataclasses.replace(bounds, env=ground.env, ppo=ground.ppo) == ground
 
 
 def test_teacher_and_student_are_stage_2_with_privileged_geometry_and_dagger() -> None:

@@ -61,6 +61,31 @@ def test_random_world_consistency(device):
     assert torch.equal(world.bounds_lo_w[0].cpu(), torch.tensor([-20.0, -20.0, -40.0]))
 
 
+def test_bounds_margin_closes_the_horizontal_walls_around_the_track():
+    cfg = dataclasses.replace(load_level(1), bounds_margin=(3.0, 3.0), bounds_lo=(-120.0, -25.0, -60.0),
+                              bounds_hi=(120.0, 120.0, 100.0))
+    world = random_world(cfg, 64, torch.Generator().manual_seed(0), "cpu")
+    xy = world.waypoints.pos_w[..., :2]
+    # hand-computed: 3 m beyond the outermost waypoints, inside the fixed walls; z keeps them
+    want_lo = torch.maximum(xy.min(1).values - 3.0, torch.tensor([-120.0, -25.0]))
+    assert torch.equal(world.bounds_lo_w[:, :2], want_lo)
+    assert torch.equal(world.bounds_hi_w[:, :2], torch.minimum(xy.max(1).values + 3.0, torch.tensor(120.0)))
+    assert (world.bounds_lo_w[:, 2] == -60.0).all() and (world.bounds_hi_w[:, 2] == 100.0).all()
+    assert (world.bounds_lo_w[:, 1] == -25.0).any()  # the fixed wall wins where it is nearer
+
+
+def test_bounds_margin_off_draws_nothing():
+    from dronerace.world.generator import generate_waypoints
+    from dronerace.world.obstacles import place_obstacles
+
+    cfg = load_level(1)
+    a, b = torch.Generator().manual_seed(5), torch.Generator().manual_seed(5)
+    random_world(cfg, 8, a, "cpu")
+    wp, params = generate_waypoints(cfg.generator, 8, b, "cpu", gate_bar_width=cfg.obstacles.gate_bar_width)
+    place_obstacles(cfg.obstacles, wp, params, b)
+    assert torch.equal(a.get_state(), b.get_state())
+
+
 def test_world_assign_leaves_other_envs_untouched():
     world = random_world(load_level(2), 4, torch.Generator().manual_seed(0), "cpu")
     new = random_world(load_level(2), 2, torch.Generator().manual_seed(1), "cpu")
@@ -77,6 +102,10 @@ def test_bad_world_cfg_is_rejected_when_built():
         WorldCfg(bounds_lo=(-20.0, -20.0, 50.0))
     with pytest.raises(ConfigError, match="WorldCfg: generator.num_waypoints: 2 is too few for obstacles"):
         WorldCfg(generator=WaypointGenCfg(num_waypoints=2, anchor_id=0))
+    with pytest.raises(ConfigError, match=r"x\.yaml: bounds_margin"):
+        update(WorldCfg(), {"bounds_margin": [8.0, 3.0]}, "x.yaml")
+    with pytest.raises(ConfigError, match=r"bounds_margin\[0\]: -1\.0 is out of range"):
+        update(WorldCfg(), {"bounds_margin": [-1.0, 3.0]}, "x.yaml")
     with pytest.raises(ConfigError, match=r"x\.yaml: generator\.num_waypoints: 2 is too few"):
         update(WorldCfg(), {"generator": {"num_waypoints": 2, "anchor_id": 0}}, "x.yaml")
 

@@ -287,8 +287,13 @@ class WorldCfg(Validated):
     the env origin; waypoint 1 sits at (0, 0, 20))."""
     bounds_hi: tuple[float, float, float] = bounded((20.0, 20.0, 40.0), -1000.0, 1000.0)
     """m, world frame: upper corner of the virtual walls."""
+    bounds_margin: tuple[float, float] = bounded((0.0, 0.0), 0.0, 1000.0)
+    """m: [lo, hi]; above 0, per env and horizontal axis the walls also close in to U(lo, hi) beyond the
+    track's outermost waypoints (inside bounds_lo/hi), as the named tracks' ±20 m walls stand 4 m past
+    their outer gates (not in the paper; (0, 0) = off and draws nothing)."""
 
     def check(self, source: str, prefix: str) -> None:
+        check_ordered(f"{prefix}bounds_margin", self.bounds_margin, source)
         if self.generator.num_waypoints < 3:
             raise ConfigError(f"{source}: {prefix}generator.num_waypoints: {self.generator.num_waypoints} is too "
                               "few for obstacles; at least 3 (the paper uses 4)")

@@ -17,6 +17,7 @@ from dronerace.errors import DroneraceError
 from dronerace.world.config import WorldCfg
 from dronerace.world.generator import generate_waypoints
 from dronerace.world.obstacles import place_obstacles
+from dronerace.world.sampling import uniform
 from dronerace.world.world import World
 
 LEVELS = (1, 2, 3, 4)
@@ -51,4 +52,9 @@ def random_world(cfg: WorldCfg, num_envs: int, generator: torch.Generator,
     waypoints.gate = waypoints.gate & has_bars
     lo = torch.tensor(cfg.bounds_lo, device=device).expand(num_envs, 3).clone()
     hi = torch.tensor(cfg.bounds_hi, device=device).expand(num_envs, 3).clone()
+    if cfg.bounds_margin[1] > 0:
+        xy = waypoints.pos_w[..., :2]  # (N, G, 2)
+        margin = uniform(generator, (num_envs, 2, 2), *cfg.bounds_margin, device)  # (N, lo/hi, x/y)
+        lo[:, :2] = torch.maximum(lo[:, :2], xy.min(1).values - margin[:, 0])
+        hi[:, :2] = torch.minimum(hi[:, :2], xy.max(1).values + margin[:, 1])
     return World(waypoints=waypoints, scene=scene, bounds_lo_w=lo, bounds_hi_w=hi, obstacle_free_radius=rho)
