@@ -92,6 +92,10 @@ class PolicyCfg(Validated):
     warm_start_std: bool = True
     """With warm_start: keep the old policy's action std (True) or restart it at init_log_std (False,
     more exploration than a converged policy has)."""
+    warm_start_optimizer: bool = False
+    """With warm_start: also continue the old run's Adam moments and adaptive learning rate (True; needs
+    the same observation groups and widths) instead of a fresh Adam at ppo.learning_rate, whose first
+    steps move every weight by about the learning rate (docs/learning.md)."""
 
 
 @dataclass

@@ -204,7 +204,7 @@ class _Session:
         else:
             if cfg.policy.warm_start:
                 warm_start(self.runner.alg, Path(cfg.policy.warm_start), self.obs_dims, self.runner.cfg["obs_groups"],
-                           keep_std=cfg.policy.warm_start_std)
+                           keep_std=cfg.policy.warm_start_std, keep_optimizer=cfg.policy.warm_start_optimizer)
             if self.runner.is_distributed:
                 self.runner.alg.broadcast_parameters()
         self.snapshot = self._checkpoint()

@@ -60,7 +60,7 @@ STD_PARAM = "distribution.log_std_param"
 
 
 def warm_start(alg: RacingPPO, checkpoint: Path, obs_dims: dict[str, int], obs_groups: dict[str, list[str]],
-               keep_std: bool = True) -> None:
+               keep_std: bool = True, keep_optimizer: bool = False) -> None:
     """Load the actor of ``checkpoint`` into ``alg``'s actor (and its value normalizer), widening the input.
 
     Args:
@@ -69,9 +69,12 @@ def warm_start(alg: RacingPPO, checkpoint: Path, obs_dims: dict[str, int], obs_g
         obs_dims: group -> width of the new run.
         obs_groups: the new run's ``{"actor": [...], ...}``.
         keep_std: copy the old log-std too; False keeps the new actor's initial log-std.
+        keep_optimizer: also load the old run's optimizer state and adaptive learning rate; the
+            input must not widen (new columns have no moments).
 
     Raises:
-        DroneraceError: unreadable checkpoint, other hidden widths, or incompatible groups.
+        DroneraceError: unreadable checkpoint, other hidden widths, incompatible groups, or
+            ``keep_optimizer`` with a widened input.
     """
     if not checkpoint.is_file():
         raise DroneraceError(f"policy.warm_start: {checkpoint} not found")
@@ -83,6 +86,9 @@ def warm_start(alg: RacingPPO, checkpoint: Path, obs_dims: dict[str, int], obs_g
     loaded = dict(state["actor_state_dict"])
     if not keep_std:
         loaded[STD_PARAM] = new_state[STD_PARAM]
+    if keep_optimizer and (old_groups != obs_groups["actor"] or any(old_dims[g] != obs_dims[g] for g in old_groups)):
+        raise DroneraceError(f"policy.warm_start_optimizer: {checkpoint} reads the groups {old_groups}, the new "
+                             f"policy {obs_groups['actor']} (or other widths): the optimizer state fits the same input only")
     loaded[FIRST_LAYER] = first_layer_columns(loaded[FIRST_LAYER], old_groups, old_dims, obs_groups["actor"], obs_dims)
     for key, value in loaded.items():
         if key not in new_state or new_state[key].shape != value.shape:
@@ -92,3 +98,8 @@ def warm_start(alg: RacingPPO, checkpoint: Path, obs_dims: dict[str, int], obs_g
     actor.load_state_dict(loaded, strict=True)
     if "value_normalizer_state_dict" in state:
         alg.value_normalizer.load_state_dict(state["value_normalizer_state_dict"])
+    if keep_optimizer:
+        alg.optimizer.load_state_dict(state["optimizer_state_dict"])
+        alg.learning_rate = float(state["learning_rate"])
+        for group in alg.optimizer.param_groups:
+            group["lr"] = alg.learning_rate
