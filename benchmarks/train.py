@@ -11,7 +11,8 @@ off: level-4 worlds, where most of that stage's iterations run).
 
 ``--ranks R`` runs the preset on R torchrun processes (CPU: gloo), each with 1/R of its envs and
 minibatch, so that an iteration collects and learns from the same samples as one process; the
-times are rank 0's, the samples all ranks'.
+times are rank 0's, the samples all ranks'. On the CPU a thread count times process count above the
+machine's cores is skipped.
 
 ``--curve RUN_DIR`` instead evaluates every checkpoint of a training run: the deterministic policy
 (``load_policy``) flies one episode on each of ``--episodes`` fresh random segments of the run's
@@ -30,6 +31,7 @@ import statistics
 import subprocess
 import sys
 import tempfile
+from itertools import product
 from pathlib import Path
 
 import torch
@@ -61,6 +63,9 @@ def measure(preset: str, iterations: int, device: str, quick: bool, encoder: str
     with tempfile.TemporaryDirectory() as tmp:
         run = Path(tmp) / preset
         if ranks == 1:
+            # a fresh compile per run: graphs cached by an earlier run (another thread count) count
+            # towards dynamo's recompile limit, past which the simulator would silently run eager
+            torch._dynamo.reset()
             train(preset, overrides, run_dir=run, device=device, seed=0)
         else:
             cmd = [sys.executable, "-m", "torch.distributed.run", "--standalone", f"--nproc_per_node={ranks}",
@@ -209,8 +214,12 @@ def main() -> None:
         curve(args.curve, args.episodes, args.name, max(1, args.every), args.level, args.own_tracks)
         return
     load = os.getloadavg()[0]
+    cores = os.cpu_count() or 1
+    combos = [(t, r) for t in args.threads for r in args.ranks if args.device != "cpu" or t * r <= cores]
+    for t, r in sorted(set(product(args.threads, args.ranks)) - set(combos)):
+        print(f"skipped: {t} thread(s) x {r} process(es) need more than the {cores} cores (it would time oversubscription)")
     rows = [measure(p, 1 if args.quick else args.iterations, args.device, args.quick, args.encoder, t, r)
-            for p in args.presets for t in args.threads for r in args.ranks]
+            for p in args.presets for t, r in combos]
     # each row ran with its own thread count (train() sets it per run): record the counts, not the last one
     payload = {"machine": machine_info(args.device) | {"torch_threads": args.threads}, "load_avg_1min_at_start": load,
                "quick": args.quick, "results": rows}
