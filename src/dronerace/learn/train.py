@@ -113,8 +113,18 @@ def train(config: str = "cpu", overrides: list[str] | None = None, resume: Path 
             state = None
         if cfg.run.torch_threads:
             torch.set_num_threads(cfg.run.torch_threads)
-        session = _Session(cfg, run_dir, device, env_factory or make_env, state)
-        return session.run()
+        try:
+            return _Session(cfg, run_dir, device, env_factory or make_env, state).run()
+        finally:
+            _end_distributed()
+
+
+def _end_distributed() -> None:
+    """Tear down torchrun's process group on this rank: a gloo group left to the interpreter's exit can
+    abort the rank ("terminate called without an active exception"), and the launcher then kills the
+    others, so a finished run would exit non-zero. No barrier: the ranks ran the same collectives."""
+    if torch.distributed.is_available() and torch.distributed.is_initialized():
+        torch.distributed.destroy_process_group()
 
 
 LOCK_FILE = ".lock"
