@@ -80,9 +80,7 @@ class DaggerRunner(RandomizingRunner):
         self.dagger = cfg.dagger
         self.teacher = load_teacher(cfg.dagger.teacher, env.get_observations().to(device), device)
         self.epochs, self.minibatch = cfg.ppo.num_learning_epochs, cfg.ppo.minibatch_size
-        self.alg.learning_rate = cfg.dagger.learning_rate
-        for group in self.alg.optimizer.param_groups:
-            group["lr"] = cfg.dagger.learning_rate
+        self.alg.set_learning_rate(cfg.dagger.learning_rate)
 
     def iterate(self) -> IterationStats:
         """One DAgger round: (randomize), mixed rollout labelled by the teacher, regression."""

@@ -184,6 +184,11 @@ class RacingPPO(PPO):
             self.learning_rate = max(self.cfg.lr_min, self.learning_rate / 1.5)
         elif 0.0 < kl_value < 0.5 * self.desired_kl:
             self.learning_rate = min(self.cfg.lr_max, self.learning_rate * 1.5)
+        self.set_learning_rate(self.learning_rate)
+
+    def set_learning_rate(self, lr: float) -> None:
+        """The learning rate of the next optimizer steps (kept as a Python float, also in the optimizer)."""
+        self.learning_rate = float(lr)
         for group in self.optimizer.param_groups:
             group["lr"] = self.learning_rate
 
@@ -207,8 +212,6 @@ class RacingPPO(PPO):
         """Inverse of :meth:`save`."""
         resumed = super().load(loaded_dict, load_cfg, strict)
         self.value_normalizer.load_state_dict(loaded_dict["value_normalizer_state_dict"])
-        self.learning_rate = float(loaded_dict["learning_rate"])
-        for group in self.optimizer.param_groups:
-            group["lr"] = self.learning_rate
+        self.set_learning_rate(loaded_dict["learning_rate"])
         self.generator.set_state(loaded_dict["ppo_generator_state"].cpu())
         return resumed

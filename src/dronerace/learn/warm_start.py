@@ -100,6 +100,4 @@ def warm_start(alg: RacingPPO, checkpoint: Path, obs_dims: dict[str, int], obs_g
         alg.value_normalizer.load_state_dict(state["value_normalizer_state_dict"])
     if keep_optimizer:
         alg.optimizer.load_state_dict(state["optimizer_state_dict"])
-        alg.learning_rate = float(state["learning_rate"])
-        for group in alg.optimizer.param_groups:
-            group["lr"] = alg.learning_rate
+        alg.set_learning_rate(state["learning_rate"])
