@@ -55,7 +55,7 @@ def test_preset_file_errors(tmp_path) -> None:
 def test_every_shipped_preset_loads_and_the_close_stages_differ_from_long_only_in_their_worlds() -> None:
     cfgs = {name: load_train_cfg(name) for name in preset_names()}
     assert {"depth", "depth_long", "depth_close", "depth_block", "depth_slalom", "depth_cage", "depth_mix",
-            "depth_ground", "depth_bounds"} <= set(cfgs)
+            "depth_ground", "depth_bounds", "depth_union"} <= set(cfgs)
     long, close, block = cfgs["depth_long"], cfgs["depth_close"], cfgs["depth_block"]
     assert close.env.world.obstacles.extra_clearance == 0.0 and long.env.world.obstacles.extra_clearance == 1.0
     assert close.env.world.generator.r_range == (3.0, 18.0) and close.env.world.generator.size_range == (1.0, 2.0)
@@ -101,6 +101,11 @@ def test_every_shipped_preset_loads_and_the_close_stages_differ_from_long_only_i
     # and starts at a tenth of the default learning rate (from 1e-3 the first update wrecked it)
     assert bounds.ppo == dataclasses.replace(ground.ppo, learning_rate=1e-4)
     assert dataclasses.replace(bounds, env=ground.env, ppo=ground.ppo) == ground
+    # stages 4-6 as one: depth_ground's worlds from stage 3, the curriculum from 0, 320 iterations
+    union = cfgs["depth_union"]
+    assert union.env == ground.env and (union.ppo, union.encoder) == (ground.ppo, ground.encoder)
+    assert union.curriculum == dataclasses.replace(ground.curriculum, start=0.0) and union.run.iterations == 320
+    assert union.policy == dataclasses.replace(ground.policy, warm_start="policies/two_process/stage3.pt")
 
 
 def test_teacher_and_student_are_stage_2_with_privileged_geometry_and_dagger() -> None:
