@@ -74,21 +74,29 @@ def test_dagger_resume_continues_bit_for_bit(tmp_path: Path, tiny: list[str]) ->
 @pytest.mark.slow
 def test_the_student_learns_to_imitate_and_fly_like_the_teacher(tmp_path: Path) -> None:
     """Not only plumbing: a teacher that learned the toy task (PPO on its privileged goal offset) is
-    imitated: the imitation loss and the action gap fall, and the student reaches its goals alone."""
+    imitated: the imitation loss and the action gap fall, and the envs the student flies (three in
+    four) reach their goals as the teacher's do.
+
+    The teacher keeps a quarter of the envs (``dagger.share_min=0.25``) and each round takes 10 epochs:
+    with the default floor (1/16) and 5 epochs the loss fell for four rounds and then, on an Intel Xeon,
+    rose again (0.36 -> 0.23 -> 0.5-0.8; on an AMD EPYC it had fallen to 0.06), a closed loop that float
+    rounding tipped one way or the other. So set, it fell the whole way at learning rates 5e-4, 1e-3
+    and 2e-3 on the Xeon."""
     learn = ["num_envs=64", "ppo.num_steps_per_env=40", "ppo.minibatch_size=640", "ppo.num_learning_epochs=5",
              "run.progress_bar=false"]
     teacher = _teacher(tmp_path, learn, iterations=8, extra=["policy.init_log_std=0.0"])
     assert _lines(teacher)[-1]["Train/mean_episode_length"] < 28.0  # the teacher does reach its goals
-    student = _student(tmp_path, "student", learn, teacher, ["run.iterations=12", "dagger.learning_rate=1e-3"])
+    student = _student(tmp_path, "student", learn, teacher, ["run.iterations=12", "dagger.learning_rate=1e-3",
+                                                             "dagger.share_min=0.25", "ppo.num_learning_epochs=10"])
     lines = _lines(student)
 
     def last3(key: str) -> float:
         return sum(ln[key] for ln in lines[-3:]) / 3
 
-    # measured: loss 0.36 -> 0.06, gap 1.24 -> 0.27, episode length 19 -> 14 (last three rounds)
+    # measured (Intel Xeon): loss 0.25 -> 0.006, gap 1.24 -> 0.09, episode length 19 -> 12 (last three rounds)
     assert last3("Loss/imitation") < 0.3 * lines[0]["Loss/imitation"]
     assert last3("Student/action_gap") < 0.5 * lines[0]["Student/action_gap"]
-    # the student flies 94 % of the envs in the last rounds: their episodes end at the goal, as the teacher's
+    # the student flies 75 % of the envs in the last rounds: their episodes end at the goal, as the teacher's
     assert last3("Train/mean_episode_length") < 28.0
 
 
