@@ -1,5 +1,5 @@
 env_preset: depth
-num_envs: 512
+num_envs: 256
 env:
   episode:
     mode: segment
@@ -7,6 +7,7 @@ env:
     max_steps: 200
     append_dummy_dist: 10.0
     obstacles: true
+    only_obstacles: null
     collision_samples: 4
   obs:
     pos_max: 40.0
@@ -16,6 +17,9 @@ env:
     camera: true
     critic: false
     clearance_max: 5.0
+    geometry: 0
+    geometry_range: 10.0
+    geometry_lookahead: 0.0
   rewards:
     weights:
       progress: 1.0
@@ -198,6 +202,20 @@ env:
       - 0.0
       - 0.0
       - 20.0
+      mix:
+        share: 0.5
+        psi_range:
+        - -1.57
+        - 1.57
+        theta_range:
+        - -0.8
+        - 0.8
+        gamma_range:
+        - 0.0
+        - 0.8
+        r_range:
+        - 3.0
+        - 8.0
     obstacles:
       num_trees: 8
       num_walls: 24
@@ -264,8 +282,8 @@ env:
       - 1.0
       ground: true
       ground_dist:
+      - -1.5
       - 2.0
-      - 5.0
       ground_z_min: -20.0
       gate_depth: 0.15
       gate_bar_width: 0.225
@@ -306,6 +324,28 @@ env:
         secondary_spread_deg:
         - 25.0
         - 50.0
+      dressing:
+        cage_share: 0.0
+        cage_gap:
+        - 0.5
+        - 2.0
+        cage_length:
+        - 2.0
+        - 5.0
+        cage_bar:
+        - 0.3
+        - 1.0
+        pole_share: 0.0
+        pole_dist:
+        - 1.5
+        - 4.0
+        pole_offset: 0.5
+        pole_radius:
+        - 0.1
+        - 0.4
+        pole_length:
+        - 2.0
+        - 4.0
     bounds_lo:
     - -120.0
     - -120.0
@@ -314,6 +354,9 @@ env:
     - 120.0
     - 120.0
     - 100.0
+    bounds_margin:
+    - 0.0
+    - 0.0
   camera:
     width: 16
     height: 9
@@ -359,11 +402,12 @@ policy:
   init_log_std: -1.2
   separate_critic: false
   privileged_critic: false
-  warm_start: policies/depth_stage3.pt
+  warm_start: policies/two_process/stage3.pt
   warm_start_std: true
+  warm_start_optimizer: false
 ppo:
   num_steps_per_env: 200
-  minibatch_size: 25600
+  minibatch_size: 12800
   num_learning_epochs: 5
   learning_rate: 0.001
   schedule: adaptive
@@ -384,10 +428,11 @@ ppo:
   normalize_advantage: true
   bootstrap_time_outs: false
 run:
-  iterations: 62
+  iterations: 320
   save_interval: 5
   keep_checkpoints: 1000
   naive: false
+  respawn: false
   seed: 0
   progress_bar: false
   torch_threads: 1
@@ -397,3 +442,9 @@ curriculum:
   step: 0.05
   up: 0.5
   down: 0.3
+dagger:
+  teacher: ''
+  teacher_share: 0.5
+  share_decay: 0.8
+  share_min: 0.0625
+  learning_rate: 0.0005

@@ -87,7 +87,7 @@ def test_every_shipped_preset_loads_and_the_close_stages_differ_from_long_only_i
                                                                                       (0.0, 0.8), (3.0, 8.0))
     assert mix.env.world.obstacles == block.env.world.obstacles and mix.run.iterations == 150
     assert (mix.ppo, mix.curriculum, mix.env.episode) == (block.ppo, block.curriculum, block.env.episode)
-    assert mix.policy.warm_start == "policies/shipped.pt"
+    assert mix.policy.warm_start == "policies/two_process/stage4.pt"
     # the sixth stage is depth_mix with the ground nearer the gates, from depth_mix's end, 60 iterations
     ground = cfgs["depth_ground"]
     assert ground.env.world == dataclasses.replace(

@@ -1,4 +1,5 @@
-# Recipe "flat depth, blockers" (docs/recipes.md), stage 4 of the shipped policy: the stage-3 policy
+# Recipe "flat depth, blockers" (docs/recipes.md), stage 4 of the previous release's policy
+# (policies/depth_block.pt): the stage-3 policy
 # (`--config depth_long`) fine-tuned on the `depth_close` worlds (obstacles right beside and behind
 # the gates, legs of 3-18 m, gates of 1.0-2.0 m) where, in addition, each flown segment holds with
 # probability 1/2 (times the curriculum's density scale) a blocker: a wall across the straight line

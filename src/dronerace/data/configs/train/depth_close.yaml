@@ -1,4 +1,5 @@
-# Recipe "flat depth, close obstacles" (docs/recipes.md), stage 4 of the shipped policy: the
+# Recipe "flat depth, close obstacles" (docs/recipes.md), stage 4 of an earlier release's
+# policy (policies/depth_close.pt): the
 # stage-3 policy (`--config depth_long`) fine-tuned on worlds whose obstacles may stand right
 # beside and behind the gates, on shorter legs and smaller gates, as the hard tracks have them.
 # The paper's generator keeps every obstacle out of a sphere of radius gate diagonal + extra

@@ -28,7 +28,7 @@ encoder:
   kind: flat
 policy:
   init_log_std: -1.2
-  warm_start: policies/shipped.pt   # the measured run started from policies/two_process/stage4.pt
+  warm_start: policies/two_process/stage4.pt   # the two-process depth_block run's last checkpoint
   warm_start_std: true
 curriculum:
   enabled: true

@@ -25,7 +25,7 @@ encoder:
   kind: flat
 policy:
   init_log_std: -1.2
-  warm_start: policies/shipped.pt
+  warm_start: policies/depth_block.pt   # the one-process depth_block stage 4 (the previous release)
   warm_start_std: true
 curriculum:
   enabled: true

@@ -1,10 +1,11 @@
-# Recipe "flat depth, stages 4-6 in one" (docs/recipes.md, *Stages 4-6 as one stage*): the worlds of
+# Stage 4 of the shipped recipe (docs/recipes.md, *The recipe that ships*; scripts/train_shipped.sh),
+# "flat depth, stages 4-6 in one" (*Stages 4-6 as one stage*): the worlds of
 # the last stage `depth_ground` (stage 4's close obstacles and blockers, a tight segment on half the
 # tracks, the ground within reach of the lowest gate) trained as one stage 4 from stage 3
 # (`depth_long`'s end), with the density curriculum from 0, instead of three stages that each
 # displaced the one before. 320 iterations: 73.5 min on two processes (RANKS=2 in scripts/stages.sh;
 # the measured run: 260, then --resume with run.iterations=320), so that stages 1-4 take 176.2 min;
-# not part of train_shipped.sh.
+# its last checkpoint is policies/shipped.pt.
 env_preset: depth
 num_envs: 512
 env:
