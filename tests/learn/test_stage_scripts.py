@@ -1,10 +1,13 @@
-"""scripts/stages.sh, the pipeline scripts' stage runner: how RANKS splits a preset over processes."""
+"""scripts/stages.sh, the pipeline scripts' stage runner (how RANKS splits a preset over processes), and
+scripts/train_shipped.sh's stages with a stand-in CLI."""
 
 from __future__ import annotations
 
 import subprocess
 import sys
 from pathlib import Path
+
+import pytest
 
 ROOT = Path(__file__).resolve().parents[2]
 
@@ -31,3 +34,55 @@ def test_ranks_that_do_not_divide_the_preset_are_refused() -> None:
     out = _split("depth", "3")
     assert out.returncode != 0
     assert "RANKS=3: depth's num_envs 512 and ppo.minibatch_size 16384 must both divide by it" in out.stderr
+
+
+def _fake_cli(tmp_path: Path) -> dict:
+    """Stand-ins for the training CLI: each records its arguments and leaves a checkpoint in the
+    run dir it was given (or resumed), so the pipeline script runs end to end in a second."""
+    log = tmp_path / "calls.txt"
+    record = f"""echo "$*" >> {log}
+d=$(echo "$*" | sed -n 's/.*--run-dir \\([^ ]*\\).*/\\1/p; s/.*--resume \\([^ ]*\\).*/\\1/p')
+mkdir -p "$d/checkpoints" && touch "$d/checkpoints/model_000001.pt"
+"""
+    dronerace, python = tmp_path / "dronerace", tmp_path / "python"
+    dronerace.write_text(f"#!/bin/bash\n{record}")
+    # torchrun goes through `$PYTHON -m torch.distributed.run`; `split` needs the real interpreter
+    python.write_text(f'#!/bin/bash\nif [ "$1" = "-m" ]; then\n{record}exit 0\nfi\nexec {sys.executable} "$@"\n')
+    for f in (dronerace, python):
+        f.chmod(0o755)
+    return {"PATH": "/usr/bin:/bin", "DRONERACE": str(dronerace), "PYTHON": str(python), "LOG": str(log)}
+
+
+def _train_shipped(env: dict, runs: Path) -> list[str]:
+    out = subprocess.run(["bash", "scripts/train_shipped.sh", str(runs)], cwd=ROOT, env=env,
+                         capture_output=True, text=True, timeout=300)
+    assert out.returncode == 0, out.stderr
+    return Path(env["LOG"]).read_text().splitlines()
+
+
+@pytest.mark.parametrize("ranks", [None, "2"])  # the default, and RANKS=2 given: stage 1 stays one process
+def test_train_shipped_runs_stage_1_on_one_process_and_stages_2_to_4_on_two(tmp_path: Path, ranks: str | None) -> None:
+    env, runs = _fake_cli(tmp_path) | ({"RANKS": ranks} if ranks else {}), tmp_path / "runs"
+    calls = _train_shipped(env, runs)
+    assert len(calls) == 4
+    assert calls[0] == f"train --config state --run-dir {runs}/state --seed 0 run.progress_bar=false"
+    previous = "state"
+    for call, (stage, split) in zip(calls[1:], [("depth", "num_envs=256 ppo.minibatch_size=8192"),
+                                               ("depth_long", "num_envs=256 ppo.minibatch_size=12800"),
+                                               ("depth_union", "num_envs=256 ppo.minibatch_size=12800")]):
+        assert call == (f"-m torch.distributed.run --standalone --nproc_per_node=2 -m dronerace.cli train "
+                        f"--config {stage} --run-dir {runs}/{stage} --seed 0 run.progress_bar=false {split} "
+                        f"policy.warm_start={runs}/{previous}/checkpoints/model_000001.pt")
+        previous = stage
+    # run again: every stage resumes its run instead of starting a new one
+    again = _train_shipped(env, runs)[4:]
+    assert again[0] == f"train --resume {runs}/state run.progress_bar=false"
+    assert again[1:] == [f"-m torch.distributed.run --standalone --nproc_per_node=2 -m dronerace.cli train "
+                         f"--resume {runs}/{s} run.progress_bar=false" for s in ("depth", "depth_long", "depth_union")]
+
+
+def test_train_shipped_with_one_rank_runs_every_stage_in_one_process(tmp_path: Path) -> None:
+    env = _fake_cli(tmp_path) | {"RANKS": "1"}
+    calls = _train_shipped(env, tmp_path / "runs")
+    assert [c.split()[:3] for c in calls] == [["train", "--config", s] for s in
+                                              ("state", "depth", "depth_long", "depth_union")]
