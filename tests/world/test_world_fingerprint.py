@@ -1,9 +1,12 @@
 """Random worlds are a pure function of config and seed: fingerprints pinned across refactors.
 
 The fingerprints were recorded before the world configs moved to ``world/config.py`` and the two
-``gate_bar_width`` fields became one; ``shipped`` (stage 4 with blockers) when blockers were added,
-``depth_close`` is the previous shipped policy's (recorded as ``shipped`` before). Each tensor's position-weighted sum must match to 1e-7
-(relative): room for last-ulp differences between CPU vector units, none for a changed draw.
+``gate_bar_width`` fields became one; ``depth_block`` (stage 4 with blockers) when blockers were
+added, recorded as ``shipped`` until ``depth_union`` replaced it; ``depth_close`` is the release
+before's (recorded as ``shipped`` before that); ``shipped`` (``depth_union``: blockers, tight
+segments, the ground near the gates) when it shipped, from the config it was trained with. Each
+tensor's position-weighted sum must match to 1e-7 (relative): room for last-ulp differences between
+CPU vector units, none for a changed draw.
 """
 
 from __future__ import annotations
@@ -81,11 +84,18 @@ EXPECTED: dict[str, dict[str, float]] = {
         'active': 2811.171937477281, 'tag': 9112.590330788804, 'ground_z': 128.7474639756339,
         'lo': -3579.130434782609, 'hi': 4073.04347826087, 'rho': 153.36369675778326,
     },
-    'shipped': {
+    'depth_block': {
         'wp_pos': 1716.8218195004897, 'wp_quat': 22.675119097593257, 'wp_width': 104.74222483787129,
         'wp_height': 109.5675627956999, 'wp_gate': 48.0, 'kind': 1956.7200862378727,
         'pos': 96338.85071490135, 'quat': 23.148254399427913, 'size': 5090.757491703391,
         'active': 2823.4236435501257, 'tag': 9207.203736974488, 'ground_z': 129.64670957837785,
+        'lo': -3579.130434782609, 'hi': 4073.04347826087, 'rho': 153.36369675778326,
+    },
+    'shipped': {
+        'wp_pos': 1653.9818927841588, 'wp_quat': 25.3812997246756, 'wp_width': 104.74222483787129,
+        'wp_height': 109.5675627956999, 'wp_gate': 48.0, 'kind': 1956.7200862378727,
+        'pos': 89964.15857986824, 'quat': 35.732361342130304, 'size': 5044.481231690304,
+        'active': 2769.323751347467, 'tag': 9207.203736974488, 'ground_z': 183.7526672908238,
         'lo': -3579.130434782609, 'hi': 4073.04347826087, 'rho': 153.36369675778326,
     },
 }
@@ -107,7 +117,7 @@ def test_default_world_is_pinned():
     _check("default", _world(WorldCfg()))
 
 
-@pytest.mark.parametrize("name", ["shipped", "depth_close"])
+@pytest.mark.parametrize("name", ["shipped", "depth_block", "depth_close"])
 def test_policy_configs_load_and_give_the_same_worlds(name):
     path = str(POLICIES / f"{name}.config.yaml")
     cfg = train_cfg_from_dict(load_yaml(path), path)
