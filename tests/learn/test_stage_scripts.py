@@ -10,6 +10,8 @@ from pathlib import Path
 import pytest
 
 ROOT = Path(__file__).resolve().parents[2]
+TORCHRUN = "-m torch.distributed.run --standalone --nproc_per_node=2 -m dronerace.cli train"
+"""How scripts/stages.sh starts a two-rank stage (after ``$PYTHON``)."""
 
 
 def _split(config: str, ranks: str | None) -> subprocess.CompletedProcess:
@@ -70,15 +72,14 @@ def test_train_shipped_runs_stage_1_on_one_process_and_stages_2_to_4_on_two(tmp_
     for call, (stage, split) in zip(calls[1:], [("depth", "num_envs=256 ppo.minibatch_size=8192"),
                                                ("depth_long", "num_envs=256 ppo.minibatch_size=12800"),
                                                ("depth_union", "num_envs=256 ppo.minibatch_size=12800")]):
-        assert call == (f"-m torch.distributed.run --standalone --nproc_per_node=2 -m dronerace.cli train "
-                        f"--config {stage} --run-dir {runs}/{stage} --seed 0 run.progress_bar=false {split} "
+        assert call == (f"{TORCHRUN} --config {stage} --run-dir {runs}/{stage} --seed 0 run.progress_bar=false {split} "
                         f"policy.warm_start={runs}/{previous}/checkpoints/model_000001.pt")
         previous = stage
     # run again: every stage resumes its run instead of starting a new one
     again = _train_shipped(env, runs)[4:]
     assert again[0] == f"train --resume {runs}/state run.progress_bar=false"
-    assert again[1:] == [f"-m torch.distributed.run --standalone --nproc_per_node=2 -m dronerace.cli train "
-                         f"--resume {runs}/{s} run.progress_bar=false" for s in ("depth", "depth_long", "depth_union")]
+    assert again[1:] == [f"{TORCHRUN} --resume {runs}/{s} run.progress_bar=false"
+                         for s in ("depth", "depth_long", "depth_union")]
 
 
 def test_train_shipped_with_one_rank_runs_every_stage_in_one_process(tmp_path: Path) -> None:
