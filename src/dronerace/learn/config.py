@@ -145,6 +145,10 @@ class PPOCfg(Validated):
     bootstrap_time_outs: bool = False
     """Add gamma * V(s) to the reward of time-out steps. False as in the original: its time-out is
     penalized (timeout reward -10), i.e. treated as a failure, not as a cut."""
+    mirror_augment: bool = False
+    """Not in the paper: every minibatch also holds the left-right mirror image of each sample
+    (same advantage, return and behaviour log-prob; :mod:`dronerace.learn.symmetry`), so that a
+    skill learned on one side is learned on the other. Doubles the update's work."""
 
     def check(self, source: str, prefix: str) -> None:
         if self.lr_min > self.lr_max:
