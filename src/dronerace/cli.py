@@ -84,7 +84,7 @@ def _cmd_eval(args: argparse.Namespace) -> None:
                        device=args.device, seed=args.seed, episodes=args.episodes,
                        tracks_per_level=args.tracks_per_level, level=args.level, track=args.track,
                        preset=args.preset, overrides=args.overrides, record=args.record,
-                       without_obstacles=args.without_obstacles, ablate=args.ablate)
+                       without_obstacles=args.without_obstacles, ablate=args.ablate, mirror=args.mirror)
     print(f"report: {run_dir / 'report.html'}")
 
 
@@ -201,6 +201,9 @@ def build_parser() -> argparse.ArgumentParser:
     ev.add_argument("--ablate", action="store_true",
                     help="fly --track with gates only, with each of its obstacles alone (file order, from 0) "
                          "and with all: which obstacle fails the policy")
+    ev.add_argument("--mirror", action="store_true",
+                    help="fly the named tracks' mirror images (y -> -y; --suite tracks or hard, or --track): "
+                         "does the policy fly a left turn as it flies a right one?")
     ev.add_argument("--episodes", type=int, default=None, help="episodes per track")
     ev.add_argument("--tracks-per-level", type=int, default=None, help="random tracks per level")
     ev.add_argument("--device", default="cpu")

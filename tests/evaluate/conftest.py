@@ -17,6 +17,7 @@ def _make_table(terminations: list[Termination], steps: list[int]) -> EpisodeTab
     return EpisodeTable(
         env=torch.arange(n), index=torch.zeros(n, dtype=torch.long), termination=term,
         crash_with=torch.where(term == Termination.COLLISION, CRASH_GROUND, CRASH_NONE),
+        crash_prim=torch.full((n,), -1),
         gates_passed=torch.full((n,), 3), steps=torch.tensor(steps))
 
 

@@ -27,7 +27,7 @@ def _record() -> Recorder:
             speed=speed, ang_speed=speed * 0, motor_cmd=speed * 0 + 0.5, clearance=speed[:, 0] - 5,
             pos_w=torch.full((N, S, 3), float(t)), quat_w=torch.zeros(N, S, 4),
             done=DONE[:, t], termination=TERM[:, t],
-            crash_with=torch.full((N,), CRASH_GROUND),
+            crash_with=torch.full((N,), CRASH_GROUND), crash_prim=torch.full((N,), -1),
             crash_substep=torch.full((N,), -1), end_substep=torch.full((N,), S - 1), gates_passed=torch.tensor([t, 2 * t])))
     return rec
 

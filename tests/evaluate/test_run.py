@@ -5,6 +5,7 @@ import json
 from html.parser import HTMLParser
 from pathlib import Path
 
+import numpy as np
 import pytest
 import torch
 
@@ -92,6 +93,8 @@ def three_actions(obs):
      r"policy failed on the env's observation \(policy \(56,\)"),
     ({"policy": f"{__name__}:sized_policy", "track": "kebab"}, "needs observation group 'depth'"),
     ({"policy": f"{__name__}:three_actions", "track": "kebab"}, r"must return a \(1, 4\) AETR tensor, got \(1, 3\)"),
+    ({"suite": "levels", "mirror": True}, "--mirror applies to named tracks only"),
+    ({"level": 2, "mirror": True}, "--mirror applies to named tracks only"),
 ])
 def test_bad_arguments(kwargs: dict, match: str, tmp_path: Path) -> None:
     args = {"policy": "scripted", "out_dir": tmp_path / "out", "quick": True, "episodes": 1, "progress": False} | kwargs
@@ -151,3 +154,45 @@ def test_ablate_flies_each_obstacle_of_the_file_alone(blocked_track: Path, tmp_p
     assert main(["eval", "--track", "kebab", "--ablate", "--policy", "scripted", "--out", str(tmp_path / "k")]) == 2
     err = capsys.readouterr().err
     assert "the track kebab has no obstacles to leave out" in err and "Traceback" not in err
+
+
+def test_crash_part_names_the_file_obstacle_hit(blocked_track: Path, tmp_path: Path) -> None:
+    """The wall across the line is the file's obstacle 1 (a sphere 8 m off the line comes first):
+    ``crash_part`` names it by its file index when flown with the sphere and when flown alone."""
+    lines = blocked_track.read_text().splitlines(keepends=True)
+    wall = lines.pop()  # the file's one obstacle, the wall
+    track = tmp_path / "sphere_first.yaml"
+    track.write_text("".join(lines) + "  - {shape: sphere, position: [3, 8, 1.5], radius: 0.5}\n" + wall)
+    run = evaluate(policy="scripted", out_dir=tmp_path / "run", quick=True, seed=0, episodes=2, track=str(track),
+                   progress=False, ablate=True)
+    parts = {c["case"]: c["crash_part"] for c in json.loads((run / "summary.json").read_text())["cases"]}
+    wall_hit = {"obstacle 1 (box)": 2}
+    assert parts == {"sphere_first-gates-only": {}, "sphere_first-only-0": {}, "sphere_first-only-1": wall_hit,
+                     "sphere_first": wall_hit}
+    with (run / "episodes.csv").open() as f:
+        rows = [r for r in csv.DictReader(f) if r["case"] == "sphere_first"]
+    assert [r["crash_part"] for r in rows] == ["obstacle 1 (box)"] * 2
+
+
+def test_mirror_flies_the_mirror_image(blocked_track: Path, tmp_path: Path, monkeypatch) -> None:
+    """A track whose gates and wall lie off to its left (+y): the scripted pilot flies the mirror image
+    as it flies the track, to the right, with the same outcome; ``-mirror`` names, ``mirror`` column."""
+    import dronerace.app.evaluate as app
+
+    monkeypatch.setattr(app, "DEFAULT_OUT", tmp_path / "runs")
+    track = tmp_path / "left.yaml"
+    track.write_text(blocked_track.read_text().replace(", 0, 1.5]", ", 2, 1.5]"))
+    runs = {m: evaluate(policy="scripted", quick=True, seed=0, episodes=2, track=str(track), progress=False,
+                        mirror=m, record=1) for m in (False, True)}
+    assert runs[True] == tmp_path / "runs" / "eval-left-mirror-quick-scripted-seed0"
+    (plain,), (mirrored,) = (json.loads((runs[m] / "summary.json").read_text())["cases"] for m in (False, True))
+    assert (plain["case"], plain["mirror"]) == ("left", False)
+    assert (mirrored["case"], mirrored["mirror"]) == ("left-mirror", True)
+    assert plain["crash_part"] == mirrored["crash_part"] == {"obstacle 0 (box)": 2}
+    assert plain["gates_passed"] == mirrored["gates_passed"]
+    ys = {}
+    for m, run in runs.items():
+        (replay,) = (run / "replays").glob("*.npz")
+        with np.load(replay) as z:
+            ys[m] = z["pos_w"][..., 1]
+    assert ys[False].max() > 1.0 and ys[True].min() < -1.0  # the flight goes left, its mirror right

@@ -11,7 +11,8 @@ from dronerace.evaluate.summary import (EPISODE_COLUMNS, episode_rows, summarize
                                         write_episodes_csv)
 
 F, C, T = Termination.FINISH, Termination.COLLISION, Termination.TIMEOUT
-CASE = {"suite": "levels", "case": "level-1", "level": 1, "track": None, "obstacles": True, "seed": 7}
+CASE = {"suite": "levels", "case": "level-1", "level": 1, "track": None, "obstacles": True, "mirror": False,
+        "seed": 7}
 
 
 def _rows(make_table, make_metrics):

@@ -15,16 +15,9 @@ from dronerace.learn.symmetry import (ObservationMirror, action_mirror, flat_dep
                                       waypoints_mirror)
 from dronerace.sensors.camera import render_depth
 from dronerace.sensors.config import Backend, CameraCfg
-from dronerace.sim.frames import quat_from_euler
+from dronerace.sim.frames import mirror_y, quat_from_euler, quat_mirror_y
 from dronerace.world.scene import Kind, Scene
 from dronerace.world.waypoints import Waypoints
-
-FLIP_Y = torch.tensor([1.0, -1.0, 1.0])
-
-
-def _mirror_quat(q: torch.Tensor) -> torch.Tensor:
-    """R -> S R S with S = diag(1, -1, 1): (w, x, y, z) -> (w, -x, y, -z)."""
-    return q * torch.tensor([1.0, -1.0, 1.0, -1.0])
 
 
 def _pose(n: int, g: torch.Generator) -> tuple[torch.Tensor, torch.Tensor]:
@@ -56,9 +49,9 @@ def test_every_mirror_is_an_involution(mirror) -> None:
 def test_state_of_the_mirrored_drone_is_the_mirrored_state() -> None:
     g = torch.Generator().manual_seed(1)
     pos, quat = _pose(16, g)
-    spawn, vel, rates = torch.randn(16, 3, generator=g), torch.randn(16, 3, generator=g) * 5, torch.randn(16, 3, generator=g)
+    spawn, vel, rates = (torch.randn(16, 3, generator=g) * scale for scale in (1.0, 5.0, 1.0))
     cfg = ObsCfg()
-    mirrored = drone_state(pos * FLIP_Y, spawn * FLIP_Y, _mirror_quat(quat), vel * FLIP_Y,
+    mirrored = drone_state(mirror_y(pos), mirror_y(spawn), quat_mirror_y(quat), mirror_y(vel),
                            rates * torch.tensor([-1.0, 1.0, -1.0]), cfg)
     torch.testing.assert_close(mirrored, state_mirror()(drone_state(pos, spawn, quat, vel, rates, cfg)))
 
@@ -71,10 +64,10 @@ def test_waypoints_seen_from_the_mirrored_drone_are_the_mirrored_waypoints() -> 
     size = 1.0 + torch.rand(n, gates, generator=g)
 
     def observed(flip: bool) -> torch.Tensor:
-        p, q = (wp_pos * FLIP_Y, _mirror_quat(wp_quat)) if flip else (wp_pos, wp_quat)
+        p, q = (mirror_y(wp_pos), quat_mirror_y(wp_quat)) if flip else (wp_pos, wp_quat)
         wps = Waypoints(pos_w=p.view(n, gates, 3), quat_w=q.view(n, gates, 4), width=size, height=size.flip(-1),
                         gate=torch.ones(n, gates, dtype=torch.bool))
-        drone_pos, drone_quat = (pos * FLIP_Y, _mirror_quat(quat)) if flip else (pos, quat)
+        drone_pos, drone_quat = (mirror_y(pos), quat_mirror_y(quat)) if flip else (pos, quat)
         return observed_waypoints(drone_pos, drone_quat, wps.pos_w, wps.quat_w, wps.corners_w(),
                                   torch.zeros(n, dtype=torch.long), ObsCfg())
 
@@ -86,7 +79,8 @@ def test_depth_of_the_mirrored_world_is_the_flipped_image() -> None:
     n = 4
     scene = Scene.empty(n, 3)
     scene.kind[:] = torch.tensor([Kind.BOX, Kind.CYLINDER, Kind.SPHERE])
-    scene.pos_w[:] = torch.tensor([[4.0, 1.5, 0.3], [6.0, -2.0, -0.5], [3.0, 0.4, 1.0]]) + torch.randn(n, 3, 3, generator=g) * 0.3
+    centres = torch.tensor([[4.0, 1.5, 0.3], [6.0, -2.0, -0.5], [3.0, 0.4, 1.0]])
+    scene.pos_w[:] = centres + torch.randn(n, 3, 3, generator=g) * 0.3
     _, q = _pose(n * 3, g)
     scene.quat_w[:] = q.view(n, 3, 4)
     scene.size[:] = torch.tensor([[0.5, 1.0, 0.7], [0.3, 1.5, 0.0], [0.6, 0.0, 0.0]])
@@ -96,9 +90,9 @@ def test_depth_of_the_mirrored_world_is_the_flipped_image() -> None:
         torch.full((n,), 0.2), torch.full((n,), -0.3), torch.full((n,), 0.1))
     cfg = CameraCfg(width=12, height=7, backend=Backend.TORCH)
     image = render_depth(scene, cam_pos, cam_quat, cfg)
-    mirrored = Scene(kind=scene.kind, pos_w=scene.pos_w * FLIP_Y, quat_w=_mirror_quat(scene.quat_w), size=scene.size,
-                     active=scene.active, tag=scene.tag, ground_z=scene.ground_z)
-    mirrored_image = render_depth(mirrored, cam_pos * FLIP_Y, _mirror_quat(cam_quat), cfg)
+    mirrored = Scene(kind=scene.kind, pos_w=mirror_y(scene.pos_w), quat_w=quat_mirror_y(scene.quat_w),
+                     size=scene.size, active=scene.active, tag=scene.tag, ground_z=scene.ground_z)
+    mirrored_image = render_depth(mirrored, mirror_y(cam_pos), quat_mirror_y(cam_quat), cfg)
     assert (image < 1.0).any() and not torch.equal(image, image.flip(-1))  # the test sees something asymmetric
     torch.testing.assert_close(mirrored_image, image.flip(-1), atol=1e-5, rtol=0.0)
 

@@ -11,6 +11,7 @@ import yaml
 from torch.testing import assert_close
 
 from dronerace.errors import ConfigError, DroneraceError
+from dronerace.sim.frames import quat_from_euler
 from dronerace.world.scene import Kind, Tag
 from dronerace.world.tracks import load_track, list_tracks
 
@@ -210,3 +211,51 @@ def test_only_obstacles_keeps_the_listed_ones_in_order_and_names_a_bad_index():
         spec.only_obstacles((7,))
     with pytest.raises(DroneraceError, match="no obstacle -1"):
         spec.only_obstacles((-1,))
+
+
+@pytest.mark.parametrize("name", list_tracks())
+def test_part_labels_name_every_slot_of_the_scene(name):
+    """One label per primitive slot, gates where the scene's tag says gate, obstacles where it says track."""
+    spec = load_track(name)
+    scene = spec.to_world(1).scene
+    labels = spec.part_labels()
+    assert len(labels) == scene.num_prims
+    gate = [label.startswith("gate ") for label in labels]
+    assert gate == (scene.tag[0] == Tag.GATE).tolist()
+
+
+def test_part_labels_by_hand_and_with_kept_obstacles():
+    spec = load_track("walls")  # 7 gates (waypoints 1-7) of 4 boxes each, then 6 one-box walls
+    labels = spec.part_labels()
+    assert labels[:5] == ["gate 1"] * 4 + ["gate 2"] and labels[27] == "gate 7"
+    assert labels[28:] == [f"obstacle {i} (box)" for i in range(6)]
+    assert spec.part_labels((4, 1))[28:] == ["obstacle 4 (box)", "obstacle 1 (box)"]
+    assert len(spec.part_labels((4, 1))) == spec.only_obstacles((4, 1)).to_world(1).scene.num_prims
+    assert spec.part_labels(())[-1] == "gate 7"
+    wavy = load_track("wavy_eight_obstacles")  # a wireframe cage is 12 bars, all of them obstacle 1
+    assert wavy.part_labels((1,)).count("obstacle 1 (wireframe)") == 12
+
+
+def test_mirrored_world_is_the_mirror_image():
+    """walls mirrored (y -> -y): twice is the original; gate corners, bounds and contacts mirror."""
+    from dronerace.sim.frames import mirror_y, quat_mirror_y
+    from dronerace.world.collision import collision_info
+
+    world = load_track("walls").to_world(1)
+    world.bounds_lo_w[:] = torch.tensor([-20.0, -15.0, -1.0])
+    mirrored = world.mirrored()
+    back = mirrored.mirrored()
+    assert_close(back.scene.pos_w, world.scene.pos_w)
+    assert_close(back.waypoints.quat_w, world.waypoints.quat_w)
+    assert mirrored.bounds_lo_w.tolist() == [[-20.0, -20.0, -1.0]] and mirrored.bounds_hi_w[0, 1] == 15.0
+    # corners (+y,+z), (-y,+z), (-y,-z), (+y,-z) of the mirrored gate are the mirrored corners 1, 0, 3, 2
+    assert_close(mirrored.waypoints.corners_w(), mirror_y(world.waypoints.corners_w())[:, :, [1, 0, 3, 2]])
+    # drone poses against the walls: each one touches the mirrored scene where it touched the original
+    gen = torch.Generator().manual_seed(0)
+    pos = torch.tensor([-8.75, 0.6, 1.5]) + (torch.rand(256, 3, generator=gen) - 0.5) * torch.tensor([1.0, 3.0, 3.0])
+    rpy = (torch.rand(256, 3, generator=gen) - 0.5) * 2.0
+    quat = quat_from_euler(rpy[:, 0], rpy[:, 1], rpy[:, 2])
+    scenes = [w.scene.select(torch.zeros(256, dtype=torch.long)) for w in (world, mirrored)]
+    hit = collision_info(scenes[0], pos, quat).prim
+    hit_mirrored = collision_info(scenes[1], mirror_y(pos), quat_mirror_y(quat)).prim
+    assert 0 < int((hit >= 0).sum()) < 256 and torch.equal(hit >= 0, hit_mirrored >= 0)

@@ -44,7 +44,7 @@ def evaluate(suite: str = "all", policy: str | None = None, out_dir: Path | None
              tracks_per_level: int | None = None, level: int | None = None, track: str | None = None,
              preset: str | None = None, overrides: list[str] | None = None,
              progress: bool = True, record: int = 0, without_obstacles: bool = False,
-             ablate: bool = False) -> Path:
+             ablate: bool = False, mirror: bool = False) -> Path:
     """Evaluate a policy on a suite and write the run directory.
 
     Args:
@@ -69,6 +69,8 @@ def evaluate(suite: str = "all", policy: str | None = None, out_dir: Path | None
             left out (a diagnosis: geometry or obstacles?).
         ablate: fly ``track`` with gates only, with each of its obstacles alone and with all of them
             (a diagnosis: which obstacle?).
+        mirror: fly the track cases' mirror images (y -> -y), names ending in ``-mirror`` (a
+            diagnosis: does the policy fly left turns as it flies right ones?).
 
     Returns:
         The run directory.
@@ -82,13 +84,13 @@ def evaluate(suite: str = "all", policy: str | None = None, out_dir: Path | None
     spec = policy if policy is not None else default_policy()
     print(f"dronerace eval: policy {spec}" + ("" if policy is not None else " (default)"))
     cases = build_cases(suite, QUICK if quick else FULL, seed, episodes, tracks_per_level, level, track,
-                        without_obstacles, ablate)
+                        without_obstacles, ablate, mirror)
     if ablate:
         label = f"{cases[-1].name}-ablation"
     elif level is not None or track is not None:
         label = cases[0].name
     else:
-        label = f"{suite}-gates-only" if without_obstacles else suite
+        label = (f"{suite}-gates-only" if without_obstacles else suite) + ("-mirror" if mirror else "")
     run_dir = Path(out_dir) if out_dir is not None else (
         DEFAULT_OUT / f"eval-{slug(label)}{'-quick' if quick else ''}-{slug(policy_label(spec))}-seed{seed}")
     created = not run_dir.exists()
@@ -172,7 +174,8 @@ def _summarize(rollouts: list[CaseRollout], label: str, spec: str, device: str, 
     cases, all_rows = [], []
     for r in rollouts:
         crashed = r.table.termination == Termination.COLLISION
-        rows = episode_rows(r.case.columns(), r.table, episode_metrics(r.samples, crashed), r.step_dt)
+        rows = episode_rows(r.case.columns(), r.table, episode_metrics(r.samples, crashed), r.step_dt,
+                            r.part_labels)
         all_rows.append(rows)
         cases.append(summarize_case(rows, r.case.columns()))
     hard = [c for c in cases if c["suite"] == "hard"]

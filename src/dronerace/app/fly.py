@@ -17,7 +17,7 @@ from torch import Tensor
 from dronerace.app.plots import save_png, track_views
 from dronerace.env.config import EnvCfg, InitCfg, Mode, load_env_cfg
 from dronerace.env.racing_env import RacingEnv
-from dronerace.env.randomize import flown_track
+from dronerace.env.randomize import flown_world
 from dronerace.env.rollout import Policy, rollout
 from dronerace.env.scripted import SCRIPTED, ScriptedPolicy
 from dronerace.env.terminations import Termination
@@ -138,6 +138,6 @@ def fly_track(track: str, policy: str, plot_path: Path | None, device: str, seed
 
 def _plot(cfg: EnvCfg, flight: Flight, path: Path, device: str) -> None:
     """Top and side view of env 0's flown path over the track (:func:`dronerace.app.plots.track_views`)."""
-    world = flown_track(cfg).to_world(1, device)  # the obstacles flown, not the file's all
+    world = flown_world(cfg, 1, device)  # the obstacles flown (and mirror) as flown, not the file's all
     path.parent.mkdir(parents=True, exist_ok=True)
     save_png(track_views(world, f"{cfg.episode.track}: {flight.reason[0]}", flight.path_w[0]), path, PLOT_DPI)

@@ -21,6 +21,7 @@ from dronerace.cfg import (
     shipped_presets,
     update_layers,
 )
+from dronerace.errors import ConfigError
 from dronerace.sensors.config import CameraCfg
 from dronerace.sim.config import SimCfg
 from dronerace.world.config import DroneBox, WorldCfg
@@ -52,6 +53,14 @@ class EpisodeCfg(Validated):
     only_obstacles: tuple[int, ...] | None = bounded(None, 0, 9999)
     """With ``obstacles``: indices (file order, from 0) of the track file's obstacles to keep, the
     others left out (None: all); mode = track only."""
+    mirror: bool = False
+    """Fly the track's mirror image in the world xz-plane (y -> -y; ``World.mirrored``): a left
+    turn becomes a right one. A diagnosis of a policy's left-right asymmetry; mode = track only."""
+
+    def check(self, source: str, prefix: str) -> None:
+        if self.mirror and self.mode is not Mode.TRACK:
+            raise ConfigError(f"{source}: {prefix}mirror: applies to mode track only (random segments are "
+                              "left-right symmetric in distribution already)")
     collision_samples: int = bounded(4, 1, 16)
     """drone-box poses tested per physics substep by the swept collision check (4: no miss of any
     obstacle up to ~48 m/s, see docs/collision.md; fewer is faster and coarser)."""

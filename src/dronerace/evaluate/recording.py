@@ -41,6 +41,8 @@ class StepRecord:
     """(N,) long, a :class:`Termination` (``RUNNING`` where not ``done``)."""
     crash_with: Tensor
     """(N,) long, a crash code (see :data:`CRASH_WITH_NAMES`); read only where ``done``."""
+    crash_prim: Tensor
+    """(N,) long: scene slot of the primitive hit, -1 for none or the ground; read only where ``done``."""
     crash_substep: Tensor
     """(N,) long: substep 0..S-1 of the first contact, -1 where there was none."""
     end_substep: Tensor
@@ -70,6 +72,7 @@ class Recording:
     done: Tensor
     termination: Tensor
     crash_with: Tensor
+    crash_prim: Tensor
     crash_substep: Tensor
     end_substep: Tensor
     gates_passed: Tensor
@@ -94,6 +97,8 @@ class EpisodeTable:
     """(E,) long, a :class:`Termination`."""
     crash_with: Tensor
     """(E,) long, a crash code; ``CRASH_NONE`` unless crashed."""
+    crash_prim: Tensor
+    """(E,) long: scene slot of the primitive hit (its env's scene), -1 unless crashed into one."""
     gates_passed: Tensor
     """(E,) long: waypoints passed."""
     steps: Tensor
@@ -189,6 +194,7 @@ def split_episodes(rec: Recording, episodes_per_env: int, plot_envs: Tensor
     table = EpisodeTable(
         env=env_idx, index=before[env_idx, step_idx], termination=termination,
         crash_with=torch.where(crashed, rec.crash_with[env_idx, step_idx], CRASH_NONE),
+        crash_prim=torch.where(crashed, rec.crash_prim[env_idx, step_idx], -1),
         gates_passed=rec.gates_passed[env_idx, step_idx], steps=steps)
 
     # per-step values repeat over their substeps (the step minimum is the minimum of its substeps)

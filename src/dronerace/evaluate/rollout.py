@@ -17,6 +17,7 @@ from torch import Tensor
 
 from dronerace.env.config import STRESS_INIT, EnvCfg, Mode
 from dronerace.env.racing_env import RacingEnv
+from dronerace.env.randomize import flown_part_labels
 from dronerace.env.rollout import rollout
 from dronerace.env.step_info import StepInfo, hold_after
 from dronerace.evaluate.clearance import body_clearance, step_centre_clearance
@@ -52,6 +53,8 @@ class CaseRollout:
     """s per env step."""
     replays: list[Replay]
     """the recorded episodes (``record`` of :func:`fly_case`); suite, case and policy left empty."""
+    part_labels: list[str] | None = None
+    """on a track file: what each scene slot belongs to (``TrackSpec.part_labels``); None on random tracks."""
 
 
 def case_env_cfg(base: EnvCfg, case: Case) -> EnvCfg:
@@ -62,7 +65,7 @@ def case_env_cfg(base: EnvCfg, case: Case) -> EnvCfg:
     if case.level is not None:
         return replace(cfg, world=load_level(case.level), episode=replace(episode, mode=Mode.SEGMENT))
     return replace(cfg, episode=replace(episode, mode=Mode.TRACK, track=case.track, obstacles=case.obstacles,
-                                        only_obstacles=case.only_obstacles))
+                                        only_obstacles=case.only_obstacles, mirror=case.mirror))
 
 
 def fly_case(case: Case, policy_spec: str, base: EnvCfg, device: str,
@@ -106,7 +109,8 @@ def fly_case(case: Case, policy_spec: str, base: EnvCfg, device: str,
     step_dt = cfg.sim.step_dt
     replays = cut_replays(rec, table, case.episodes_per_env, world, step_dt, record) if replayed else []
     world = world.select(plot_idx.cpu())
-    return CaseRollout(case, table, samples, trajs, world, plot_envs, step_dt, replays)
+    labels = flown_part_labels(cfg) if case.track is not None else None
+    return CaseRollout(case, table, samples, trajs, world, plot_envs, step_dt, replays, labels)
 
 
 def _depth_u8(obs, count: int) -> Tensor | None:
@@ -129,5 +133,6 @@ def _step_record(scene: Scene, info: StepInfo, gates: Tensor) -> StepRecord:
         motor_cmd=trace.motor_cmd.mean(dim=-1),
         clearance=step_centre_clearance(scene, hold_after(trace.pos_w, info.end_substep)),
         pos_w=trace.pos_w, quat_w=trace.quat_w, done=info.done, termination=info.termination,
-        crash_with=crash_with, crash_substep=info.contact_substep, end_substep=info.end_substep,
+        crash_with=crash_with, crash_prim=prim.clamp(min=-1), crash_substep=info.contact_substep,
+        end_substep=info.end_substep,
         gates_passed=gates.clone())

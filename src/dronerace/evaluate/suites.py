@@ -80,6 +80,8 @@ class Case:
     """s: episode time limit."""
     only_obstacles: tuple[int, ...] | None = None
     """with ``obstacles``: the track file's obstacles kept (file order, from 0); None = all."""
+    mirror: bool = False
+    """fly the track's mirror image (y -> -y); track files only."""
 
     @property
     def episodes(self) -> int:
@@ -88,12 +90,13 @@ class Case:
     def columns(self) -> dict:
         """The case's values in the episode table and the summary."""
         return {"suite": self.suite, "case": self.name, "level": self.level, "track": self.track,
-                "obstacles": self.obstacles, "seed": self.seed}
+                "obstacles": self.obstacles, "mirror": self.mirror, "seed": self.seed}
 
 
 def build_cases(suite: str, size: SuiteSize, seed: int, episodes: int | None = None,
                 tracks_per_level: int | None = None, level: int | None = None,
-                track: str | None = None, without_obstacles: bool = False, ablate: bool = False) -> list[Case]:
+                track: str | None = None, without_obstacles: bool = False, ablate: bool = False,
+                mirror: bool = False) -> list[Case]:
     """The cases of a suite, or the single case ``--track`` / ``--level`` asks for.
 
     Args:
@@ -105,11 +108,13 @@ def build_cases(suite: str, size: SuiteSize, seed: int, episodes: int | None = N
         tracks_per_level: overrides the random tracks per level.
         without_obstacles: fly the track cases without their files' obstacles (``hard`` or ``track`` only).
         ablate: ``track`` with gates only, with each of its obstacles alone, and with all of them.
+        mirror: every case flies its track's mirror image (``tracks``, ``hard`` or ``track`` only).
 
     Raises:
         DroneraceError: unknown suite or level, both ``level`` and ``track``, a bad count, or
             ``without_obstacles`` with random levels or a suite other than ``hard``, ``ablate``
-            without ``track``, with ``without_obstacles``, or on a track without obstacles.
+            without ``track``, with ``without_obstacles``, or on a track without obstacles, or
+            ``mirror`` with random levels.
     """
     for name, value in (("episodes", episodes), ("tracks_per_level", tracks_per_level)):
         if value is not None and not 1 <= value <= MAX_COUNT:
@@ -123,12 +128,15 @@ def build_cases(suite: str, size: SuiteSize, seed: int, episodes: int | None = N
     if ablate and (track is None or without_obstacles):
         raise DroneraceError("--ablate applies to --track only, without --without-obstacles (it flies the "
                              "gates-only case itself)")
+    if mirror and (level is not None or (track is None and suite not in ("tracks", "hard"))):
+        raise DroneraceError("--mirror applies to named tracks only (--suite tracks or hard, or --track): random "
+                             "levels are left-right symmetric in distribution already")
     cases = _cases(suite, size, seed, episodes, tracks_per_level, level, track)
     if ablate:
-        return _ablation(cases[0])
-    if without_obstacles:
-        return [_gates_only(c) for c in cases]
-    return cases
+        cases = _ablation(cases[0])
+    elif without_obstacles:
+        cases = [_gates_only(c) for c in cases]
+    return [replace(c, name=f"{c.name}-mirror", mirror=True) for c in cases] if mirror else cases
 
 
 def _cases(suite: str, size: SuiteSize, seed: int, episodes: int | None, tracks_per_level: int | None,

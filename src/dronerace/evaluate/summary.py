@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import csv
 import math
+from collections import Counter
 from collections.abc import Sequence
 from pathlib import Path
 
@@ -12,28 +13,32 @@ import torch
 from torch import Tensor
 
 from dronerace.env.terminations import Termination
-from dronerace.evaluate.metrics import CRASH_WITH_NAMES, EPISODE_METRICS, OUTCOME_NAMES
+from dronerace.evaluate.metrics import CRASH_GROUND, CRASH_NONE, CRASH_WITH_NAMES, EPISODE_METRICS, OUTCOME_NAMES
 from dronerace.evaluate.recording import EpisodeTable
 from dronerace.evaluate.stats import clustered_interval, describe, wilson_interval
 
 Rows = dict[str, np.ndarray]
 """Column name -> (E,) values: the episodes of one case."""
 
-CASE_COLUMNS = ("suite", "case", "level", "track", "obstacles", "seed")
-EPISODE_COLUMNS = (CASE_COLUMNS + ("env", "episode", "termination", "crash_with", "gates_passed",
+CASE_COLUMNS = ("suite", "case", "level", "track", "obstacles", "mirror", "seed")
+EPISODE_COLUMNS = (CASE_COLUMNS + ("env", "episode", "termination", "crash_with", "crash_part", "gates_passed",
                                    "steps", "time_s", "lap_time") + EPISODE_METRICS)
 DISTRIBUTIONS = ("lap_time", "gates_passed") + EPISODE_METRICS
 """Columns whose distribution :func:`summarize_case` reports."""
 
 
-def episode_rows(case: dict, table: EpisodeTable, metrics: dict[str, Tensor], step_dt: float) -> Rows:
+def episode_rows(case: dict, table: EpisodeTable, metrics: dict[str, Tensor], step_dt: float,
+                 part_labels: Sequence[str] | None = None) -> Rows:
     """The episodes of one case as columns (see :data:`EPISODE_COLUMNS`).
 
     Args:
-        case: the case's ``suite, case, level, track, obstacles, seed`` values.
+        case: the case's ``suite, case, level, track, obstacles, mirror, seed`` values.
         table: the episode outcomes.
         metrics: (E,) per-episode metrics of :func:`~dronerace.evaluate.metrics.episode_metrics`.
         step_dt: s, one env (policy) step.
+        part_labels: on a track file, what each scene slot belongs to (``TrackSpec.part_labels``):
+            ``crash_part`` names the gate or obstacle a crash hit, or ``ground``; None (random
+            tracks, whose slots name nothing a reader can find): ``crash_part`` is empty.
     """
     num = table.env.shape[0]
     time_s = table.steps.double() * step_dt
@@ -43,6 +48,8 @@ def episode_rows(case: dict, table: EpisodeTable, metrics: dict[str, Tensor], st
         env=table.env.numpy(), episode=table.index.numpy(),
         termination=np.array([OUTCOME_NAMES[Termination(int(t))] for t in table.termination], dtype=object),
         crash_with=np.array([CRASH_WITH_NAMES[int(c)] for c in table.crash_with], dtype=object),
+        crash_part=np.array([_part(int(c), int(p), part_labels) for c, p in zip(table.crash_with, table.crash_prim)],
+                            dtype=object),
         gates_passed=table.gates_passed.numpy(), steps=table.steps.numpy(), time_s=time_s.numpy(),
         lap_time=torch.where(finished, time_s, torch.nan).numpy())
     rows.update({k: v.double().numpy() for k, v in metrics.items()})
@@ -68,6 +75,7 @@ def summarize_case(rows: Rows, case: dict) -> dict:
         "success": success.as_dict(),
         "terminations": {name: int((term == name).sum()) for name in OUTCOME_NAMES.values()},
         "crash_with": {c: int((rows["crash_with"] == c).sum()) for c in CRASH_WITH_NAMES[1:]},
+        "crash_part": dict(Counter(p for p in rows["crash_part"].tolist() if p).most_common()),
         "top_speed_kmh": _finite_max(rows["speed_max"]) * 3.6,
         **{k: describe(torch.as_tensor(rows[k].astype(float))) for k in DISTRIBUTIONS},
     }
@@ -89,6 +97,13 @@ def write_episodes_csv(path: Path, all_rows: Sequence[Rows]) -> Path:
             for i in range(len(rows["env"])):
                 w.writerow([_cell(rows[c][i]) for c in EPISODE_COLUMNS])
     return path
+
+
+def _part(crash_with: int, prim: int, labels: Sequence[str] | None) -> str:
+    """The ``crash_part`` of one episode (see :func:`episode_rows`)."""
+    if labels is None or crash_with == CRASH_NONE:
+        return ""
+    return "ground" if crash_with == CRASH_GROUND else labels[prim]
 
 
 def _finite_max(v: np.ndarray) -> float:

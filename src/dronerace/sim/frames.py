@@ -46,6 +46,17 @@ def quat_conj(q: Tensor) -> Tensor:
     return torch.cat((q[..., :1], -q[..., 1:]), dim=-1)  # no per-call constant (a host copy on CUDA)
 
 
+def mirror_y(v: Tensor) -> Tensor:
+    """A point or vector mirrored in the xz-plane: (x, y, z) -> (x, -y, z). v: (..., 3)."""
+    return v * v.new_tensor((1.0, -1.0, 1.0))
+
+
+def quat_mirror_y(q: Tensor) -> Tensor:
+    """The attitude of a mirrored body in the mirrored world, R -> S R S with S = diag(1, -1, 1):
+    (w, x, y, z) -> (w, -x, y, -z). q: (..., 4)."""
+    return q * q.new_tensor((1.0, -1.0, 1.0, -1.0))
+
+
 def quat_normalize(q: Tensor) -> Tensor:
     """Unit quaternion. q: (..., 4). Returns (..., 4)."""
     return q / q.norm(dim=-1, keepdim=True).clamp_min(1e-12)

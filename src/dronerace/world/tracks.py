@@ -31,6 +31,8 @@ GATE_FRAME_DEPTH = 0.15
 """m: thickness of a hand-made gate frame along the waypoint normal."""
 GATE_FRAME_BORDER = 0.15
 """m: frame border on each side of the opening (outer = inner + 2 · border)."""
+GATE_FRAME_PRIMS = 4
+"""Boxes per gate frame (:func:`dronerace.world.shapes.hollow_cuboid`: top, bottom, left, right)."""
 
 
 def _tracks_dir() -> Path:
@@ -67,6 +69,21 @@ class TrackSpec:
                 raise DroneraceError(f"{self.path}: no obstacle {i}: the file has {n} obstacles"
                                      + (f" (indices 0-{n - 1})" if n else ""))
         return replace(self, obstacles=[self.obstacles[i] for i in ids])
+
+    def part_labels(self, kept: Sequence[int] | None = None) -> list[str]:
+        """What each primitive slot of :meth:`to_world`'s scene belongs to, for crash reports:
+        ``gate K`` (the frame of waypoint K) or ``obstacle I (SHAPE)`` (file order, from 0).
+
+        Args:
+            kept: the file indices of the obstacles the scene holds, in order (as flown with
+                :meth:`only_obstacles`); None for all of them.
+        """
+        kept = range(len(self.obstacles)) if kept is None else kept
+        labels = [f"gate {k}" for k, w in enumerate(self.waypoints) if w.gate for _ in range(GATE_FRAME_PRIMS)]
+        for i in kept:
+            o = self.obstacles[i]
+            labels += [f"obstacle {i} ({o.shape})"] * _obstacle_prims(o, "cpu").kind.shape[1]
+        return labels
 
     def to_world(self, num_envs: int, device: torch.device | str = "cpu") -> World:
         """The same track in every env. Gate frames first (Tag.GATE), then obstacles (Tag.TRACK)."""

@@ -7,6 +7,7 @@ from dataclasses import dataclass
 import torch
 from torch import Tensor
 
+from dronerace.sim.frames import mirror_y, quat_mirror_y
 from dronerace.world.scene import Scene
 from dronerace.world.waypoints import Waypoints
 
@@ -51,6 +52,23 @@ class World:
         self.bounds_lo_w[env_ids] = other.bounds_lo_w.to(self.device)
         self.bounds_hi_w[env_ids] = other.bounds_hi_w.to(self.device)
         self.obstacle_free_radius[env_ids] = other.obstacle_free_radius.to(self.device)
+
+    def mirrored(self) -> "World":
+        """The mirror image in the world xz-plane (y -> -y; a copy): every primitive kind here
+        (box, capsule, cylinder, sphere) is symmetric in its own xz-plane, so mirroring its centre
+        and attitude mirrors its shape, and a gate's corners stay a gate's corners."""
+        wp, sc = self.waypoints, self.scene
+        lo, hi = self.bounds_lo_w, self.bounds_hi_w
+        return World(
+            waypoints=Waypoints(pos_w=mirror_y(wp.pos_w), quat_w=quat_mirror_y(wp.quat_w), width=wp.width.clone(),
+                                height=wp.height.clone(), gate=wp.gate.clone()),
+            scene=Scene(kind=sc.kind.clone(), pos_w=mirror_y(sc.pos_w), quat_w=quat_mirror_y(sc.quat_w),
+                        size=sc.size.clone(), active=sc.active.clone(), tag=sc.tag.clone(),
+                        ground_z=sc.ground_z.clone()),
+            bounds_lo_w=torch.stack((lo[:, 0], -hi[:, 1], lo[:, 2]), -1),
+            bounds_hi_w=torch.stack((hi[:, 0], -lo[:, 1], hi[:, 2]), -1),
+            obstacle_free_radius=self.obstacle_free_radius.clone(),
+        )
 
     def to(self, device: torch.device | str) -> "World":
         return World(
