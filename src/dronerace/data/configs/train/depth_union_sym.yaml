@@ -2,7 +2,8 @@
 # augmentation (ppo.mirror_augment): every PPO minibatch also holds each sample's mirror image. The
 # shipped policy is not mirror-symmetric (rmua without obstacles: 64 %, the mirrored track 100 %).
 # Same worlds, warm start and hyperparameters as depth_union; the update does twice the work, so the
-# stage runs the iterations that fit the 77 minutes stages 1-3 leave of the 3 h.
+# stage runs the iterations that fit the 77.3 minutes stages 1-3 leave of the 3 h: the measured run
+# (two processes) reached iteration 310 in 76.8 min. Lost on validation (0.501 against 0.530).
 env_preset: depth
 num_envs: 512
 env:
@@ -40,7 +41,7 @@ ppo:
   num_learning_epochs: 5
   mirror_augment: true
 run:
-  iterations: 320
+  iterations: 310
   save_interval: 5
   keep_checkpoints: 1000
   torch_threads: 1
