@@ -242,6 +242,9 @@ class TrainCfg(Validated):
                               "every env in randomize()); set run.naive=true or drop it")
         if self.policy.privileged_critic and not self.policy.separate_critic:
             raise ConfigError(f"{source}: {prefix}policy.privileged_critic: needs policy.separate_critic=true")
+        if self.ppo.mirror_augment and self.dagger.teacher:
+            raise ConfigError(f"{source}: {prefix}ppo.mirror_augment: a DAgger round replaces the PPO update it "
+                              "augments; turn one of them off")
 
 
 def load_train_cfg(preset: str = "paper", overrides: list[str] | None = None) -> TrainCfg:
