@@ -172,6 +172,7 @@ def test_crash_part_names_the_file_obstacle_hit(blocked_track: Path, tmp_path: P
     with (run / "episodes.csv").open() as f:
         rows = [r for r in csv.DictReader(f) if r["case"] == "sphere_first"]
     assert [r["crash_part"] for r in rows] == ["obstacle 1 (box)"] * 2
+    assert "<td>obstacle 1 (box) 2</td>" in (run / "report.html").read_text()  # the termination table
 
 
 def test_mirror_flies_the_mirror_image(blocked_track: Path, tmp_path: Path, monkeypatch) -> None:

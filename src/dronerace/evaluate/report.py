@@ -79,6 +79,9 @@ def build_report(path: Path, summary: dict, figures: Sequence[FigureEntry], note
     return path
 
 
+TOP_PARTS = 3
+"""Parts of a track file named in the termination table's last column, most hit first."""
+
 _CSS = ("body{font-family:system-ui,sans-serif;max-width:60em;margin:2em auto;padding:0 1em;color:#222}"
         "table{border-collapse:collapse;margin:1em 0;font-size:0.9em}"
         "th,td{border:1px solid #ccc;padding:0.25em 0.6em;text-align:right}"
@@ -110,8 +113,9 @@ def _results_table(summary: dict) -> str:
 def _termination_table(summary: dict) -> str:
     modes = list(OUTCOME_NAMES.values())
     crash = list(summary["cases"][0]["crash_with"]) if summary["cases"] else []
-    head = ("suite", "case", *modes, *(f"crash: {c}" for c in crash))
-    rows = [[c["suite"], c["case"], *(c["terminations"][m] for m in modes), *(c["crash_with"][k] for k in crash)]
+    head = ("suite", "case", *modes, *(f"crash: {c}" for c in crash), f"hit most (track files, top {TOP_PARTS})")
+    rows = [[c["suite"], c["case"], *(c["terminations"][m] for m in modes), *(c["crash_with"][k] for k in crash),
+             ", ".join(f"{part} {n}" for part, n in list(c.get("crash_part", {}).items())[:TOP_PARTS])]
             for c in summary["cases"]]
     return _table(head, rows)
 
