@@ -119,9 +119,9 @@ class _Env:
 GROUPS = ["state", "waypoints", "last_action"]
 
 
-def _alg(num_envs: int, mirror: bool) -> RacingPPO:
+def _alg(num_envs: int, mirror: bool, mirror_loss_coef: float = 0.0) -> RacingPPO:
     ppo = PPOCfg(minibatch_size=num_envs, num_learning_epochs=1, schedule=Schedule.FIXED, normalize_value=False,
-                 normalize_advantage=False, mirror_augment=mirror)
+                 normalize_advantage=False, mirror_augment=mirror, mirror_loss_coef=mirror_loss_coef)
     obs = TensorDict({"state": torch.zeros(num_envs, 18), "waypoints": torch.zeros(num_envs, 34),
                       "last_action": torch.zeros(num_envs, 4)}, batch_size=[num_envs])
     cfg = {"obs_groups": {"actor": GROUPS, "critic": GROUPS}, "policy": PolicyCfg(hidden_dims=(16, 16)), "ppo": ppo,
@@ -161,3 +161,29 @@ def test_mirror_augmented_update_equals_an_update_on_the_samples_and_their_mirro
     for a, d, p in zip(augmented.actor.parameters(), doubled.actor.parameters(), plain.actor.parameters(), strict=True):
         torch.testing.assert_close(a, d)
     assert any(not torch.allclose(a, p) for a, p in zip(augmented.actor.parameters(), plain.actor.parameters()))
+
+
+def test_mirror_loss_pulls_the_policy_toward_its_mirror_image() -> None:
+    """Zero advantages (no surrogate gradient): with the mirror loss the gap between the action mean on
+    mirrored observations and the mirrored action mean shrinks; without it, it does not."""
+    g = torch.Generator().manual_seed(5)
+    n = 32
+    obs = TensorDict({"state": torch.rand(n, 18, generator=g) * 2 - 1, "waypoints": torch.rand(n, 34, generator=g),
+                      "last_action": torch.rand(n, 4, generator=g) * 2 - 1}, batch_size=[n])
+    actions, logp = torch.rand(n, 4, generator=g) * 2 - 1, -torch.rand(n, 1, generator=g)
+
+    def gap(alg: RacingPPO) -> float:
+        m = alg.mirror
+        with torch.no_grad():
+            return float((alg.actor(m.observations(obs)) - m.actions(alg.actor(obs.select(*m.groups)))).square().mean())
+
+    gaps = {}
+    for coef in (0.0, 10.0):
+        alg = _alg(n, True, coef)
+        before = gap(alg)
+        for _ in range(30):
+            _fill(alg, obs, actions, logp, torch.zeros(n, 1))
+            alg.update()
+        gaps[coef] = (before, gap(alg))
+    assert gaps[10.0][1] < 0.2 * gaps[10.0][0]
+    assert gaps[0.0][1] > 0.5 * gaps[0.0][0]

@@ -149,8 +149,15 @@ class PPOCfg(Validated):
     """Not in the paper: every minibatch also holds the left-right mirror image of each sample
     (same advantage, return and behaviour log-prob; :mod:`dronerace.learn.symmetry`), so that a
     skill learned on one side is learned on the other. Doubles the update's work."""
+    mirror_loss_coef: float = bounded(0.0, 0.0, 1e3)
+    """Not in the paper; with ``mirror_augment``: weight of the mirror loss, the mean squared gap
+    between the action mean on each mirrored sample and the mirrored action mean on its original
+    (the latter held fixed; rsl_rl's ``use_mirror_loss``): a direct pull toward a symmetric policy."""
 
     def check(self, source: str, prefix: str) -> None:
+        if self.mirror_loss_coef > 0.0 and not self.mirror_augment:
+            raise ConfigError(f"{source}: {prefix}mirror_loss_coef: needs ppo.mirror_augment=true (the loss "
+                              "compares each sample with its mirror image)")
         if self.lr_min > self.lr_max:
             raise ConfigError(f"{source}: {prefix}lr_min: {self.lr_min:g} is above lr_max {self.lr_max:g}")
 

@@ -166,6 +166,10 @@ class RacingPPO(PPO):
             bounds = bounds_loss(mu, self.cfg.bounds_soft)
             loss = (surrogate + 0.5 * self.value_loss_coef * value_loss - self.entropy_coef * entropy
                     + self.cfg.bounds_loss_coef * bounds)
+            if self.mirror is not None and self.cfg.mirror_loss_coef > 0.0:
+                n = len(mb)
+                gap = mu[n:] - self.mirror.actions(mu[:n]).detach()  # mirrored obs vs mirrored action
+                loss = loss + self.cfg.mirror_loss_coef * gap.square().mean()
 
             self.optimizer.zero_grad()
             loss.backward()
