@@ -229,11 +229,13 @@ def test_part_labels_by_hand_and_with_kept_obstacles():
     labels = spec.part_labels()
     assert labels[:5] == ["gate 1"] * 4 + ["gate 2"] and labels[27] == "gate 7"
     assert labels[28:] == [f"obstacle {i} (box)" for i in range(6)]
-    assert spec.part_labels((4, 1))[28:] == ["obstacle 4 (box)", "obstacle 1 (box)"]
-    assert len(spec.part_labels((4, 1))) == spec.only_obstacles((4, 1)).to_world(1).scene.num_prims
-    assert spec.part_labels(())[-1] == "gate 7"
+    kept = spec.only_obstacles((4, 1))
+    assert kept.part_labels()[28:] == ["obstacle 4 (box)", "obstacle 1 (box)"]
+    assert len(kept.part_labels()) == kept.to_world(1).scene.num_prims
+    assert kept.only_obstacles((1,)).part_labels()[28:] == ["obstacle 1 (box)"]  # still the file's index
+    assert spec.only_obstacles(()).part_labels()[-1] == "gate 7"
     wavy = load_track("wavy_eight_obstacles")  # a wireframe cage is 12 bars, all of them obstacle 1
-    assert wavy.part_labels((1,)).count("obstacle 1 (wireframe)") == 12
+    assert wavy.only_obstacles((1,)).part_labels().count("obstacle 1 (wireframe)") == 12
 
 
 def test_mirrored_world_is_the_mirror_image():

@@ -33,13 +33,6 @@ def flown_track(cfg: EnvCfg) -> TrackSpec:
     return spec
 
 
-def flown_part_labels(cfg: EnvCfg) -> list[str]:
-    """What each primitive slot of :func:`flown_track`'s scene belongs to (``TrackSpec.part_labels``),
-    obstacles named by their index in the file even when only some are flown."""
-    kept = () if not cfg.episode.obstacles else cfg.episode.only_obstacles
-    return load_track(cfg.episode.track).part_labels(kept)
-
-
 def flown_world(cfg: EnvCfg, num_envs: int, device: torch.device | str) -> World:
     """:func:`flown_track` in ``num_envs`` envs, mirrored with ``cfg.episode.mirror``."""
     world = flown_track(cfg).to_world(num_envs, device)

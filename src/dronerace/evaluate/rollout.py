@@ -17,7 +17,7 @@ from torch import Tensor
 
 from dronerace.env.config import STRESS_INIT, EnvCfg, Mode
 from dronerace.env.racing_env import RacingEnv
-from dronerace.env.randomize import flown_part_labels
+from dronerace.env.randomize import flown_track
 from dronerace.env.rollout import rollout
 from dronerace.env.step_info import StepInfo, hold_after
 from dronerace.evaluate.clearance import body_clearance, step_centre_clearance
@@ -109,7 +109,7 @@ def fly_case(case: Case, policy_spec: str, base: EnvCfg, device: str,
     step_dt = cfg.sim.step_dt
     replays = cut_replays(rec, table, case.episodes_per_env, world, step_dt, record) if replayed else []
     world = world.select(plot_idx.cpu())
-    labels = flown_part_labels(cfg) if case.track is not None else None
+    labels = flown_track(cfg).part_labels() if case.track is not None else None
     return CaseRollout(case, table, samples, trajs, world, plot_envs, step_dt, replays, labels)
 
 

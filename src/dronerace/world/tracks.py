@@ -60,6 +60,8 @@ class TrackSpec:
     bounds: tuple[tuple[float, ...], tuple[float, ...]] | None
     """(lo, hi) m, world frame, or None for :data:`DEFAULT_BOUNDS`."""
     start: StartSpec
+    obstacle_ids: tuple[int, ...] | None = None
+    """each obstacle's index in the file (from 0) once :meth:`only_obstacles` kept some; None: all, in file order."""
 
     def only_obstacles(self, ids: Sequence[int]) -> TrackSpec:
         """The same track with only its obstacles ``ids`` (file order, from 0), in that order."""
@@ -68,20 +70,16 @@ class TrackSpec:
             if not 0 <= i < n:
                 raise DroneraceError(f"{self.path}: no obstacle {i}: the file has {n} obstacles"
                                      + (f" (indices 0-{n - 1})" if n else ""))
-        return replace(self, obstacles=[self.obstacles[i] for i in ids])
+        file_ids = self.obstacle_ids if self.obstacle_ids is not None else range(n)
+        return replace(self, obstacles=[self.obstacles[i] for i in ids], obstacle_ids=tuple(file_ids[i] for i in ids))
 
-    def part_labels(self, kept: Sequence[int] | None = None) -> list[str]:
+    def part_labels(self) -> list[str]:
         """What each primitive slot of :meth:`to_world`'s scene belongs to, for crash reports:
-        ``gate K`` (the frame of waypoint K) or ``obstacle I (SHAPE)`` (file order, from 0).
-
-        Args:
-            kept: the file indices of the obstacles the scene holds, in order (as flown with
-                :meth:`only_obstacles`); None for all of them.
-        """
-        kept = range(len(self.obstacles)) if kept is None else kept
+        ``gate K`` (the frame of waypoint K) or ``obstacle I (SHAPE)`` (I its index in the file, from 0,
+        also when :meth:`only_obstacles` kept only some)."""
+        file_ids = self.obstacle_ids if self.obstacle_ids is not None else range(len(self.obstacles))
         labels = [f"gate {k}" for k, w in enumerate(self.waypoints) if w.gate for _ in range(GATE_FRAME_PRIMS)]
-        for i in kept:
-            o = self.obstacles[i]
+        for i, o in zip(file_ids, self.obstacles, strict=True):
             labels += [f"obstacle {i} ({o.shape})"] * _obstacle_prims(o, "cpu").kind.shape[1]
         return labels
 
