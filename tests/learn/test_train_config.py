@@ -48,6 +48,8 @@ def test_preset_file_errors(tmp_path) -> None:
         load_train_cfg("state", ["policy.privileged_critic=true"])
     with pytest.raises(ConfigError, match="ppo.mirror_augment: a DAgger round replaces the PPO update"):
         load_train_cfg("state", ["ppo.mirror_augment=true", "dagger.teacher=runs/t/model.pt"])
+    with pytest.raises(ConfigError, match="episode.mirror: applies to mode track only"):
+        load_train_cfg("state", ["env.episode.mirror=true"])
     with pytest.raises(ConfigError, match="ppo.mirror_loss_coef: needs ppo.mirror_augment=true"):
         load_train_cfg("state", ["ppo.mirror_loss_coef=1.0"])
     with pytest.raises(ConfigError, match="ppo.lr_min: 0.1 is above lr_max 0.01"):
