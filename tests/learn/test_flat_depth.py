@@ -14,7 +14,7 @@ from dronerace.learn.checkpoint import latest_checkpoint, load_checkpoint
 from dronerace.learn.depth_features import FlatDepth
 from dronerace.learn.policy import load_policy
 from dronerace.learn.train import train
-from dronerace.learn.warm_start import first_layer_columns
+from dronerace.learn.warm_start import first_layer_columns, widen
 
 HW = (3, 4)
 
@@ -77,11 +77,41 @@ def test_flat_run_warm_started_acts_as_its_parent(tmp_path: Path, tiny: list[str
     assert not torch.allclose(policy(obs), policy(other))
 
 
+def test_widen_embeds_the_old_layer_and_zeros_the_new_inputs_of_old_units() -> None:
+    old_w, old_b = torch.tensor([[1.0, 2.0], [3.0, 4.0]]), torch.tensor([5.0, 6.0])
+    fresh_w, fresh_b = torch.full((3, 4), 9.0), torch.full((3,), 9.0)
+    w, b = widen(old_w, fresh_w, "w", Path("p.pt")), widen(old_b, fresh_b, "b", Path("p.pt"))
+    assert torch.equal(w, torch.tensor([[1.0, 2.0, 0.0, 0.0], [3.0, 4.0, 0.0, 0.0], [9.0, 9.0, 9.0, 9.0]]))
+    assert torch.equal(b, torch.tensor([5.0, 6.0, 9.0]))
+    with pytest.raises(DroneraceError, match="may only widen"):
+        widen(fresh_w, old_w, "w", Path("p.pt"))
+
+
+def test_wider_trunk_warm_started_acts_as_its_parent(tmp_path: Path, tiny: list[str]) -> None:
+    """A (256, 128, 128, 64) parent grown to (320, 160, 128, 96): same actions and values at the start,
+    new units present (nonzero input weights), and training moves the weights from them."""
+    parent = train("state", tiny + ["run.iterations=1"], run_dir=tmp_path / "parent", env_factory=fake_factory(None))
+    parent_ckpt = latest_checkpoint(parent)
+    child = tiny + ["encoder.kind=flat", f"policy.warm_start={parent_ckpt}", "policy.hidden_dims=[320,160,128,96]",
+                    "run.iterations=1", "ppo.schedule=fixed"]
+    start = train("state", child + ["ppo.learning_rate=1e-8"], run_dir=tmp_path / "start", env_factory=fake_factory(HW))
+    grown = load_checkpoint(latest_checkpoint(start))["actor_state_dict"]
+    assert grown["mlp.0.0.weight"].shape[0] == 320 and grown["mlp.0.0.weight"][256:].abs().min() > 0
+    obs = _obs(16, with_depth=True)
+    assert torch.allclose(load_policy(latest_checkpoint(start))(obs), load_policy(parent_ckpt)(obs), atol=1e-5)
+    trained = load_checkpoint(latest_checkpoint(train("state", child, run_dir=tmp_path / "child",
+                                                      env_factory=fake_factory(HW))))["actor_state_dict"]
+    assert trained["mlp.1.weight"][:, 64:].abs().max() > 1e-4  # the head reads the new units now
+
+
 def test_warm_start_rejects_other_widths(tmp_path: Path, tiny: list[str]) -> None:
     parent = train("state", tiny + ["run.iterations=1"], run_dir=tmp_path / "parent", env_factory=fake_factory(None))
-    with pytest.raises(DroneraceError, match="hidden_dims"):
-        train("state", tiny + ["encoder.kind=flat", f"policy.warm_start={latest_checkpoint(parent)}",
-                               "policy.hidden_dims=[32,32]"], run_dir=tmp_path / "child", env_factory=fake_factory(HW))
+    common = tiny + ["encoder.kind=flat", f"policy.warm_start={latest_checkpoint(parent)}"]
+    with pytest.raises(DroneraceError, match="hidden_dims needs as many layers"):
+        train("state", common + ["policy.hidden_dims=[256,128]"], run_dir=tmp_path / "c0", env_factory=fake_factory(HW))
+    with pytest.raises(DroneraceError, match="hidden_dims may only widen"):
+        train("state", common + ["policy.hidden_dims=[256,128,128,32]"], run_dir=tmp_path / "c1",
+              env_factory=fake_factory(HW))
     with pytest.raises(DroneraceError, match="not found"):
         train("state", tiny + ["policy.warm_start=nowhere.pt"], run_dir=tmp_path / "c2", env_factory=fake_factory(None))
 
@@ -119,3 +149,6 @@ def test_warm_start_can_continue_the_optimizer(tmp_path: Path, tiny: list[str]) 
     with pytest.raises(DroneraceError, match="warm_start_optimizer: .* the optimizer state fits the same input only"):
         train("state", common + ["policy.warm_start_optimizer=true", "encoder.kind=flat"], run_dir=tmp_path / "wide",
               env_factory=fake_factory(HW))
+    with pytest.raises(DroneraceError, match="warm_start_optimizer: .* the optimizer state fits the same widths only"):
+        train("state", common + ["policy.warm_start_optimizer=true", "policy.hidden_dims=[256,128,128,65]"],
+              run_dir=tmp_path / "grown", env_factory=fake_factory(None))

@@ -88,7 +88,9 @@ class PolicyCfg(Validated):
     warm_start: str = ""
     """A training checkpoint whose actor (and value normalizer) start a new run: layers of equal shape are
     copied, the first layer's columns are matched by observation group and new groups' columns start at
-    zero, so the new policy first acts exactly as the old one. Empty: random initialization."""
+    zero; a wider ``hidden_dims`` (same number of layers) keeps the old units first and starts every
+    weight from a new unit to an old one at zero; so the new policy first acts exactly as the old one.
+    Empty: random initialization."""
     warm_start_std: bool = True
     """With warm_start: keep the old policy's action std (True) or restart it at init_log_std (False,
     more exploration than a converged policy has)."""

@@ -1,10 +1,16 @@
-"""Start a new run from a trained policy whose input lacks some groups (``policy.warm_start``).
+"""Start a new run from a trained policy whose input lacks some groups, or whose trunk is narrower
+(``policy.warm_start``).
 
 The shipped state policy already races through gates; a depth policy that starts from it only
 has to learn what the new input (the depth features) adds. Every actor tensor of equal shape is
 copied; the first layer's weight is rebuilt column block by column block: a group the old
 policy read keeps its columns, a new group's columns are zero. With zero columns the new
 network computes exactly the old function at the start, whatever the new input holds.
+
+A wider trunk (``policy.hidden_dims`` at least the old widths, layer by layer, same depth) is
+grown the same way: the old units come first, each new unit keeps its fresh initialization for
+its input weights and bias, and every weight *from* a new unit to an old unit or head starts at
+zero, so the new units change nothing until training moves those weights.
 """
 
 from __future__ import annotations
@@ -55,13 +61,44 @@ def first_layer_columns(old: torch.Tensor, old_groups: list[str], old_dims: dict
     return torch.cat(blocks, dim=1)
 
 
+def widen(old: torch.Tensor, fresh: torch.Tensor, key: str, source: Path) -> torch.Tensor:
+    """``old`` embedded in the first rows and columns of ``fresh`` (a wider layer's initial tensor).
+
+    Args:
+        old: (O, I) weight or (O,) bias of the old actor.
+        fresh: the new actor's initial tensor, (O', I') with O' >= O and I' >= I, or (O',).
+        key: state-dict key (for the message).
+        source: the old checkpoint (for the message).
+
+    Returns:
+        ``fresh`` with ``old`` in its top-left block and zeros in the rest of the old rows (the
+        weights from new input units to old units); the new rows keep their initialization.
+
+    Raises:
+        DroneraceError: other rank, or a narrower dimension.
+    """
+    if old.dim() != fresh.dim() or any(o > f for o, f in zip(old.shape, fresh.shape)):
+        raise DroneraceError(f"policy.warm_start: {source}: {key} has shape {tuple(old.shape)}, the new policy "
+                             f"{tuple(fresh.shape)}: policy.hidden_dims may only widen the old layers "
+                             f"(same number of layers, each at least as wide) and separate_critic must match")
+    out = fresh.clone()
+    rows = old.shape[0]
+    if old.dim() == 1:
+        out[:rows] = old
+    else:
+        out[:rows] = 0.0
+        out[:rows, :old.shape[1]] = old
+    return out
+
+
 STD_PARAM = "distribution.log_std_param"
 """State-dict key of the actor's state-independent log-std (rsl_rl GaussianDistribution, std_type log)."""
 
 
 def warm_start(alg: RacingPPO, checkpoint: Path, obs_dims: dict[str, int], obs_groups: dict[str, list[str]],
                keep_std: bool = True, keep_optimizer: bool = False) -> None:
-    """Load the actor of ``checkpoint`` into ``alg``'s actor (and its value normalizer), widening the input.
+    """Load the actor of ``checkpoint`` into ``alg``'s actor (and its value normalizer), widening the input
+    and, where ``alg``'s trunk is wider, the layers (:func:`widen`).
 
     Args:
         alg: the new run's PPO (shared-trunk actor-critic).
@@ -73,8 +110,8 @@ def warm_start(alg: RacingPPO, checkpoint: Path, obs_dims: dict[str, int], obs_g
             input must not widen (new columns have no moments).
 
     Raises:
-        DroneraceError: unreadable checkpoint, other hidden widths, incompatible groups, or
-            ``keep_optimizer`` with a widened input.
+        DroneraceError: unreadable checkpoint, fewer or more layers or a narrower one, incompatible
+            groups, or ``keep_optimizer`` with a widened input or trunk.
     """
     if not checkpoint.is_file():
         raise DroneraceError(f"policy.warm_start: {checkpoint} not found")
@@ -90,11 +127,15 @@ def warm_start(alg: RacingPPO, checkpoint: Path, obs_dims: dict[str, int], obs_g
         raise DroneraceError(f"policy.warm_start_optimizer: {checkpoint} reads the groups {old_groups}, the new "
                              f"policy {obs_groups['actor']} (or other widths): the optimizer state fits the same input only")
     loaded[FIRST_LAYER] = first_layer_columns(loaded[FIRST_LAYER], old_groups, old_dims, obs_groups["actor"], obs_dims)
-    for key, value in loaded.items():
-        if key not in new_state or new_state[key].shape != value.shape:
-            got = tuple(new_state[key].shape) if key in new_state else "missing"
-            raise DroneraceError(f"policy.warm_start: {checkpoint}: {key} has shape {tuple(value.shape)}, the new "
-                                 f"policy {got} (policy.hidden_dims and separate_critic must match)")
+    if set(loaded) != set(new_state):
+        raise DroneraceError(f"policy.warm_start: {checkpoint} has the layers {sorted(loaded)}, the new policy "
+                             f"{sorted(new_state)} (policy.hidden_dims needs as many layers; separate_critic must match)")
+    grown = [key for key, value in loaded.items() if value.shape != new_state[key].shape]
+    if keep_optimizer and grown:
+        raise DroneraceError(f"policy.warm_start_optimizer: {checkpoint}'s trunk is narrower than policy.hidden_dims "
+                             f"({grown[0]}): the optimizer state fits the same widths only")
+    for key in grown:
+        loaded[key] = widen(loaded[key], new_state[key], key, checkpoint)
     actor.load_state_dict(loaded, strict=True)
     if "value_normalizer_state_dict" in state:
         alg.value_normalizer.load_state_dict(state["value_normalizer_state_dict"])
