@@ -8,6 +8,7 @@ env:
     append_dummy_dist: 10.0
     obstacles: true
     only_obstacles: null
+    mirror: false
     collision_samples: 4
   obs:
     pos_max: 40.0
@@ -394,8 +395,8 @@ encoder:
   batch_size: 512
 policy:
   hidden_dims:
+  - 512
   - 256
-  - 128
   - 128
   - 64
   activation: elu
@@ -427,6 +428,8 @@ ppo:
   normalize_value: true
   normalize_advantage: true
   bootstrap_time_outs: false
+  mirror_augment: false
+  mirror_loss_coef: 0.0
 run:
   iterations: 320
   save_interval: 5

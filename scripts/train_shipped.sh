@@ -3,7 +3,8 @@
 #   stage 1: `state` preset, seed 0, one process -> the state policy (policies/state_obstacle_free.pt), ~26 min
 #   stage 2: `depth` preset, warm-started from stage 1       -> policies/two_process/stage2.pt, ~51 min
 #   stage 3: `depth_long` preset, warm-started from stage 2  -> policies/two_process/stage3.pt, ~26 min
-#   stage 4: `depth_union` preset, warm-started from stage 3 -> the shipped policy, ~74 min
+#   stage 4: `depth_union_wide` preset (trunk widened to 512-256-128-64), warm-started from stage 3
+#            -> the shipped policy, ~77 min
 # Stages 2-4 run as RANKS torchrun processes of 1/RANKS of the envs each (default 2, as measured;
 # scripts/stages.sh), stage 1 as one. A stage resumes with the RANKS it started with.
 # Re-running the script after an interruption resumes the stage it was in (--resume); a finished
@@ -23,5 +24,5 @@ RANKS=$ranks stage depth depth "policy.warm_start=$state_ckpt" "$@"
 depth_ckpt=$(newest depth)
 RANKS=$ranks stage depth_long depth_long "policy.warm_start=$depth_ckpt" "$@"
 long_ckpt=$(newest depth_long)
-RANKS=$ranks stage depth_union depth_union "policy.warm_start=$long_ckpt" "$@"
-echo "shipped policy candidate: $(newest depth_union)"
+RANKS=$ranks stage depth_union_wide depth_union_wide "policy.warm_start=$long_ckpt" "$@"
+echo "shipped policy candidate: $(newest depth_union_wide)"

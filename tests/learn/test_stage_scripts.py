@@ -71,7 +71,7 @@ def test_train_shipped_runs_stage_1_on_one_process_and_stages_2_to_4_on_two(tmp_
     previous = "state"
     for call, (stage, split) in zip(calls[1:], [("depth", "num_envs=256 ppo.minibatch_size=8192"),
                                                ("depth_long", "num_envs=256 ppo.minibatch_size=12800"),
-                                               ("depth_union", "num_envs=256 ppo.minibatch_size=12800")]):
+                                               ("depth_union_wide", "num_envs=256 ppo.minibatch_size=12800")]):
         assert call == (f"{TORCHRUN} --config {stage} --run-dir {runs}/{stage} --seed 0 run.progress_bar=false {split} "
                         f"policy.warm_start={runs}/{previous}/checkpoints/model_000001.pt")
         previous = stage
@@ -79,11 +79,11 @@ def test_train_shipped_runs_stage_1_on_one_process_and_stages_2_to_4_on_two(tmp_
     again = _train_shipped(env, runs)[4:]
     assert again[0] == f"train --resume {runs}/state run.progress_bar=false"
     assert again[1:] == [f"{TORCHRUN} --resume {runs}/{s} run.progress_bar=false"
-                         for s in ("depth", "depth_long", "depth_union")]
+                         for s in ("depth", "depth_long", "depth_union_wide")]
 
 
 def test_train_shipped_with_one_rank_runs_every_stage_in_one_process(tmp_path: Path) -> None:
     env = _fake_cli(tmp_path) | {"RANKS": "1"}
     calls = _train_shipped(env, tmp_path / "runs")
     assert [c.split()[:3] for c in calls] == [["train", "--config", s] for s in
-                                              ("state", "depth", "depth_long", "depth_union")]
+                                              ("state", "depth", "depth_long", "depth_union_wide")]

@@ -61,7 +61,7 @@ def test_preset_file_errors(tmp_path) -> None:
 def test_every_shipped_preset_loads_and_the_close_stages_differ_from_long_only_in_their_worlds() -> None:
     cfgs = {name: load_train_cfg(name) for name in preset_names()}
     assert {"depth", "depth_long", "depth_close", "depth_block", "depth_slalom", "depth_cage", "depth_mix",
-            "depth_ground", "depth_bounds", "depth_union"} <= set(cfgs)
+            "depth_ground", "depth_bounds", "depth_union", "depth_union_wide"} <= set(cfgs)
     long, close, block = cfgs["depth_long"], cfgs["depth_close"], cfgs["depth_block"]
     assert close.env.world.obstacles.extra_clearance == 0.0 and long.env.world.obstacles.extra_clearance == 1.0
     assert close.env.world.generator.r_range == (3.0, 18.0) and close.env.world.generator.size_range == (1.0, 2.0)
@@ -112,6 +112,10 @@ def test_every_shipped_preset_loads_and_the_close_stages_differ_from_long_only_i
     assert union.env == ground.env and (union.ppo, union.encoder) == (ground.ppo, ground.encoder)
     assert union.curriculum == dataclasses.replace(ground.curriculum, start=0.0) and union.run.iterations == 320
     assert union.policy == dataclasses.replace(ground.policy, warm_start="policies/two_process/stage3.pt")
+    # the shipped stage 4: depth_union with a wider trunk, for the 270 iterations that fit the budget
+    wide = cfgs["depth_union_wide"]
+    assert wide.policy == dataclasses.replace(union.policy, hidden_dims=(512, 256, 128, 64))
+    assert wide.run.iterations == 270 and dataclasses.replace(wide, policy=union.policy, run=union.run) == union
 
 
 def test_teacher_and_student_are_stage_2_with_privileged_geometry_and_dagger() -> None:
