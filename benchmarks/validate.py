@@ -49,6 +49,10 @@ from dronerace.world.config import OrbitPoolCfg
 SEED = 987_654_321
 WALLS = ((-120.0, -120.0, -60.0), (120.0, 120.0, 100.0))
 SETS = ("L1", "L4", "L1long", "L4close", "L4block", "L4slalom")
+WORLDS = 2
+"""Version of the random world draws a row was measured on: 1 until 2026-12-23, when float rounding
+still decided whether an orbit obstacle on an obstacle-free sphere stayed (the level-4 sets' worlds
+changed with ``world.obstacles.ON_SPHERE_TOL``); 2 since. Rows without the field are version 1."""
 
 
 def validation_cfgs(env_cfg) -> dict:
@@ -85,7 +89,7 @@ def main() -> None:
     rows = []
     for it in args.iterations:
         ckpt = checkpoint_path(args.run, it)
-        row = {"run": args.run.name, "iteration": it, "episodes": args.episodes, "cpu": cpu,
+        row = {"run": args.run.name, "iteration": it, "episodes": args.episodes, "cpu": cpu, "worlds": WORLDS,
                **{k: success_rate(ckpt, c, args.episodes, SEED)["success"] for k, c in cfgs.items()}}
         row["score"], row["sets"] = sum(row[k] for k in SETS) / len(SETS), len(SETS)
         print(row, flush=True)
@@ -101,13 +105,16 @@ def write(points: list[dict]) -> None:
     """results/validation.json and the BENCHMARKS.md section of these rows (scores recomputed)."""
     for p in points:  # rows measured before a set existed: the mean of the sets they have
         p.setdefault("episodes", 128)  # rows measured before the count was recorded per row
+        p.setdefault("worlds", 1)
         have = [k for k in SETS if k in p]
         p["score"], p["sets"] = sum(p[k] for k in have) / len(have), len(have)
         p.pop("score3", None)
-    points.sort(key=lambda p: (p["run"], p["iteration"], p["episodes"], p.get("cpu") or ""))
+    points.sort(key=lambda p: (p["run"], p["iteration"], p["episodes"], p.get("cpu") or "", p["worlds"]))
     payload = {"machine": machine_info("cpu"), "seed": SEED, "points": points}
-    most = max(p["episodes"] for p in points if p["sets"] == len(SETS))
-    best = max((p for p in points if p["sets"] == len(SETS) and p["episodes"] == most), key=lambda p: p["score"])
+    newest = max(p["worlds"] for p in points)
+    full = [p for p in points if p["sets"] == len(SETS) and p["worlds"] == newest]
+    most = max(p["episodes"] for p in full)
+    best = max((p for p in full if p["episodes"] == most), key=lambda p: p["score"])
     lines = ["## validation", "",
              "`benchmarks/validate.py`: deterministic policy, one episode on each of `episodes` fresh "
              f"random segments per set (seed {SEED}, used by no evaluation suite): L1 / L4 = evaluation "
@@ -118,19 +125,21 @@ def write(points: list[dict]) -> None:
              "gates up to 34 deg oblique, 8 waypoints (250 steps) and no other obstacles; score = the mean of the sets a row "
              "was measured on (sets: 3 before L4close existed, 4 before L4block, 5 before L4slalom); cpu = "
              "the CPU model of the row (— = before it was recorded: an Intel Xeon or an AMD EPYC; the same "
-             "policy on another model can differ by a few episodes). Best of the six-set rows "
-             f"with the most episodes ({most}): "
+             "policy on another model can differ by a few episodes); worlds = the version of the world draws "
+             "(1: until 2026-12-23, when float rounding decided whether some level-4 orbit obstacles stayed; "
+             "2: since; compare scores within one version). Best of the six-set rows "
+             f"on worlds {newest} with the most episodes ({most}): "
              f"`{best['run']}` iteration {best['iteration']} (score {best['score']:.3f}).", "",
-             "| run | iteration | episodes | cpu | " + " | ".join(f"{k} %" for k in SETS) + " | sets | score |",
-             "|---|---|---|---|" + "---|" * (len(SETS) + 2)]
-    lines += [f"| {p['run']} | {p['iteration']} | {p['episodes']} | {p.get('cpu') or '—'} | "
+             "| run | iteration | episodes | cpu | worlds | " + " | ".join(f"{k} %" for k in SETS) + " | sets | score |",
+             "|---|---|---|---|---|" + "---|" * (len(SETS) + 2)]
+    lines += [f"| {p['run']} | {p['iteration']} | {p['episodes']} | {p.get('cpu') or '—'} | {p['worlds']} | "
               + " | ".join(_pct(p.get(k)) for k in SETS) + f" | {p['sets']} | {p['score']:.3f} |" for p in points]
     print(write_results("validation", payload, "\n".join(lines)))
 
 
 def _key(p: dict) -> tuple:
-    """A row's identity; rows from before ``episodes`` (128) or ``cpu`` (None) were recorded."""
-    return p["run"], p["iteration"], p.get("episodes", 128), p.get("cpu")
+    """A row's identity; rows from before ``episodes`` (128), ``cpu`` (None) or ``worlds`` (1) were recorded."""
+    return p["run"], p["iteration"], p.get("episodes", 128), p.get("cpu"), p.get("worlds", 1)
 
 
 def _pct(x: float | None) -> str:

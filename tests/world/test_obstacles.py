@@ -15,7 +15,8 @@ from dronerace.errors import ConfigError
 from dronerace.sim.frames import quat_conj, quat_rotate
 from dronerace.world.config import GateDressingCfg, ObstacleCfg, OrbitPoolCfg, ShapeSizeCfg, WaypointGenCfg, WorldCfg
 from dronerace.world.generator import generate_waypoints
-from dronerace.world.obstacles import gate_half_extents, num_prims, obstacle_counts, place_obstacles, segment_ranges
+from dronerace.world.obstacles import (ON_SPHERE_TOL, _outside, gate_half_extents, num_prims, obstacle_counts,
+                                      place_obstacles, segment_ranges)
 from dronerace.world.scene import Kind, Tag
 from dronerace.world.waypoints import Waypoints
 
@@ -101,9 +102,25 @@ def test_no_active_obstacle_origin_in_free_spheres(level_like):
     assert scene.num_prims == num_prims(cfg, 4)
     origin, active = _origins(scene, cfg, 4)
     dist = (origin.unsqueeze(2) - wp.pos_w[:, None, :3]).norm(dim=-1)  # spheres of waypoints 0, 1, 2
-    inside = (dist < rho[:, None, :3] - 1e-4).any(-1)  # float noise on the sphere surface aside
+    inside = (dist <= rho[:, None, :3] + ON_SPHERE_TOL).any(-1)  # closed balls, on-sphere included
     assert not (inside & active).any()
     assert (inside & ~active).any()  # the test exercises the clearing, it is not vacuous
+
+
+def test_origin_on_a_free_sphere_is_cleared_whatever_the_rounding():
+    """An obstacle placed at exactly the free radius (range_j = 0) lands a few ulp inside or outside
+    the sphere in float32, far from the origin; it is cleared either way, and 1 mm out it stays."""
+    centre = torch.tensor([[[97.3, -51.7, 23.9]]])  # (N=1, K=1, 3) m: coordinates whose ulp is ~8e-6 m
+    radius = torch.tensor([[3.38]])
+    az = torch.linspace(0.0, 2 * math.pi, 512)
+    direction = torch.stack((az.cos() * 0.6, az.sin() * 0.6, torch.full_like(az, 0.8)), -1)
+    on = centre + radius.unsqueeze(-1) * direction.unsqueeze(0)  # (1, 512, 3)
+    gap = (on - centre).norm(dim=-1) - radius
+    assert (gap > 0).any() and (gap < 0).any()  # rounding puts some outside, some inside the sphere
+    active = torch.ones(1, 512, dtype=torch.bool)
+    assert not _outside(on, active, centre, radius).any()
+    off = centre + (radius + 1e-3).unsqueeze(-1) * direction.unsqueeze(0)
+    assert _outside(off, active, centre, radius).all()
 
 
 def test_hidden_slots_are_inactive_and_gate_bars_follow_flags():

@@ -7,10 +7,12 @@ before's (recorded as ``shipped`` before that); ``shipped`` (``depth_union``: bl
 segments, the ground near the gates) when it shipped, from the config it was trained with (its
 successor ``depth_union_wide`` trains a wider network on the same worlds: the same fingerprint). Each
 tensor's position-weighted sum must match to 1e-7 (relative): room for last-ulp differences between
-CPU vector units, none for a changed draw. One exception, measured: in the ``shipped`` world one
-slot's ``active`` flag differs between the Intel Xeon the value was pinned on and an AMD EPYC
-(every other tensor agrees to 1e-7; likely a placement test decided within float rounding, not
-traced), so that entry lists both CPUs' values.
+CPU vector units, none for a changed draw.
+
+The ``active`` entries of ``level3``, ``level4`` and the three policy worlds were re-pinned when the
+obstacle-free spheres got their tolerance (``world.obstacles.ON_SPHERE_TOL``): orbit obstacles placed
+at exactly the free radius had been kept or cleared by float rounding, and the ``shipped`` world's
+``active`` differed between an Intel Xeon and an AMD EPYC for that reason; now they are all cleared.
 """
 
 from __future__ import annotations
@@ -64,14 +66,14 @@ EXPECTED: dict[str, dict[str, float]] = {
         'wp_pos': 959.0503490473095, 'wp_quat': -1.3385204722917834, 'wp_width': 81.07405931718887,
         'wp_height': 80.89215597414201, 'wp_gate': 24.0, 'kind': 1955.3405284704131,
         'pos': 93882.40701977396, 'quat': 264.1174582104486, 'size': 4905.007759018126,
-        'active': 3757.2080387048754, 'tag': 9105.744696687756, 'ground_z': 110.2350263595581,
+        'active': 3735.5969482694454, 'tag': 9105.744696687756, 'ground_z': 110.2350263595581,
         'lo': -966.9565217391305, 'hi': 966.9565217391305, 'rho': 162.8018579790669,
     },
     'level4': {
         'wp_pos': 970.285170682598, 'wp_quat': -4.529172350487521, 'wp_width': 81.07405931718887,
         'wp_height': 80.89215597414201, 'wp_gate': 24.0, 'kind': 1955.3405284704131,
         'pos': 93403.88733529294, 'quat': 210.28938681328606, 'size': 4905.007759018126,
-        'active': 3758.7614439895797, 'tag': 9105.744696687756, 'ground_z': 87.13740055901663,
+        'active': 3737.1503535541497, 'tag': 9105.744696687756, 'ground_z': 87.13740055901663,
         'lo': -966.9565217391305, 'hi': 966.9565217391305, 'rho': 162.8018579790669,
     },
     'default': {
@@ -85,22 +87,21 @@ EXPECTED: dict[str, dict[str, float]] = {
         'wp_pos': 1716.8218195004897, 'wp_quat': 22.675119097593257, 'wp_width': 104.74222483787129,
         'wp_height': 109.5675627956999, 'wp_gate': 48.0, 'kind': 1957.542711741185,
         'pos': 95268.43899492302, 'quat': -1.8216106133604626, 'size': 4986.5434491457045,
-        'active': 2811.171937477281, 'tag': 9112.590330788804, 'ground_z': 128.7474639756339,
+        'active': 2786.102871683024, 'tag': 9112.590330788804, 'ground_z': 128.7474639756339,
         'lo': -3579.130434782609, 'hi': 4073.04347826087, 'rho': 153.36369675778326,
     },
     'depth_block': {
         'wp_pos': 1716.8218195004897, 'wp_quat': 22.675119097593257, 'wp_width': 104.74222483787129,
         'wp_height': 109.5675627956999, 'wp_gate': 48.0, 'kind': 1956.7200862378727,
         'pos': 96338.85071490135, 'quat': 23.148254399427913, 'size': 5090.757491703391,
-        'active': 2823.4236435501257, 'tag': 9207.203736974488, 'ground_z': 129.64670957837785,
+        'active': 2798.3697448796265, 'tag': 9207.203736974488, 'ground_z': 129.64670957837785,
         'lo': -3579.130434782609, 'hi': 4073.04347826087, 'rho': 153.36369675778326,
     },
     'shipped': {
         'wp_pos': 1653.9818927841588, 'wp_quat': 25.3812997246756, 'wp_width': 104.74222483787129,
         'wp_height': 109.5675627956999, 'wp_gate': 48.0, 'kind': 1956.7200862378727,
         'pos': 89964.15857986824, 'quat': 35.732361342130304, 'size': 5044.481231690304,
-        # active: Intel Xeon (pinned), AMD EPYC (one slot flips; see the module docstring)
-        'active': (2769.323751347467, 2759.868127919511), 'tag': 9207.203736974488, 'ground_z': 183.7526672908238,
+        'active': 2747.9694574200503, 'tag': 9207.203736974488, 'ground_z': 183.7526672908238,
         'lo': -3579.130434782609, 'hi': 4073.04347826087, 'rho': 153.36369675778326,
     },
 }
@@ -110,8 +111,7 @@ def _check(name: str, world: World) -> None:
     got, want = fingerprint(world), EXPECTED[name]
     assert got.keys() == want.keys()
     for key in got:
-        accepted = want[key] if isinstance(want[key], tuple) else (want[key],)
-        assert any(got[key] == pytest.approx(w, rel=1e-7, abs=1e-9) for w in accepted), f"{name}: {key}: {got[key]}"
+        assert got[key] == pytest.approx(want[key], rel=1e-7, abs=1e-9), f"{name}: {key}: {got[key]}"
 
 
 @pytest.mark.parametrize("level", LEVELS)

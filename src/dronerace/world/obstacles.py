@@ -33,6 +33,11 @@ from dronerace.world.scene import Scene, Tag
 from dronerace.world.shapes import Prims
 from dronerace.world.waypoints import Waypoints
 
+ON_SPHERE_TOL = 2e-5
+"""m: an obstacle origin this close to an obstacle-free sphere counts as on it (cleared). An obstacle
+placed at exactly the free radius (range_j = 0) lands within ~1e-6 m of the sphere in float32 (measured
+on the level-4 worlds; a few ulp at 100 m), on either side depending on the CPU's vector units; a
+random draw landing within 20 µm of it is rare (nearest seen: 37 µm)."""
 ORBIT_SHAPES = ("box", "capsule", "wireframe", "cylinder", "hollow_cuboid", "sphere")
 """Orbit pools, in slot order."""
 
@@ -235,9 +240,10 @@ def _outside(origin: Tensor, active: Tensor, centres: Tensor, radii: Tensor) -> 
 
     origin: (N, M, 3) m; active: (N, M); centres: (N, K, 3) m; radii: (N, K) m. Returns (N, M) bool.
     """
-    # closed balls: with range_j = 0 a tree or orbit obstacle lands exactly on a sphere, and float
-    # noise must not decide whether it stays
-    inside = ((origin.unsqueeze(2) - centres.unsqueeze(1)).norm(dim=-1) <= radii.unsqueeze(1)).any(-1)
+    # closed balls, with a tolerance: with range_j = 0 a tree or orbit obstacle lands on a sphere up
+    # to float rounding, and that rounding (which differs between CPUs) must not decide whether it stays
+    dist = (origin.unsqueeze(2) - centres.unsqueeze(1)).norm(dim=-1)
+    inside = (dist <= radii.unsqueeze(1) + ON_SPHERE_TOL).any(-1)
     return active & ~inside
 
 
