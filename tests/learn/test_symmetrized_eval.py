@@ -1,0 +1,56 @@
+"""scripts/symmetrized_eval.py: the deploy-time symmetrized policy is mirror-equivariant, and its
+``mirror`` mode is the mirror image of the policy."""
+
+from __future__ import annotations
+
+import importlib.util
+from pathlib import Path
+
+import torch
+from tensordict import TensorDict
+from torch.testing import assert_close
+
+from dronerace.learn.symmetry import action_mirror, state_mirror, waypoints_mirror
+
+SCRIPT = Path(__file__).resolve().parents[2] / "scripts" / "symmetrized_eval.py"
+
+
+def _script():
+    spec = importlib.util.spec_from_file_location("symmetrized_eval", SCRIPT)
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module
+
+
+def _obs(gen: torch.Generator, n: int = 5) -> TensorDict:
+    return TensorDict({"state": torch.randn(n, 18, generator=gen), "waypoints": torch.randn(n, 34, generator=gen),
+                       "last_action": torch.randn(n, 4, generator=gen),
+                       "depth": torch.rand(n, 1, 3, 4, generator=gen)}, batch_size=[n])
+
+
+def _mirror(obs: TensorDict) -> TensorDict:
+    return TensorDict({"state": state_mirror()(obs["state"]), "waypoints": waypoints_mirror()(obs["waypoints"]),
+                       "last_action": action_mirror()(obs["last_action"]), "depth": obs["depth"].flip(-1)},
+                      batch_size=obs.batch_size)
+
+
+class _Linear:
+    """A one-sided toy policy: a fixed random linear map of every group."""
+
+    def __init__(self, gen: torch.Generator) -> None:
+        self.weight = torch.randn(18 + 34 + 4 + 12, 4, generator=gen)
+
+    def __call__(self, obs: TensorDict) -> torch.Tensor:
+        x = torch.cat([obs["state"], obs["waypoints"], obs["last_action"], obs["depth"].flatten(1)], -1)
+        return x @ self.weight
+
+
+def test_symmetrized_policy_is_mirror_equivariant_and_mirror_mode_is_the_image():
+    gen = torch.Generator().manual_seed(0)
+    f, obs, module = _Linear(gen), _obs(gen), _script()
+    sym = module.Symmetrized(f, average=True)
+    assert_close(sym(_mirror(obs)), action_mirror()(sym(obs)))  # pi(M o) = A pi(o)
+    assert not torch.allclose(f(_mirror(obs)), action_mirror()(f(obs)))  # f itself is not: the test can fail
+    image = module.Symmetrized(f, average=False)
+    assert_close(image(obs), action_mirror()(f(_mirror(obs))))
+    assert_close(sym(obs), 0.5 * (f(obs) + image(obs)))
