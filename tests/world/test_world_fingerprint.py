@@ -12,7 +12,8 @@ CPU vector units, none for a changed draw.
 The ``active`` entries of ``level3``, ``level4`` and the three policy worlds were re-pinned when the
 obstacle-free spheres got their tolerance (``world.obstacles.ON_SPHERE_TOL``): orbit obstacles placed
 at exactly the free radius had been kept or cleared by float rounding, and the ``shipped`` world's
-``active`` differed between an Intel Xeon and an AMD EPYC for that reason; now they are all cleared.
+``active`` differed between an Intel Xeon and an AMD EPYC, most likely for that reason (env 2 has
+one, 0.0 m from its sphere on the EPYC; not re-checked on a Xeon); now they are all cleared.
 """
 
 from __future__ import annotations
