@@ -20,7 +20,7 @@ from torch import Tensor
 
 import dronerace.evaluate.rollout as rollout
 from dronerace.app.evaluate import evaluate
-from dronerace.learn.symmetry import action_mirror, state_mirror, waypoints_mirror
+from dronerace.learn.symmetry import ObservationMirror
 
 
 class Symmetrized:
@@ -30,13 +30,12 @@ class Symmetrized:
     def __init__(self, policy, average: bool) -> None:
         self.policy, self.average = policy, average
         self.obs_dims = getattr(policy, "obs_dims", None)
-        self.state, self.waypoints, self.action = state_mirror(), waypoints_mirror(), action_mirror()
+        self.mirror = ObservationMirror(["state", "waypoints", "last_action"], depth_resolution=None)
 
     def __call__(self, obs: TensorDict) -> Tensor:
-        mirrored = TensorDict({"state": self.state(obs["state"]), "waypoints": self.waypoints(obs["waypoints"]),
-                               "last_action": self.action(obs["last_action"]), "depth": obs["depth"].flip(-1)},
-                              batch_size=obs.batch_size)
-        image = self.action(self.policy(mirrored))
+        mirrored = self.mirror.observations(obs)
+        mirrored["depth"] = obs["depth"].flip(-1)  # the raw (N, 1, H, W) image: columns reversed
+        image = self.mirror.actions(self.policy(mirrored))
         return 0.5 * (self.policy(obs) + image) if self.average else image
 
 

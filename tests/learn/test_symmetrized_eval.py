@@ -10,7 +10,7 @@ import torch
 from tensordict import TensorDict
 from torch.testing import assert_close
 
-from dronerace.learn.symmetry import action_mirror, state_mirror, waypoints_mirror
+from dronerace.learn.symmetry import ObservationMirror, action_mirror
 
 SCRIPT = Path(__file__).resolve().parents[2] / "scripts" / "symmetrized_eval.py"
 
@@ -29,9 +29,9 @@ def _obs(gen: torch.Generator, n: int = 5) -> TensorDict:
 
 
 def _mirror(obs: TensorDict) -> TensorDict:
-    return TensorDict({"state": state_mirror()(obs["state"]), "waypoints": waypoints_mirror()(obs["waypoints"]),
-                       "last_action": action_mirror()(obs["last_action"]), "depth": obs["depth"].flip(-1)},
-                      batch_size=obs.batch_size)
+    mirrored = ObservationMirror(["state", "waypoints", "last_action"], None).observations(obs)
+    mirrored["depth"] = obs["depth"].flip(-1)
+    return mirrored
 
 
 class _Linear:
