@@ -14,12 +14,14 @@ this one measurement, not a CLI option.
 from __future__ import annotations
 
 import argparse
+import sys
 
 from tensordict import TensorDict
 from torch import Tensor
 
 import dronerace.evaluate.rollout as rollout
 from dronerace.app.evaluate import evaluate
+from dronerace.errors import DroneraceError
 from dronerace.learn.symmetry import ObservationMirror
 
 
@@ -49,7 +51,10 @@ def main() -> None:
     args = parser.parse_args()
     load = rollout.resolve_policy
     rollout.resolve_policy = lambda spec, env, device: Symmetrized(load(spec, env, device), args.mode == "sym")
-    evaluate(suite=args.suite, policy=args.checkpoint, out_dir=args.out, progress=False, mirror=args.mirror)
+    try:
+        evaluate(suite=args.suite, policy=args.checkpoint, out_dir=args.out, progress=False, mirror=args.mirror)
+    except DroneraceError as exc:  # a missing checkpoint, an unknown suite: the evaluator's own message
+        sys.exit(f"symmetrized_eval: {exc}")
 
 
 if __name__ == "__main__":

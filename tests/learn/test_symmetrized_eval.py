@@ -4,6 +4,8 @@
 from __future__ import annotations
 
 import importlib.util
+import subprocess
+import sys
 from pathlib import Path
 
 import torch
@@ -54,3 +56,11 @@ def test_symmetrized_policy_is_mirror_equivariant_and_mirror_mode_is_the_image()
     image = module.Symmetrized(f, average=False)
     assert_close(image(obs), action_mirror()(f(_mirror(obs))))
     assert_close(sym(obs), 0.5 * (f(obs) + image(obs)))
+
+
+def test_a_missing_checkpoint_is_a_message_not_a_traceback(tmp_path):
+    out = subprocess.run([sys.executable, str(SCRIPT), "sym", "hard", str(tmp_path / "none.pt"), str(tmp_path / "out")],
+                         capture_output=True, text=True, timeout=300)
+    assert out.returncode != 0
+    assert "symmetrized_eval: policy checkpoint" in out.stderr and "not found" in out.stderr
+    assert "Traceback" not in out.stderr
