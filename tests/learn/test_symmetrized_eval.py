@@ -1,5 +1,5 @@
-"""scripts/symmetrized_eval.py: the deploy-time symmetrized policy is mirror-equivariant, and its
-``mirror`` mode is the mirror image of the policy."""
+"""scripts/symmetrized_eval.py: the deploy-time symmetrized policy is mirror-equivariant, its
+``mirror`` mode is the mirror image of the policy, and its one-sided modes latch the side per segment."""
 
 from __future__ import annotations
 
@@ -56,6 +56,38 @@ def test_symmetrized_policy_is_mirror_equivariant_and_mirror_mode_is_the_image()
     image = module.Symmetrized(f, average=False)
     assert_close(image(obs), action_mirror()(f(_mirror(obs))))
     assert_close(sym(obs), 0.5 * (f(obs) + image(obs)))
+
+
+def _segment_obs(gen: torch.Generator, first: list[float], second: list[float]) -> TensorDict:
+    """One env's observation whose next two gates are centred at ``first`` and ``second`` (body
+    frame, units of 20 m): every corner at the centre's distance and direction."""
+    obs = _obs(gen, n=1)
+    blocks = []
+    for centre in (torch.tensor(first), torch.tensor(second)):
+        dist = centre.norm()
+        blocks.append(torch.cat([torch.ones(1), dist.repeat(4), (centre / dist).repeat(4)]))
+    obs["waypoints"] = torch.cat(blocks).unsqueeze(0)
+    return obs
+
+
+def test_one_sided_policy_mirrors_the_other_side_and_latches_it_per_segment():
+    gen = torch.Generator().manual_seed(1)
+    f, module = _Linear(gen), _script()
+    centres = module.gate_centres(_segment_obs(gen, [0.2, 0.0, 0.0], [0.3, 0.1, 0.0])["waypoints"])
+    assert_close(centres, torch.tensor([[[0.2, 0.0, 0.0], [0.3, 0.1, 0.0]]]))
+    left, right = module.Canonical(f, left=True), module.Canonical(f, left=False)
+    image = lambda o: action_mirror()(f(_mirror(o)))  # noqa: E731
+    turn_left = _segment_obs(gen, [0.2, 0.0, 0.0], [0.3, 0.1, 0.0])
+    assert_close(left(turn_left), f(turn_left))
+    assert_close(right(turn_left), image(turn_left))
+    # the same segment, the drone yawed so that the second gate now lies right of the first: kept
+    same = _segment_obs(gen, [0.19, 0.01, 0.0], [0.3, -0.02, 0.0])
+    assert_close(left(same), f(same))
+    assert_close(right(same), image(same))
+    # the first gate passed: the old second gate is the next one, the turn after it goes right
+    passed = _segment_obs(gen, [0.28, -0.02, 0.0], [0.4, -0.2, 0.0])
+    assert_close(left(passed), image(passed))
+    assert_close(right(passed), f(passed))
 
 
 def test_a_missing_checkpoint_is_a_message_not_a_traceback(tmp_path):
