@@ -8,9 +8,9 @@ depth image flipped left-right) and A that of the action (``dronerace.learn.symm
 flies A f(M o) alone, which on the mirrored tracks (``--mirror``) is f's own flight mirrored up to
 float rounding (a check of the maps). ``left`` (``right``) shows f every segment's turn as a left
 (right) one: f(o) where the gate after the next lies left (right) of the next, A f(M o) where it
-does not, decided once per segment (:class:`Canonical`). Everything else is ``dronerace eval``'s: the checkpoint's env,
-the suite's seeds, the run directory. It wraps the evaluator's policy loader, so it is a script for
-this one measurement, not a CLI option.
+does not, decided once per segment (:class:`Canonical`). Everything else is ``dronerace eval``'s:
+the checkpoint's env, the suite's seeds, the run directory. It wraps the evaluator's policy
+loader, so it is a script for this one measurement, not a CLI option.
 """
 
 from __future__ import annotations
@@ -18,14 +18,20 @@ from __future__ import annotations
 import argparse
 import sys
 
-from tensordict import TensorDict
 import torch
+from tensordict import TensorDict
 from torch import Tensor
 
 import dronerace.evaluate.rollout as rollout
 from dronerace.app.evaluate import evaluate
+from dronerace.env.observations import NUM_OBS_WAYPOINTS, WAYPOINT_DIM
 from dronerace.errors import DroneraceError
 from dronerace.learn.symmetry import ObservationMirror
+
+
+def _observation_mirror() -> ObservationMirror:
+    """M of the state, waypoints and last_action groups; the raw depth image is flipped apart."""
+    return ObservationMirror(["state", "waypoints", "last_action"], depth_resolution=None)
 
 
 def _mirrored(mirror: ObservationMirror, obs: TensorDict) -> TensorDict:
@@ -37,8 +43,8 @@ def _mirrored(mirror: ObservationMirror, obs: TensorDict) -> TensorDict:
 def gate_centres(waypoints: Tensor) -> Tensor:
     """waypoints: (N, 34) observation group -> (N, 2, 3) the next two gates' centres, body frame
     (FLU), in units of the corner distance scale (20 m; distances clamped at 1)."""
-    block = waypoints.view(-1, 2, 17)
-    dist, unit = block[..., 1:5], block[..., 5:17].reshape(-1, 2, 4, 3)
+    block = waypoints.view(-1, NUM_OBS_WAYPOINTS, WAYPOINT_DIM)  # [cosine, 4 distances, 4 x 3 unit vectors]
+    dist, unit = block[..., 1:5], block[..., 5:17].reshape(-1, NUM_OBS_WAYPOINTS, 4, 3)
     return (dist.unsqueeze(-1) * unit).mean(2)
 
 
@@ -51,7 +57,7 @@ class Canonical:
     def __init__(self, policy, left: bool) -> None:
         self.policy, self.left = policy, left
         self.obs_dims = getattr(policy, "obs_dims", None)
-        self.mirror = ObservationMirror(["state", "waypoints", "last_action"], depth_resolution=None)
+        self.mirror = _observation_mirror()
         self.last: Tensor | None = None  # (N, 2, 3) the last step's gate centres
         self.flip: Tensor | None = None  # (N,) bool, the latched side
 
@@ -75,7 +81,7 @@ class Symmetrized:
     def __init__(self, policy, average: bool) -> None:
         self.policy, self.average = policy, average
         self.obs_dims = getattr(policy, "obs_dims", None)
-        self.mirror = ObservationMirror(["state", "waypoints", "last_action"], depth_resolution=None)
+        self.mirror = _observation_mirror()
 
     def __call__(self, obs: TensorDict) -> Tensor:
         image = self.mirror.actions(self.policy(_mirrored(self.mirror, obs)))
