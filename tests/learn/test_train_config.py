@@ -116,6 +116,12 @@ def test_every_shipped_preset_loads_and_the_close_stages_differ_from_long_only_i
     wide = cfgs["depth_union_wide"]
     assert wide.policy == dataclasses.replace(union.policy, hidden_dims=(512, 256, 128, 64))
     assert wide.run.iterations == 270 and dataclasses.replace(wide, policy=union.policy, run=union.run) == union
+    # its asymmetric-critic variant: the critic (stage 3's widths) reads the 16 nearest primitives
+    pcritic = cfgs["depth_union_wide_pcritic"]
+    assert pcritic.policy == dataclasses.replace(wide.policy, separate_critic=True, critic_geometry=True,
+                                                 critic_hidden_dims=(256, 128, 128, 64))
+    assert pcritic.env == dataclasses.replace(wide.env, obs=dataclasses.replace(wide.env.obs, geometry=16))
+    assert dataclasses.replace(pcritic, policy=wide.policy, env=wide.env) == wide
 
 
 def test_teacher_and_student_are_stage_2_with_privileged_geometry_and_dagger() -> None:

@@ -85,6 +85,13 @@ class PolicyCfg(Validated):
     """False: the critic shares the trunk (rl_games ``separate: False``); True: own trunk of the same widths."""
     privileged_critic: bool = False
     """Critic reads the env's ``critic`` group instead of the actor input (needs separate_critic)."""
+    critic_geometry: bool = False
+    """Asymmetric actor-critic: the separate critic also reads the privileged ``geometry`` group (the
+    env's ``obs.geometry`` nearest obstacle primitives, training only), the actor does not (needs
+    separate_critic and obs.geometry > 0)."""
+    critic_hidden_dims: tuple[int, ...] = bounded((), 1, 4096)
+    """Trunk widths of a separate critic; empty: ``hidden_dims``. A warm start from a shared-trunk
+    checkpoint builds the critic from that trunk and its value head, so these must be at least its widths."""
     warm_start: str = ""
     """A training checkpoint whose actor (and value normalizer) start a new run: layers of equal shape are
     copied, the first layer's columns are matched by observation group and new groups' columns start at
@@ -249,8 +256,15 @@ class TrainCfg(Validated):
         if self.run.respawn and not self.run.naive:
             raise ConfigError(f"{source}: {prefix}run.respawn: only for naive runs (the default run re-spawns "
                               "every env in randomize()); set run.naive=true or drop it")
-        if self.policy.privileged_critic and not self.policy.separate_critic:
-            raise ConfigError(f"{source}: {prefix}policy.privileged_critic: needs policy.separate_critic=true")
+        for flag in ("privileged_critic", "critic_geometry"):
+            if getattr(self.policy, flag) and not self.policy.separate_critic:
+                raise ConfigError(f"{source}: {prefix}policy.{flag}: needs policy.separate_critic=true")
+        if self.policy.critic_geometry and self.env.obs.geometry == 0:
+            raise ConfigError(f"{source}: {prefix}policy.critic_geometry: needs env.obs.geometry > 0 (the number of "
+                              "nearest obstacle primitives the critic reads)")
+        if self.policy.critic_geometry and self.dagger.teacher:
+            raise ConfigError(f"{source}: {prefix}policy.critic_geometry: a DAgger round trains no critic; turn one "
+                              "of them off")
         if self.ppo.mirror_augment and self.dagger.teacher:
             raise ConfigError(f"{source}: {prefix}ppo.mirror_augment: a DAgger round replaces the PPO update it "
                               "augments; turn one of them off")

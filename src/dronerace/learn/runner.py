@@ -39,15 +39,23 @@ ACTOR_GROUPS = (LATENT, GEOMETRY, "state", "waypoints", "last_action")
 with a teacher's privileged ``geometry`` after the depth features."""
 
 
-def teacher_only(cfg: TrainCfg, group: str) -> bool:
-    """Whether ``group`` is, in this run, the teacher's input alone: the privileged ``geometry`` of a
-    DAgger run (its student never reads it, and its checkpoint does not list it)."""
-    return bool(cfg.dagger.teacher) and group == GEOMETRY
+def privileged_only(cfg: TrainCfg, group: str) -> bool:
+    """Whether ``group`` is, in this run, read by the teacher or the critic alone: the privileged
+    ``geometry`` of a DAgger run or of an asymmetric critic (``policy.critic_geometry``). The trained
+    policy never reads it, and its checkpoint's ``obs_dims`` do not list it."""
+    return group == GEOMETRY and (bool(cfg.dagger.teacher) or cfg.policy.critic_geometry)
 
 
 def actor_groups(cfg: TrainCfg, groups: Iterable[str]) -> list[str]:
     """The groups the trained policy reads, in :data:`ACTOR_GROUPS` order, of the env's ``groups``."""
-    return [g for g in ACTOR_GROUPS if g in groups and not teacher_only(cfg, g)]
+    return [g for g in ACTOR_GROUPS if g in groups and not privileged_only(cfg, g)]
+
+
+def critic_groups(cfg: TrainCfg, actor: list[str]) -> list[str]:
+    """The groups the critic reads: the actor's (or the env's ``critic`` group with
+    ``policy.privileged_critic``), then ``geometry`` with ``policy.critic_geometry``."""
+    groups = ["critic"] if cfg.policy.privileged_critic else list(actor)
+    return groups + [GEOMETRY] if cfg.policy.critic_geometry else groups
 
 
 @dataclass
@@ -80,7 +88,7 @@ class RandomizingRunner(OnPolicyRunner):
         """
         obs = env.get_observations()
         actor = actor_groups(cfg, obs.keys())
-        critic = ["critic"] if cfg.policy.privileged_critic else actor
+        critic = critic_groups(cfg, actor)
         train_cfg = {"num_steps_per_env": cfg.ppo.num_steps_per_env, "save_interval": cfg.run.save_interval,
                      "obs_groups": {"actor": actor, "critic": critic}, "algorithm": {"class_name": RacingPPO},
                      "actor": {}, "critic": {}, "policy": cfg.policy, "ppo": cfg.ppo, "generator": generator}

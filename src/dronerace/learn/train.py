@@ -63,7 +63,7 @@ from dronerace.learn.encoded_env import EncodedEnv, feature_dim
 from dronerace.learn.encoder import VAE, load_dce
 from dronerace.learn.models import init_parameters
 from dronerace.learn.ppo import RacingPPO
-from dronerace.learn.runner import FIRST_EPISODE_FINISH, IterationStats, RandomizingRunner, teacher_only
+from dronerace.learn.runner import FIRST_EPISODE_FINISH, IterationStats, RandomizingRunner, privileged_only
 from dronerace.learn.warm_start import warm_start
 from dronerace.sim.device import resolve_device
 
@@ -201,10 +201,11 @@ class _Session:
         else:
             self.vae = self._encoder(obs, state)
         features = self.flat if self.flat is not None else (self.vae.encoder.to(device) if self.vae else None)
-        # a DAgger student's checkpoint must not list the teacher's privileged group: loaders read
-        # the policy's input groups from obs_dims
-        self.obs_dims = {("latent" if k == "depth" else k): (feature_dim(features) if k == "depth" else int(v.shape[-1]))
-                         for k, v in obs.items() if not teacher_only(cfg, k)}
+        # a checkpoint must not list a group only the teacher or the critic reads: loaders read the
+        # policy's input groups from obs_dims
+        widths = {("latent" if k == "depth" else k): (feature_dim(features) if k == "depth" else int(v.shape[-1]))
+                  for k, v in obs.items()}
+        self.obs_dims = {k: v for k, v in widths.items() if not privileged_only(cfg, k)}
         self.encoded = EncodedEnv(self.env, features, cfg.encoder.sample_latent,
                                   self.generators["latent"], cfg.encoder.batch_size)
         runner = DaggerRunner if cfg.dagger.teacher else RandomizingRunner
@@ -213,7 +214,7 @@ class _Session:
             self._restore(state)
         else:
             if cfg.policy.warm_start:
-                warm_start(self.runner.alg, Path(cfg.policy.warm_start), self.obs_dims, self.runner.cfg["obs_groups"],
+                warm_start(self.runner.alg, Path(cfg.policy.warm_start), widths, self.runner.cfg["obs_groups"],
                            keep_std=cfg.policy.warm_start_std, keep_optimizer=cfg.policy.warm_start_optimizer)
             if self.runner.is_distributed:
                 self.runner.alg.broadcast_parameters()

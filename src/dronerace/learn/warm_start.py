@@ -11,6 +11,10 @@ A wider trunk (``policy.hidden_dims`` at least the old widths, layer by layer, s
 grown the same way: the old units come first, each new unit keeps its fresh initialization for
 its input weights and bias, and every weight *from* a new unit to an old unit or head starts at
 zero, so the new units change nothing until training moves those weights.
+
+A run with a separate critic that starts from a shared-trunk checkpoint gets the old trunk and
+value head as its critic (columns matched by group the same way, so a privileged group the critic
+alone reads starts at zero): its first values are exactly the old ones.
 """
 
 from __future__ import annotations
@@ -94,6 +98,42 @@ def widen(old: torch.Tensor, fresh: torch.Tensor, key: str, source: Path) -> tor
 STD_PARAM = "distribution.log_std_param"
 """State-dict key of the actor's state-independent log-std (rsl_rl GaussianDistribution, std_type log)."""
 
+VALUE_HEAD = "value_head."
+"""State-dict prefix of a shared-trunk actor's value head; a separate critic's head is ``mlp.1``."""
+
+
+def grown_into(loaded: dict[str, torch.Tensor], new_state: dict[str, torch.Tensor], checkpoint: Path,
+               what: str) -> dict[str, torch.Tensor]:
+    """``loaded`` with every tensor narrower than its ``new_state`` counterpart :func:`widen`-ed.
+
+    Raises:
+        DroneraceError: other layers than ``new_state`` has, or a narrower dimension.
+    """
+    if set(loaded) != set(new_state):
+        raise DroneraceError(f"policy.warm_start: {checkpoint} has the {what} layers {sorted(loaded)}, the new "
+                             f"policy {sorted(new_state)} (policy.hidden_dims needs as many layers; separate_critic "
+                             f"must match, or the checkpoint share its trunk)")
+    return {key: widen(value, new_state[key], key, checkpoint) if value.shape != new_state[key].shape else value
+            for key, value in loaded.items()}
+
+
+def critic_from_value_path(actor_state: dict[str, torch.Tensor], old_groups: list[str], old_dims: dict[str, int],
+                           critic: torch.nn.Module, critic_groups: list[str], dims: dict[str, int],
+                           checkpoint: Path) -> None:
+    """Load a shared-trunk actor's trunk and value head into a separate ``critic`` (widened where wider).
+
+    Args:
+        actor_state: the old actor's state dict (trunk ``mlp.0``, value head ``value_head``).
+        old_groups, old_dims: the old input groups (concatenation order) and widths.
+        critic: the new critic, a :class:`~dronerace.learn.models.TrunkModel` with a 1-d head.
+        critic_groups, dims: its input groups and every group's width in the new run.
+        checkpoint: the old checkpoint (for messages).
+    """
+    loaded = {k: v for k, v in actor_state.items() if k.startswith("mlp.0.")}
+    loaded |= {"mlp.1." + k[len(VALUE_HEAD):]: v for k, v in actor_state.items() if k.startswith(VALUE_HEAD)}
+    loaded[FIRST_LAYER] = first_layer_columns(loaded[FIRST_LAYER], old_groups, old_dims, critic_groups, dims)
+    critic.load_state_dict(grown_into(loaded, critic.state_dict(), checkpoint, "critic"), strict=True)
+
 
 def warm_start(alg: RacingPPO, checkpoint: Path, obs_dims: dict[str, int], obs_groups: dict[str, list[str]],
                keep_std: bool = True, keep_optimizer: bool = False) -> None:
@@ -101,9 +141,9 @@ def warm_start(alg: RacingPPO, checkpoint: Path, obs_dims: dict[str, int], obs_g
     and, where ``alg``'s trunk is wider, the layers (:func:`widen`).
 
     Args:
-        alg: the new run's PPO (shared-trunk actor-critic).
+        alg: the new run's PPO (shared-trunk actor-critic, or a separate critic: see the module docstring).
         checkpoint: a dronerace training checkpoint.
-        obs_dims: group -> width of the new run.
+        obs_dims: group -> width of the new run, every group its actor or critic reads.
         obs_groups: the new run's ``{"actor": [...], ...}``.
         keep_std: copy the old log-std too; False keeps the new actor's initial log-std.
         keep_optimizer: also load the old run's optimizer state and adaptive learning rate; the
@@ -126,17 +166,19 @@ def warm_start(alg: RacingPPO, checkpoint: Path, obs_dims: dict[str, int], obs_g
     if keep_optimizer and (old_groups != obs_groups["actor"] or any(old_dims[g] != obs_dims[g] for g in old_groups)):
         raise DroneraceError(f"policy.warm_start_optimizer: {checkpoint} reads the groups {old_groups}, the new "
                              f"policy {obs_groups['actor']} (or other widths): the optimizer state fits the same input only")
+    split = any(k.startswith(VALUE_HEAD) for k in loaded) and not any(k.startswith(VALUE_HEAD) for k in new_state)
+    if split:  # shared trunk -> separate critic: the old value path becomes the critic
+        if keep_optimizer:
+            raise DroneraceError(f"policy.warm_start_optimizer: {checkpoint} shares its trunk with the critic, the "
+                                 "new policy has a separate critic: the optimizer state fits the same networks only")
+        critic_from_value_path(loaded, old_groups, old_dims, alg.critic, obs_groups["critic"], obs_dims, checkpoint)
+        loaded = {k: v for k, v in loaded.items() if not k.startswith(VALUE_HEAD)}
     loaded[FIRST_LAYER] = first_layer_columns(loaded[FIRST_LAYER], old_groups, old_dims, obs_groups["actor"], obs_dims)
-    if set(loaded) != set(new_state):
-        raise DroneraceError(f"policy.warm_start: {checkpoint} has the layers {sorted(loaded)}, the new policy "
-                             f"{sorted(new_state)} (policy.hidden_dims needs as many layers; separate_critic must match)")
-    grown = [key for key, value in loaded.items() if value.shape != new_state[key].shape]
+    grown = [key for key, value in loaded.items() if key in new_state and value.shape != new_state[key].shape]
     if keep_optimizer and grown:
         raise DroneraceError(f"policy.warm_start_optimizer: {checkpoint}'s trunk is narrower than policy.hidden_dims "
                              f"({grown[0]}): the optimizer state fits the same widths only")
-    for key in grown:
-        loaded[key] = widen(loaded[key], new_state[key], key, checkpoint)
-    actor.load_state_dict(loaded, strict=True)
+    actor.load_state_dict(grown_into(loaded, new_state, checkpoint, "actor"), strict=True)
     if "value_normalizer_state_dict" in state:
         alg.value_normalizer.load_state_dict(state["value_normalizer_state_dict"])
     if keep_optimizer:
