@@ -89,6 +89,8 @@ def test_critic_reads_geometry_and_starts_as_the_parents_value(tmp_path: Path, t
     (["policy.critic_geometry=true", "env.obs.geometry=4"], "critic_geometry: needs policy.separate_critic=true"),
     (["policy.critic_geometry=true", "policy.separate_critic=true"], "critic_geometry: needs env.obs.geometry > 0"),
     (["policy.critic_hidden_dims=[0]"], "critic_hidden_dims"),
+    (["policy.critic_geometry=true", "policy.separate_critic=true", "env.obs.geometry=4", "dagger.teacher=runs/t"],
+     "critic_geometry: a DAgger round trains no critic"),
 ])
 def test_asymmetric_critic_config_errors(overrides: list[str], message: str) -> None:
     with pytest.raises(ConfigError, match=message):
