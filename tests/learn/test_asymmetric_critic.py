@@ -21,6 +21,8 @@ from dronerace.learn.train import train
 HW = (3, 4)
 GEOMETRY_WIDTH = 5
 ASYMMETRIC = ["encoder.kind=flat", "env.obs.geometry=1", "policy.separate_critic=true", "policy.critic_geometry=true"]
+"""Overrides of an asymmetric run; ``env.obs.geometry`` only switches the group on: the toy env
+(``fake_factory(..., geometry=GEOMETRY_WIDTH)``) decides its width."""
 
 
 def _obs(n: int) -> TensorDict:
@@ -97,10 +99,13 @@ def test_asymmetric_critic_config_errors(overrides: list[str], message: str) -> 
         load_train_cfg("state", overrides)
 
 
-def test_a_narrower_critic_than_the_parents_trunk_is_a_clear_error(tmp_path: Path, tiny: list[str]) -> None:
+def test_a_narrower_critic_or_a_kept_optimizer_is_a_clear_error(tmp_path: Path, tiny: list[str]) -> None:
     parent = train("state", tiny + ["encoder.kind=flat", "run.iterations=1"], run_dir=tmp_path / "parent",
                    env_factory=fake_factory(HW))
+    child = tiny + ASYMMETRIC + [f"policy.warm_start={latest_checkpoint(parent)}"]
+    factory = fake_factory(HW, geometry=GEOMETRY_WIDTH)
     with pytest.raises(DroneraceError, match="may only widen"):
-        train("state", tiny + ASYMMETRIC + [f"policy.warm_start={latest_checkpoint(parent)}",
-                                            "policy.critic_hidden_dims=[128,128,128,64]"],
-              run_dir=tmp_path / "child", env_factory=fake_factory(HW, geometry=GEOMETRY_WIDTH))
+        train("state", child + ["policy.critic_hidden_dims=[128,128,128,64]"], run_dir=tmp_path / "c0",
+              env_factory=factory)
+    with pytest.raises(DroneraceError, match="shares its trunk with the critic.*fits the same networks only"):
+        train("state", child + ["policy.warm_start_optimizer=true"], run_dir=tmp_path / "c1", env_factory=factory)

@@ -102,17 +102,23 @@ VALUE_HEAD = "value_head."
 """State-dict prefix of a shared-trunk actor's value head; a separate critic's head is ``mlp.1``."""
 
 
-def grown_into(loaded: dict[str, torch.Tensor], new_state: dict[str, torch.Tensor], checkpoint: Path,
-               what: str) -> dict[str, torch.Tensor]:
-    """``loaded`` with every tensor narrower than its ``new_state`` counterpart :func:`widen`-ed.
+def check_layers(loaded: dict[str, torch.Tensor], new_state: dict[str, torch.Tensor], checkpoint: Path,
+                 what: str) -> None:
+    """Raise unless ``loaded`` (the old ``what`` network) has the same layers as ``new_state``.
 
     Raises:
-        DroneraceError: other layers than ``new_state`` has, or a narrower dimension.
+        DroneraceError: other layers (another depth, or a value head on one side only).
     """
     if set(loaded) != set(new_state):
         raise DroneraceError(f"policy.warm_start: {checkpoint} has the {what} layers {sorted(loaded)}, the new "
                              f"policy {sorted(new_state)} (policy.hidden_dims needs as many layers; separate_critic "
-                             f"must match, or the checkpoint share its trunk)")
+                             f"must match, unless the checkpoint shares its trunk and the new critic is separate)")
+
+
+def widened(loaded: dict[str, torch.Tensor], new_state: dict[str, torch.Tensor],
+            checkpoint: Path) -> dict[str, torch.Tensor]:
+    """``loaded`` (layers as :func:`check_layers` checked) with every tensor whose shape differs from
+    its ``new_state`` counterpart :func:`widen`-ed into it."""
     return {key: widen(value, new_state[key], key, checkpoint) if value.shape != new_state[key].shape else value
             for key, value in loaded.items()}
 
@@ -132,7 +138,9 @@ def critic_from_value_path(actor_state: dict[str, torch.Tensor], old_groups: lis
     loaded = {k: v for k, v in actor_state.items() if k.startswith("mlp.0.")}
     loaded |= {"mlp.1." + k[len(VALUE_HEAD):]: v for k, v in actor_state.items() if k.startswith(VALUE_HEAD)}
     loaded[FIRST_LAYER] = first_layer_columns(loaded[FIRST_LAYER], old_groups, old_dims, critic_groups, dims)
-    critic.load_state_dict(grown_into(loaded, critic.state_dict(), checkpoint, "critic"), strict=True)
+    new_state = critic.state_dict()
+    check_layers(loaded, new_state, checkpoint, "critic")
+    critic.load_state_dict(widened(loaded, new_state, checkpoint), strict=True)
 
 
 def warm_start(alg: RacingPPO, checkpoint: Path, obs_dims: dict[str, int], obs_groups: dict[str, list[str]],
@@ -174,11 +182,12 @@ def warm_start(alg: RacingPPO, checkpoint: Path, obs_dims: dict[str, int], obs_g
         critic_from_value_path(loaded, old_groups, old_dims, alg.critic, obs_groups["critic"], obs_dims, checkpoint)
         loaded = {k: v for k, v in loaded.items() if not k.startswith(VALUE_HEAD)}
     loaded[FIRST_LAYER] = first_layer_columns(loaded[FIRST_LAYER], old_groups, old_dims, obs_groups["actor"], obs_dims)
-    grown = [key for key, value in loaded.items() if key in new_state and value.shape != new_state[key].shape]
+    check_layers(loaded, new_state, checkpoint, "actor")
+    grown = [key for key, value in loaded.items() if value.shape != new_state[key].shape]
     if keep_optimizer and grown:
         raise DroneraceError(f"policy.warm_start_optimizer: {checkpoint}'s trunk is narrower than policy.hidden_dims "
                              f"({grown[0]}): the optimizer state fits the same widths only")
-    actor.load_state_dict(grown_into(loaded, new_state, checkpoint, "actor"), strict=True)
+    actor.load_state_dict(widened(loaded, new_state, checkpoint), strict=True)
     if "value_normalizer_state_dict" in state:
         alg.value_normalizer.load_state_dict(state["value_normalizer_state_dict"])
     if keep_optimizer:
