@@ -3,11 +3,24 @@
 from __future__ import annotations
 
 import dataclasses
+import hashlib
+import json
+import textwrap
 
 import pytest
+import yaml
 
+from dronerace.cfg import to_dict
 from dronerace.errors import ConfigError
-from dronerace.learn.config import Schedule, load_train_cfg, preset_names
+from dronerace.learn.config import (
+    MAX_BASE_DEPTH,
+    Schedule,
+    TrainCfg,
+    load_train_cfg,
+    load_train_preset,
+    preset_names,
+    train_cfg_from_dict,
+)
 
 
 def test_paper_preset_is_the_paper() -> None:
@@ -145,3 +158,177 @@ def test_per_rank_overrides_split_envs_and_minibatch() -> None:
     assert per_rank_overrides(block, "depth_block", 1) == ["num_envs=512", "ppo.minibatch_size=25600"]
     with pytest.raises(ConfigError, match="depth_block's num_envs 512 and ppo.minibatch_size 25600 must both divide"):
         per_rank_overrides(block, "depth_block", 3)
+
+
+# --- base: a preset stated as its difference from another ---------------------------------------
+
+
+def _write(path, text: str):
+    path.parent.mkdir(parents=True, exist_ok=True)
+    path.write_text(textwrap.dedent(text))
+    return path
+
+
+def test_base_lies_under_the_child_mappings_merge_and_lists_are_replaced(tmp_path) -> None:
+    _write(tmp_path / "base.yaml", """\
+        env_preset: state
+        num_envs: 64
+        env:
+          episode:
+            max_steps: 99
+          world:
+            bounds_lo: [-50.0, -50.0, -10.0]
+        policy:
+          hidden_dims: [64, 64, 32]
+          init_log_std: -0.5
+        ppo:
+          num_steps_per_env: 16
+          minibatch_size: 256
+        run:
+          iterations: 7
+        """)
+    child = _write(tmp_path / "sub" / "child.yaml", """\
+        base: ../base.yaml   # relative to this file
+        num_envs: 32
+        env:
+          world:
+            bounds_lo: [-30.0, -30.0, -5.0]
+        policy:
+          hidden_dims: [128]
+        ppo:
+          minibatch_size: 128
+        """)
+    data, source = load_train_preset(child)
+    assert data == {"env_preset": "state", "num_envs": 32,
+                    "env": {"episode": {"max_steps": 99}, "world": {"bounds_lo": [-30.0, -30.0, -5.0]}},
+                    "policy": {"hidden_dims": [128], "init_log_std": -0.5},
+                    "ppo": {"num_steps_per_env": 16, "minibatch_size": 128}, "run": {"iterations": 7}}
+    assert source == f"{child} (bases: {tmp_path / 'sub' / '../base.yaml'})"
+    cfg = load_train_cfg(str(child))
+    assert cfg.env_preset == "state" and cfg.env.obs.camera is False  # env_preset from the base
+    assert cfg.num_envs == 32 and cfg.env.episode.max_steps == 99
+    assert cfg.env.world.bounds_lo == (-30.0, -30.0, -5.0)
+    assert cfg.policy.hidden_dims == (128,) and cfg.policy.init_log_std == -0.5  # replaced, not appended
+    assert (cfg.ppo.num_steps_per_env, cfg.ppo.minibatch_size, cfg.run.iterations) == (16, 128, 7)
+    # a grandchild on a shipped preset name; overrides still come last
+    grand = _write(tmp_path / "grand.yaml", "base: sub/child.yaml\nrun:\n  iterations: 9\n")
+    assert load_train_cfg(str(grand), ["num_envs=16"]) == dataclasses.replace(
+        cfg, num_envs=16, run=dataclasses.replace(cfg.run, iterations=9))
+    on_state = _write(tmp_path / "on_state.yaml", "base: state\nrun:\n  iterations: 3\n")
+    assert load_train_cfg(str(on_state)) == load_train_cfg("state", ["run.iterations=3"])
+
+
+def test_base_errors_name_the_file(tmp_path) -> None:
+    def child(text: str):
+        return str(_write(tmp_path / "child.yaml", text))
+
+    with pytest.raises(ConfigError, match=r"child\.yaml: base: unknown train preset 'nope'; shipped: cpu, depth, "):
+        load_train_cfg(child("base: nope\n"))
+    with pytest.raises(ConfigError, match=r"child\.yaml: base: .*missing\.yaml: file not found"):
+        load_train_cfg(child("base: missing.yaml\n"))
+    for value, shown in (("3", "3"), ("[state]", r"\['state'\]"), ("", "None"), ("''", "''"), ("{a: 1}", "{'a': 1}")):
+        with pytest.raises(ConfigError, match=rf"child\.yaml: base: expected a train preset name or a YAML path, "
+                                              rf"got {shown}$"):
+            load_train_cfg(child(f"base: {value}\n"))
+    with pytest.raises(ConfigError, match=r"child\.yaml: base: 'child\.yaml' makes a cycle: .*child\.yaml -> "
+                                          r".*child\.yaml$"):
+        load_train_cfg(child("base: child.yaml\n"))
+    _write(tmp_path / "a.yaml", "base: b.yaml\n")
+    _write(tmp_path / "b.yaml", "base: a.yaml\n")
+    with pytest.raises(ConfigError, match=r"b\.yaml: base: 'a\.yaml' makes a cycle: .*a\.yaml -> .*b\.yaml -> "
+                                          r".*a\.yaml$"):
+        load_train_cfg(str(tmp_path / "a.yaml"))
+    # p0 -> p1 -> ... -> p8 -> state: 9 bases, one more than MAX_BASE_DEPTH; p1 has 8 and loads
+    assert MAX_BASE_DEPTH == 8
+    for i in range(9):
+        _write(tmp_path / f"p{i}.yaml", f"base: p{i + 1}.yaml\n" if i < 8 else "base: state\n")
+    assert load_train_cfg(str(tmp_path / "p1.yaml")) == load_train_cfg("state")
+    with pytest.raises(ConfigError, match=r"p0\.yaml: base: a chain of more than 8 bases: .*p0\.yaml -> .*p1\.yaml"
+                                          r" -> .* -> .*p8\.yaml -> .*state\.yaml$"):
+        load_train_cfg(str(tmp_path / "p0.yaml"))
+    # a field error inside a base names the chain; a mapping that still holds base: is refused
+    _write(tmp_path / "bad_base.yaml", "env_preset: state\nppo:\n  horizon: 3\n")
+    with pytest.raises(ConfigError, match=r"child\.yaml \(bases: .*bad_base\.yaml\): ppo\.horizon: unknown field"):
+        load_train_cfg(child("base: bad_base.yaml\n"))
+    with pytest.raises(ConfigError, match=r"config\.yaml: base: a base preset is resolved when a preset file is read"):
+        train_cfg_from_dict({"base": "state"}, "config.yaml")
+
+
+def test_a_run_saves_its_config_resolved_and_resumes_from_it(tmp_path, tiny) -> None:
+    from fake_env import fake_factory
+
+    from dronerace.learn.checkpoint import load_checkpoint
+    from dronerace.learn.train import train
+
+    child = _write(tmp_path / "child.yaml", "base: state\npolicy:\n  hidden_dims: [32, 16]\n")
+    overrides = tiny + ["run.iterations=1", "run.save_interval=1"]
+    run = train(str(child), overrides, run_dir=tmp_path / "run", env_factory=fake_factory())
+    saved = yaml.safe_load((run / "config.yaml").read_text())
+    assert "base" not in saved and saved == to_dict(load_train_cfg(str(child), overrides))
+    assert saved["policy"]["hidden_dims"] == [32, 16] and saved["env_preset"] == "state"
+    train(str(child), ["run.iterations=2"], resume=run, env_factory=fake_factory())
+    state = load_checkpoint(run / "checkpoints" / "model_000002.pt")
+    assert state["iter"] == 2 and "base" not in state["config"]
+
+
+# --- every shipped preset, pinned ------------------------------------------------------------------
+
+PINNED = {
+    "cpu": "94765ef76b77d42af1582df443cecd7cd8e900d44cc14ae33ee9de2b23868435",
+    "depth": "ea3eaaf66d8b8dd674144b5831ec2df0adeb15300c47ce86cd35f1b879cb993d",
+    "depth_block": "303262e8c7fb66fdc1f27a2e2a515072cf79b925ad717b6c1234440ef5559445",
+    "depth_bounds": "34080726a400e403bbd0a283c6f609be14191dc6a4841c5e970745844934124c",
+    "depth_cage": "365a183b302af9450d89fb1f8b51a2c18826e0986f9bd074d159c128b3ec573d",
+    "depth_close": "cad14bb6d54297848fabd4d2e342ad9a4f40cd686d2af9c83b48a919f8e81f28",
+    "depth_ground": "d6f3770e16dc26e6571b95e7558822c2e1d29ae36c16929f543c3cca873cc376",
+    "depth_long": "1dbaa5a37725038dec29d7a290f5e059da8cb032f75544964da6524c3551f072",
+    "depth_mix": "30d75854950b2a75f47ad082bceb1411d5cfb981c71e0068aae2693437b5cd29",
+    "depth_slalom": "7034d336b23ed073e81c3c46e7fa7be987812a9c95223fa284f99d3c34c61d2b",
+    "depth_union": "bb24de624c564961a3dcfc367cb765918d4f9ccb3a31d8889794b56cfad7c5f8",
+    "depth_union_sym": "c06d9fc3b0af267783afdbb848cd6222aa77d192fbac304213884c741b8a9437",
+    "depth_union_wide": "61ce997a6e99c252526837a905e282e1a942fa56754f0a7f88fc2d9a13d08df8",
+    "depth_union_wide_pcritic": "933eadcdd1a123c5a495c6512419699a56a2fcf9d82d2372252e7be048a76529",
+    "paper": "44136fa355b3678a1146ad16f7e8649e94fb4fc21fe77e8310c060f61caaff8a",
+    "state": "3027f109917ab9921d368421064e7326f622c47582e7de6b6377bbab5529c9fe",
+    "student": "96bdaf41c7d6caabf781de9a920188b3a4bcf5da3d42c1fc153975b5e0715609",
+    "teacher": "c22499cc8ff0244ce27c8b58ce23637ca759ca2652b27f256c6529945f82a47d",
+}
+"""sha256 of each shipped train preset's resolved config (:func:`_stated`), so that restating a preset
+(e.g. on a ``base:``) cannot change what it trains. After a deliberate change of a preset, an env
+preset or a default a preset relies on, re-pin with::
+
+    .venv/bin/python tests/learn/test_train_config.py
+
+and paste the printed mapping here (review the diff: only the presets you meant to change may move).
+"""
+
+
+def _stated(name: str) -> str:
+    """Canonical JSON of preset ``name``'s resolved config (``to_dict(load_train_cfg(name))``, env
+    included), without the leaves equal to a default ``TrainCfg()``'s: a new field with a default
+    leaves every pin as it was, every value a preset, its bases or its env preset set is in it."""
+    def leaves(tree, prefix=""):
+        for key, value in tree.items():
+            if isinstance(value, dict):
+                yield from leaves(value, f"{prefix}{key}.")
+            else:
+                yield f"{prefix}{key}", value
+
+    defaults = dict(leaves(to_dict(TrainCfg())))
+    stated = {k: v for k, v in leaves(to_dict(load_train_cfg(name))) if k not in defaults or defaults[k] != v}
+    return json.dumps(stated, sort_keys=True, separators=(",", ":"))
+
+
+def print_pins() -> None:
+    print("{\n" + "".join(f'    "{n}": "{hashlib.sha256(_stated(n).encode()).hexdigest()}",\n'
+                          for n in preset_names()) + "}")
+
+
+def test_every_shipped_preset_resolves_as_pinned() -> None:
+    assert sorted(PINNED) == preset_names(), "a new or removed preset: re-pin (PINNED's docstring)"
+    moved = [n for n in preset_names() if hashlib.sha256(_stated(n).encode()).hexdigest() != PINNED[n]]
+    assert not moved, f"these presets now resolve to another config: {moved} (PINNED's docstring)"
+
+
+if __name__ == "__main__":
+    print_pins()

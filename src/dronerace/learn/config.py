@@ -1,8 +1,9 @@
 """Training configuration: a ``TrainCfg`` tree, presets in ``data/configs/train/*.yaml``, dotted overrides.
 
 A train preset names its env preset (``env_preset``) and may override env fields under ``env:``.
-:func:`load_train_cfg` merges: defaults -> the env preset -> the train preset -> overrides
-(``ppo.learning_rate=3e-4``, ``env.rewards.weights.progress=0.5``).
+It may also name a ``base:`` (another train preset), whose mapping it then only amends
+(:func:`load_train_preset`). :func:`load_train_cfg` merges: defaults -> the env preset -> the train
+preset (its base chain resolved) -> overrides (``ppo.learning_rate=3e-4``, ``env.rewards.weights.progress=0.5``).
 """
 
 from __future__ import annotations
@@ -276,8 +277,67 @@ def load_train_cfg(preset: str = "paper", overrides: list[str] | None = None) ->
     Raises:
         ConfigError: unknown preset, unknown field, out-of-range value or inconsistent settings.
     """
-    path = preset_path(preset)
-    return train_cfg_from_dict(load_yaml(path), str(path), parse_overrides(list(overrides or [])))
+    data, source = load_train_preset(preset_path(preset))
+    return train_cfg_from_dict(data, source, parse_overrides(list(overrides or [])))
+
+
+MAX_BASE_DEPTH = 8
+"""Most ``base:`` links one train preset may follow (its base, its base's base, ...)."""
+
+
+def load_train_preset(path: str | Path) -> tuple[dict, str]:
+    """A train preset file's mapping with its ``base:`` chain resolved, and the source naming it in errors.
+
+    ``base: NAME`` names a shipped train preset, ``base: PATH.yaml`` a file (a relative path is relative
+    to the file that names it). The base's mapping (its own base resolved first) lies under the
+    file's: mappings merge key by key, any other value (a number, a string, a list) is the file's.
+    The result holds no ``base`` key; the source is the file's path, followed by its bases' if any.
+
+    Raises:
+        ConfigError: naming the file: a base that is not a string, an unknown preset or missing file,
+            a cycle, or a chain of more than :data:`MAX_BASE_DEPTH` bases.
+    """
+    chain = [Path(path)]
+    layers = [load_yaml(path)]
+    while "base" in layers[-1]:
+        child, base = chain[-1], layers[-1].pop("base")
+        if not isinstance(base, str) or not base.strip():
+            raise ConfigError(f"{child}: base: expected a train preset name or a YAML path, got {base!r}")
+        base_path = _base_path(base, child)
+        names = " -> ".join(str(p) for p in [*chain, base_path])
+        if any(base_path.resolve() == p.resolve() for p in chain):
+            raise ConfigError(f"{child}: base: {base!r} makes a cycle: {names}")
+        if len(chain) > MAX_BASE_DEPTH:
+            raise ConfigError(f"{chain[0]}: base: a chain of more than {MAX_BASE_DEPTH} bases: {names}")
+        chain.append(base_path)
+        layers.append(load_yaml(base_path))
+    data: dict = {}
+    for layer in reversed(layers):
+        data = _deep_merge(data, layer)
+    bases = f" (bases: {', '.join(str(p) for p in chain[1:])})" if len(chain) > 1 else ""
+    return data, f"{chain[0]}{bases}"
+
+
+def _base_path(base: str, child: Path) -> Path:
+    """The file that ``base: <base>`` in train preset ``child`` names."""
+    if Path(base).suffix in (".yaml", ".yml"):
+        path = Path(base) if Path(base).is_absolute() else child.parent / base
+        if not path.is_file():
+            raise ConfigError(f"{child}: base: {path}: file not found")
+        return path
+    try:
+        return find_preset("train", base, "train preset")
+    except ConfigError as exc:
+        raise ConfigError(f"{child}: base: {exc}") from None
+
+
+def _deep_merge(under: dict, over: dict) -> dict:
+    """``under`` with ``over`` on top: a mapping in both merges key by key, anything else is ``over``'s."""
+    out = dict(under)
+    for key, value in over.items():
+        both = isinstance(value, dict) and isinstance(out.get(key), dict)
+        out[key] = _deep_merge(out[key], value) if both else value
+    return out
 
 
 def per_rank_overrides(cfg: TrainCfg, name: str, ranks: int) -> list[str]:
@@ -297,6 +357,9 @@ def per_rank_overrides(cfg: TrainCfg, name: str, ranks: int) -> list[str]:
 def train_cfg_from_dict(data: dict, source: str, overrides: dict | None = None) -> TrainCfg:
     """Build and validate a TrainCfg from a preset mapping (``source`` names it in errors) and overrides."""
     overrides = overrides or {}
+    if "base" in data:
+        raise ConfigError(f"{source}: base: a base preset is resolved when a preset file is read "
+                          "(load_train_cfg, load_train_preset); this mapping must be resolved already")
     env_preset = overrides.get("env_preset", data.get("env_preset", TrainCfg.env_preset))
     if not isinstance(env_preset, str):
         raise ConfigError(f"{source}: env_preset: expected a preset name, got {env_preset!r}")
