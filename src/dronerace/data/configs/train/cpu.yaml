@@ -1,5 +1,6 @@
 # The paper's recipe scaled to a CPU: 36x64 depth (env preset cpu) with the scaled DCE,
-# 64 envs x 160 steps (one 150-step episode fits a rollout), 4 minibatches.
+# 64 envs x 160 steps (one 150-step episode fits a rollout), 4 minibatches. Lost to PPO on the raw
+# depth image (docs/recipes.md, *Every recipe we ran*, row 0: it learned to head for gates only).
 env_preset: cpu
 num_envs: 64
 env:

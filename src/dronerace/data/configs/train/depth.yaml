@@ -1,7 +1,8 @@
-# Recipe "flat depth" (docs/recipes.md), the shipped obstacle-aware policy: PPO on the raw 16x9
-# depth image (per-pixel nearness, no encoder) + state + waypoints + last action, warm-started
-# from the shipped state policy (its weights copied, the depth columns at zero, the action std
-# restarted at 0.30), on level-4 worlds thinned by an obstacle-density curriculum (env preset depth).
+# Stage 2 of the shipped chain (state -> depth -> depth_long -> depth_union_wide; scripts/train_shipped.sh),
+# recipe "flat depth" (docs/recipes.md, *The recipe that ships*): PPO on the raw 16x9 depth image
+# (per-pixel nearness, no encoder) + state + waypoints + last action, warm-started from the stage-1
+# state policy (its weights copied, the depth columns at zero, the action std restarted at 0.30), on
+# level-4 worlds thinned by an obstacle-density curriculum (env preset depth).
 env_preset: depth
 num_envs: 512
 env:

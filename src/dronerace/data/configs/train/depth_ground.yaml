@@ -1,46 +1,16 @@
-# Recipe "flat depth, near ground" (docs/recipes.md, *Gates near the ground*): a sixth stage, the
-# `depth_mix` policy fine-tuned on the same worlds with the ground brought closer (obstacles.ground_dist
-# from (2, 5) m below the lowest gate's free sphere to (-1.5, 2.0) m, never above half that sphere):
-# every earlier stage had the ground at least 3.4 m below the lowest gate, the hard tracks' gates
-# stand 1.0-2.4 m above theirs, and `multistory` fails into the ground. Sized for two processes
-# (RANKS=2 in scripts/stages.sh); not part of train_shipped.sh.
-env_preset: depth
-num_envs: 512
+# A sixth stage, lost (docs/recipes.md, *Gates near the ground*): the `depth_mix` policy fine-tuned
+# on the same worlds with the ground brought closer (obstacles.ground_dist from (2, 5) m below the
+# lowest gate's free sphere to (-1.5, 2.0) m, never above half that sphere): every earlier stage had
+# the ground at least 3.4 m below the lowest gate, the hard tracks' gates stand 1.0-2.4 m above
+# theirs, and `multistory` fails into the ground. Sized for two processes (RANKS=2 in scripts/stages.sh).
+base: depth_mix
 env:
-  sim:
-    compile: true
-  episode:
-    max_steps: 200             # 8 s, one rollout (num_steps_per_env)
   world:
-    generator:
-      num_waypoints: 6
-      r_range: [3.0, 18.0]
-      size_range: [1.0, 2.0]
-      mix:
-        share: 0.5
     obstacles:
-      extra_clearance: 0.0
-      blocker_share: 0.5
       ground_dist: [-1.5, 2.0]
-    bounds_lo: [-120.0, -120.0, -60.0]
-    bounds_hi: [120.0, 120.0, 100.0]
-encoder:
-  kind: flat
 policy:
-  init_log_std: -1.2
   warm_start: policies/two_process/stage5.pt   # the depth_mix run's last checkpoint
-  warm_start_std: true
 curriculum:
-  enabled: true
   start: 0.5                   # the depth_mix run ended at density 0.65
-  up: 0.5
-  down: 0.3
-ppo:
-  num_steps_per_env: 200
-  minibatch_size: 25600
-  num_learning_epochs: 5
 run:
   iterations: 60
-  save_interval: 5
-  keep_checkpoints: 1000
-  torch_threads: 1
