@@ -174,3 +174,81 @@ def test_overrides_last_wins_and_a_value_used_as_a_section_is_an_error():
     assert parse_overrides(["a.b=1", "a.b=2"]) == {"a": {"b": 2}}  # on a command line the last one wins
     with pytest.raises(ConfigError, match=r"x: a is given both as a value and as a section"):
         parse_overrides(["a=1", "a.b=2"], "x")
+
+
+# Hostile inputs and faults, second round: every YAML the project reads goes through one strict loader.
+
+BOMB = "".join(f"{c}: &{c} [{', '.join([f'*{p}'] * 9) if p else ', '.join(['lol'] * 9)}]\n"
+               for p, c in zip(["", *"abcdefgh"], "abcdefghi"))
+"""A 'billion laughs' alias tree of ~390 bytes (9^9 leaves): it ran 47 s and took 6.5 GB."""
+
+
+def test_yaml_anchors_and_aliases_are_refused_at_once(tmp_path):
+    path = tmp_path / "bomb.yaml"
+    path.write_text(BOMB)
+    assert len(BOMB) < 500
+    with pytest.raises(ConfigError, match=r"bomb.yaml: line 1: YAML anchors and aliases are not accepted "
+                                          r"\(found &a\)"):
+        cfgmod.load_yaml(path)
+    path.write_text("a: 1\nb: *x\n")  # an alias alone (no anchor) is refused too, not a composer error
+    with pytest.raises(ConfigError, match=r"line 2: YAML anchors and aliases are not accepted \(found \*x\)"):
+        cfgmod.load_yaml(path)
+    path.write_text("a: {x: 1}\nb:\n  <<: {x: 2}\n  y: 3\n")
+    with pytest.raises(ConfigError, match=r"line 3: YAML merge keys \(<<\) are not accepted"):
+        cfgmod.load_yaml(path)
+    with pytest.raises(ConfigError, match=r"command line: override gains: YAML anchors and aliases are not accepted"):
+        cfgmod.parse_overrides(["gains=[&a 1, *a, *a]"])
+
+
+def test_duplicate_yaml_keys_are_refused_with_key_and_line(tmp_path):
+    path = tmp_path / "dup.yaml"
+    path.write_text("inner:\n  width: 8\n  tilt_deg: 1.0\n  width: 16\n")
+    with pytest.raises(ConfigError, match=r"dup.yaml: line 4: duplicate key 'width' \(first given on line 2\)"):
+        cfgmod.load_yaml(path)
+    path.write_text("name: cpu\nname: paper\n")
+    with pytest.raises(ConfigError, match=r"line 2: duplicate key 'name'"):
+        cfgmod.load_yaml(path)
+    with pytest.raises(ConfigError, match=r"command line: override inner: duplicate key 'width'"):
+        cfgmod.parse_overrides(["inner={width: 8, width: 16}"])
+    path.write_text("a: {x: 1}\nb: {x: 1}\n")  # the same key in two mappings is fine
+    assert cfgmod.load_yaml(path) == {"a": {"x": 1}, "b": {"x": 1}}
+
+
+def test_an_integer_of_more_than_4300_digits_is_a_clear_error(tmp_path):
+    path = tmp_path / "big.yaml"
+    path.write_text("inner:\n  width: " + "7" * 5000 + "\n")
+    with pytest.raises(ConfigError, match=r"big.yaml: line 2: an integer of 5000 digits is too long \(at most 4300\)"):
+        cfgmod.load_yaml(path)
+    path.write_text("inner:\n  width: 0x" + "f" * 4000 + "\n")  # few digits, a value of 4800 digits
+    with pytest.raises(ConfigError, match=r"line 2: an integer of more than 4300 decimal digits is too long"):
+        cfgmod.load_yaml(path)
+    with pytest.raises(ConfigError, match=r"command line: override inner.width: an integer of 5000 digits"):
+        cfgmod.parse_overrides(["inner.width=" + "7" * 5000])
+    path.write_text("inner:\n  tilt_deg: " + "7" * 4000 + "\n")  # readable, but beyond any float
+    with pytest.raises(ConfigError, match=r"inner.tilt_deg: 7{197}\.\.\. is out of range \[-90, 90\]$"):
+        cfgmod.update(OuterCfg(), cfgmod.load_yaml(path), str(path))
+
+
+@pytest.mark.parametrize("text, number", [("3e-4", 3e-4), ("1.5e0", 1.5), ("1e5", 1e5), (".5e3", 500.0),
+                                          ("-2E+3", -2000.0), ("1.E2", 100.0), ("1.5e-3", 1.5e-3)])
+def test_one_number_grammar_for_files_and_overrides(tmp_path, text, number):
+    """YAML 1.1 reads 3e-4 and 1.5e0 as strings; config files refused them while overrides took them."""
+    path = tmp_path / "n.yaml"
+    path.write_text(f"inner:\n  tilt_deg: {text}\n")
+    assert cfgmod.load_yaml(path) == {"inner": {"tilt_deg": number}}
+    assert cfgmod.parse_overrides([f"inner.tilt_deg={text}"]) == {"inner": {"tilt_deg": number}}
+    path.write_text(f"name: '{text}'\n")  # quoted, it stays a string
+    assert cfgmod.load_yaml(path) == {"name": text}
+
+
+def test_values_in_error_messages_are_bounded():
+    with pytest.raises(ConfigError) as err:
+        cfgmod.update(OuterCfg(), {"name": "x" * 100_000}, "long.yaml")
+    assert len(str(err.value)) < 400 and "long.yaml: name: 'xxx" in str(err.value)
+    with pytest.raises(ConfigError) as err:
+        cfgmod.update(OuterCfg(), {"k" * 100_000: 1}, "long.yaml")
+    assert len(str(err.value)) < 600
+    with pytest.raises(ConfigError) as err:
+        cfgmod.parse_overrides(["y" * 100_000])
+    assert len(str(err.value)) < 400
+    assert cfgmod.show(10**5000) == "<an integer of about 5000 digits>"

@@ -44,7 +44,9 @@ MAX_SEED = 2**62
 """Largest seed any config, track file or command accepts (torch generators take 64-bit seeds)."""
 
 _RANGE = "dronerace_range"
-_EXP_NUMBER = re.compile(r"[+-]?(\d+\.?\d*|\.\d+)[eE][+-]?\d+")
+_EXP_NUMBER = re.compile(r"[+-]?([0-9]+\.?[0-9]*|\.[0-9]+)[eE][+-]?[0-9]+$")
+"""Exponent forms YAML 1.1 leaves as strings (``3e-4``, ``1.5e0``, ``1e5``, ``.5e3``): every file and
+override reads them as numbers (:class:`_StrictLoader`)."""
 _CHOICES = "dronerace_choices"
 _DEFERRED: ContextVar[bool] = ContextVar("dronerace_cfg_deferred", default=False)
 
@@ -63,10 +65,96 @@ def bounded(default: Any, lo: float | None = None, hi: float | None = None, *,
 
 MAX_YAML_BYTES = 2**20
 """Largest config or track YAML file (1 MiB, some 20k waypoints; a 50 MB track exhausted 24 GB)."""
+MAX_INT_DIGITS = 4300
+"""Most digits of an integer in a YAML file or override (Python's own limit for reading one)."""
+MAX_SHOWN = 200
+"""Most characters of a value quoted in an error message."""
+
+
+def show(value: Any, limit: int = MAX_SHOWN) -> str:
+    """``repr(value)`` for an error message, cut to ``limit`` characters (a huge integer, which has
+    no repr, by its size)."""
+    try:
+        text = repr(value)
+    except ValueError:  # an int over sys.get_int_max_str_digits() digits, or a list holding one
+        text = (f"<an integer of about {int(value.bit_length() * 0.30103)} digits>" if isinstance(value, int)
+                else f"<a {type(value).__name__} holding a huge integer>")
+    return clip(text, limit)
+
+
+def clip(text: str, limit: int = MAX_SHOWN) -> str:
+    """``text`` cut to ``limit`` characters (an ellipsis marks the cut)."""
+    return text if len(text) <= limit else text[:limit - 3] + "..."
+
+
+class _Refused(Exception):
+    """A YAML construct the project does not read; ``line`` is 1-based."""
+
+    def __init__(self, line: int, problem: str) -> None:
+        super().__init__(f"line {line}: {problem}")
+        self.line, self.problem = line, problem
+
+
+class _StrictLoader(yaml.SafeLoader):
+    """The loader of every YAML the project reads (config presets, track files, levels, overrides).
+
+    ``yaml.SafeLoader`` plus four rules: anchors and aliases are refused (an alias tree of 386
+    bytes grew to 6.5 GB), so are merge keys (``<<``) and a key given twice in one mapping (the
+    second silently replaced the first), an integer of more than :data:`MAX_INT_DIGITS` digits is
+    refused instead of raising a bare ``ValueError``, and the exponent forms YAML 1.1 reads as
+    strings (``3e-4``, ``1.5e0``) are numbers.
+    """
+
+    def compose_node(self, parent: Any, index: Any) -> Any:
+        event = self.peek_event()
+        if isinstance(event, yaml.AliasEvent) or getattr(event, "anchor", None) is not None:
+            mark = "*" if isinstance(event, yaml.AliasEvent) else "&"
+            raise _Refused(event.start_mark.line + 1, f"YAML anchors and aliases are not accepted "
+                           f"(found {clip(mark + str(event.anchor), 60)}); write the value out")
+        return super().compose_node(parent, index)
+
+    def construct_mapping(self, node: Any, deep: bool = False) -> Any:
+        if isinstance(node, yaml.MappingNode):
+            seen: dict[Any, Any] = {}
+            for key_node, _ in node.value:
+                line = key_node.start_mark.line + 1
+                if key_node.tag == "tag:yaml.org,2002:merge":
+                    raise _Refused(line, "YAML merge keys (<<) are not accepted; write the keys out")
+                key = self.construct_object(key_node, deep=True)
+                try:
+                    first = seen.setdefault(key, key_node)
+                except TypeError:  # an unhashable key: the base class refuses it
+                    continue
+                if first is not key_node:
+                    raise _Refused(line, f"duplicate key {show(key, 60)} (first given on line "
+                                         f"{first.start_mark.line + 1}); give each key once")
+        return super().construct_mapping(node, deep)
+
+    def construct_yaml_int(self, node: Any) -> int:
+        digits = sum(ch.isdigit() for ch in node.value)
+        if digits > MAX_INT_DIGITS:
+            raise _Refused(node.start_mark.line + 1, f"an integer of {digits} digits is too long "
+                                                     f"(at most {MAX_INT_DIGITS})")
+        value = super().construct_yaml_int(node)
+        if abs(value) >= _INT_LIMIT:  # 0x/0b forms: few digits, a huge value
+            raise _Refused(node.start_mark.line + 1, f"an integer of more than {MAX_INT_DIGITS} decimal digits "
+                                                     "is too long")
+        return value
+
+
+_INT_LIMIT = 10**MAX_INT_DIGITS
+_StrictLoader.add_constructor("tag:yaml.org,2002:int", _StrictLoader.construct_yaml_int)
+_StrictLoader.add_implicit_resolver("tag:yaml.org,2002:float", _EXP_NUMBER, list("+-.0123456789"))
+
+
+def _parse_yaml(text: str) -> Any:
+    """``text`` read by :class:`_StrictLoader`; raises ``_Refused`` or ``yaml.YAMLError``."""
+    return yaml.load(text, Loader=_StrictLoader)  # noqa: S506 (a SafeLoader subclass)
 
 
 def load_yaml(path: str | Path) -> dict:
-    """Read a YAML mapping with ``yaml.safe_load``; an empty file is ``{}``."""
+    """Read a YAML mapping (safe types only; no anchors, aliases or duplicate keys, see
+    :class:`_StrictLoader`); an empty file is ``{}``."""
     path = Path(path)
     if not path.is_file():
         raise ConfigError(f"{path}: file not found")
@@ -75,9 +163,11 @@ def load_yaml(path: str | Path) -> dict:
         raise ConfigError(f"{path}: {size / 2**20:.1f} MiB is too large for a config or track file "
                           f"(at most {MAX_YAML_BYTES // 2**20} MiB)")
     try:
-        data = yaml.safe_load(path.read_text(encoding="utf-8"))
+        data = _parse_yaml(path.read_text(encoding="utf-8"))
+    except _Refused as exc:
+        raise ConfigError(f"{path}: {exc}") from None
     except yaml.YAMLError as exc:
-        raise ConfigError(f"{path}: not valid YAML ({exc})") from None
+        raise ConfigError(f"{path}: not valid YAML ({clip(str(exc), 2 * MAX_SHOWN)})") from None
     except UnicodeDecodeError as exc:
         raise ConfigError(f"{path}: not UTF-8 text (byte {exc.object[exc.start]:#04x} at offset {exc.start})") from None
     if data is None:
@@ -102,7 +192,7 @@ def find_preset(kind: str, preset: str, what: str, also: tuple[str, ...] = ()) -
         return path
     path = _preset_dir(kind) / f"{preset}.yaml"
     if not path.is_file():
-        raise ConfigError(f"unknown {what} {preset!r}; shipped: {', '.join([*also, *shipped_presets(kind)])}")
+        raise ConfigError(f"unknown {what} {show(preset)}; shipped: {', '.join([*also, *shipped_presets(kind)])}")
     return path
 
 
@@ -120,13 +210,15 @@ def parse_overrides(items: list[str], source: str = "command line") -> dict:
     out: dict = {}
     for item in items:
         if "=" not in item:
-            raise ConfigError(f"{source}: override {item!r} must look like key.sub=value")
+            raise ConfigError(f"{source}: override {show(item)} must look like key.sub=value")
         key, raw = item.split("=", 1)
         try:
-            value = yaml.safe_load(raw) if raw.strip() else ""
+            value = _parse_yaml(raw) if raw.strip() else ""
+        except _Refused as exc:
+            raise ConfigError(f"{source}: override {clip(key.strip())}: {exc.problem}") from None
         except yaml.YAMLError:
             value = raw
-        set_dotted(out, key.strip(), _number_or_self(value), source, last_wins=True)
+        set_dotted(out, key.strip(), value, source, last_wins=True)
     return out
 
 
@@ -139,17 +231,10 @@ def set_dotted(into: dict, key: str, value: Any, source: str, last_wins: bool = 
     for i, part in enumerate(parts[:-1]):
         node = node.setdefault(part, {})
         if not isinstance(node, dict):
-            raise ConfigError(f"{source}: {'.'.join(parts[:i + 1])} is given both as a value and as a section")
+            raise ConfigError(f"{source}: {clip('.'.join(parts[:i + 1]))} is given both as a value and as a section")
     if parts[-1] in node and not last_wins:
-        raise ConfigError(f"{source}: {key} is given twice")
+        raise ConfigError(f"{source}: {clip(key)} is given twice")
     node[parts[-1]] = value
-
-
-def _number_or_self(value: Any) -> Any:
-    """YAML 1.1 reads ``3e-4`` (no dot) as a string; a user typing it means the number."""
-    if isinstance(value, str) and _EXP_NUMBER.fullmatch(value.strip()):
-        return float(value)
-    return value
 
 
 class Validated:
@@ -227,14 +312,14 @@ def update_layers(cfg: T, layers: Sequence[tuple[dict, str]], prefix: str = "") 
 
 def _merge(cfg: T, data: dict, source: str, prefix: str) -> T:
     if not isinstance(data, dict):
-        raise ConfigError(f"{source}: {prefix.rstrip('.') or 'config'}: expected a mapping, got {data!r}")
+        raise ConfigError(f"{source}: {prefix.rstrip('.') or 'config'}: expected a mapping, got {show(data)}")
     fields = {f.name: f for f in dataclasses.fields(cfg)}
     hints = _hints(type(cfg))
     data = _retire_merged(cfg, data, source, prefix)
     changes = {}
     removed = getattr(type(cfg), "REMOVED_FIELDS", {})
     for key, value in data.items():
-        name = f"{prefix}{key}"
+        name = f"{prefix}{clip(str(key))}"
         if key in removed and key not in fields:
             _note_removed(f"{source}: {name}", removed[key])
             continue
@@ -268,8 +353,8 @@ def _retire_merged(cfg: Any, data: dict, source: str, prefix: str) -> dict:
         value = node.pop(leaf)
         kept = _lookup(data, new.split("."), _lookup_attr(cfg, new.split(".")))
         if value != kept:
-            raise ConfigError(f"{source}: {prefix}{old}: {value!r} differs from {prefix}{new} ({kept!r}); the two "
-                              f"are one field now ({prefix}{new}): set only that one")
+            raise ConfigError(f"{source}: {prefix}{old}: {show(value)} differs from {prefix}{new} ({show(kept)}); "
+                              f"the two are one field now ({prefix}{new}): set only that one")
         _note_removed(f"{source}: {prefix}{old}", f"it is {prefix}{new} now, which has the same value")
     return data
 
@@ -325,7 +410,7 @@ def _coerce(value: Any, hint: Any, field: dataclasses.Field, source: str, name: 
         origin, args = typing.get_origin(hint), typing.get_args(hint)
     if origin is tuple:
         if not isinstance(value, (list, tuple)):
-            raise ConfigError(f"{source}: {name}: expected a list, got {value!r}")
+            raise ConfigError(f"{source}: {name}: expected a list, got {show(value)}")
         if len(args) == 2 and args[1] is Ellipsis:
             elem_hints = [args[0]] * len(value)
         else:
@@ -338,38 +423,41 @@ def _coerce(value: Any, hint: Any, field: dataclasses.Field, source: str, name: 
 
 
 def _check_scalar(value: Any, hint: Any, field: dataclasses.Field, source: str, name: str) -> Any:
+    lo, hi = field.metadata.get(_RANGE, (None, None))
     if isinstance(hint, type) and issubclass(hint, enum.Enum):
         try:
             return hint(value)
         except ValueError:
             allowed = ", ".join(str(m.value) for m in hint)
-            raise ConfigError(f"{source}: {name}: {value!r} is not one of {allowed}") from None
+            raise ConfigError(f"{source}: {name}: {show(value)} is not one of {allowed}") from None
     if hint is bool:
         if not isinstance(value, bool):
-            raise ConfigError(f"{source}: {name}: expected true or false, got {value!r}")
+            raise ConfigError(f"{source}: {name}: expected true or false, got {show(value)}")
         return value
     if hint is int:
         if isinstance(value, bool) or not isinstance(value, int):
             if isinstance(value, float) and value.is_integer():
                 value = int(value)
             else:
-                raise ConfigError(f"{source}: {name}: expected an integer, got {value!r}")
+                raise ConfigError(f"{source}: {name}: expected an integer, got {show(value)}")
     elif hint is float:
         if isinstance(value, bool) or not isinstance(value, (int, float)):
-            raise ConfigError(f"{source}: {name}: expected a number, got {value!r}")
-        value = float(value)
+            raise ConfigError(f"{source}: {name}: expected a number, got {show(value)}")
+        try:
+            value = float(value)
+        except OverflowError:  # an integer beyond 1.8e308
+            raise ConfigError(f"{source}: {name}: {show(value)} is out of range [{_fmt(lo)}, {_fmt(hi)}]") from None
         if not math.isfinite(value):
-            raise ConfigError(f"{source}: {name}: expected a finite number, got {value!r}")
+            raise ConfigError(f"{source}: {name}: expected a finite number, got {show(value)}")
     elif hint is str:
         if not isinstance(value, str):
-            raise ConfigError(f"{source}: {name}: expected a string, got {value!r}")
+            raise ConfigError(f"{source}: {name}: expected a string, got {show(value)}")
     choices = field.metadata.get(_CHOICES)
     if choices is not None and value not in choices:
-        raise ConfigError(f"{source}: {name}: {value!r} is not one of {', '.join(map(str, choices))}")
-    lo, hi = field.metadata.get(_RANGE, (None, None))
+        raise ConfigError(f"{source}: {name}: {show(value)} is not one of {', '.join(map(str, choices))}")
     if isinstance(value, (int, float)) and not isinstance(value, bool):
         if (lo is not None and value < lo) or (hi is not None and value > hi):
-            raise ConfigError(f"{source}: {name}: {value} is out of range [{_fmt(lo)}, {_fmt(hi)}]")
+            raise ConfigError(f"{source}: {name}: {show(value)} is out of range [{_fmt(lo)}, {_fmt(hi)}]")
     return value
 
 

@@ -58,3 +58,52 @@ def test_out_folder_gets_the_default_name_and_unwritable_is_an_error(tmp_path):
         pytest.skip("needs Linux /proc")
     with pytest.raises(DroneraceError, match="/proc/dronerace-plot.png: cannot write the plot"):
         show_track("kebab", None, 0, target)
+
+
+TRACK = """name: {name}
+waypoints:
+  - {{position: [0, 0, 1.5], size: 1.8, gate: false}}
+  - {{position: [8, 1, 1.6], size: 1.5}}
+"""
+
+
+@pytest.mark.parametrize("name, stem", [
+    ("{tmp}/abs_escape", "{tmpslug}_abs_escape"),  # an absolute path wrote the PNG there
+    ("../x", "_._x"),                                 # ../ left --out DIR
+    ("a/b", "a_b"),
+    ("..", "_."),
+    ("'  ..\\\\evil .png'", "__..__evil_.png"),
+])
+def test_a_track_name_never_leaves_the_output_folder(tmp_path, monkeypatch, name, stem):
+    """The track's `name` decided where `track show` wrote (issue): it is made a safe file name."""
+    outside = tmp_path / "outside"
+    out_dir, cwd = outside / "out", outside / "cwd"
+    out_dir.mkdir(parents=True)
+    cwd.mkdir()
+    tmpslug = "".join(c if c.isalnum() or c in "-_." else "_" for c in str(tmp_path))
+    track = tmp_path / "t.yaml"
+    track.write_text(TRACK.format(name=name.format(tmp=tmp_path)))
+    written = show_track(str(track), None, 0, out_dir)
+    assert written.parent == out_dir and written.name == stem.format(tmpslug=tmpslug) + ".png"
+    monkeypatch.chdir(cwd)
+    assert show_track(str(track), None, 0, None).parent == cwd
+    files = sorted(p.relative_to(tmp_path) for p in tmp_path.rglob("*") if p.is_file())
+    assert files == sorted([Path("t.yaml"), written.relative_to(tmp_path), Path("outside/cwd") / written.name])
+
+
+def test_a_long_file_name_gives_a_short_png_name(tmp_path):
+    track = tmp_path / ("n" * 240 + ".yaml")  # no `name`: the 240-character stem is the name
+    track.write_text(TRACK.format(name="x").split("\n", 1)[1])
+    written = show_track(str(track), None, 0, tmp_path)
+    assert written.parent == tmp_path and len(written.name) == 84 and written.read_bytes()[:4] == PNG_MAGIC
+
+
+def test_cli_bad_track_name_is_one_line_exit_2(tmp_path, capsys):
+    from dronerace.cli import main
+
+    track = tmp_path / "t.yaml"
+    track.write_text(TRACK.format(name='"a\\0b"'))
+    assert main(["track", "show", str(track), "--out", str(tmp_path)]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and f"{track}: name: 'a\\x00b' holds the control character" in err
+    assert not list(tmp_path.glob("*.png"))

@@ -268,3 +268,20 @@ def test_viewer_in_headless_chromium(chromium: str, depth_run: Path, tmp_path: P
     assert (np.abs(view - 1.0).sum(-1) > 0.1).sum() > 2000  # not blank: many non-white pixels
     assert drone[0] != drone[1]  # the slider step moves the drone
     assert (np.abs(shots[0] - shots[1]).sum(-1) > 0.1).sum() > 500
+
+
+@pytest.mark.parametrize("name", ["../../etc/passwd", "/abs/x", "..", ".", "", "a\x00b", "π" * 300, "n" * 300,
+                                  "a\\b"])
+def test_slug_is_a_safe_short_file_name(name, tmp_path):
+    """Replay ids and per-track figure names are built from case/track names (issue: file names from
+    user-controlled strings): a slug never leaves its folder, nor is it too long or not ASCII."""
+    from dronerace.evaluate.replays import SLUG_MAX, slug
+
+    s = slug(name)
+    assert s and s.isascii() and len(s) <= SLUG_MAX and not s.startswith(".")
+    assert "/" not in s and "\\" not in s and "\x00" not in s
+    path = tmp_path / f"suite-{s}-env0-ep0.html"
+    path.write_text("x")
+    assert path.parent == tmp_path and path.exists()
+    assert slug("kebab_obstacles") == "kebab_obstacles" and slug("level-3+x") == "level-3_x"
+    assert slug("n" * 300) != slug("n" * 299 + "m")  # a cut name keeps a hash of the whole

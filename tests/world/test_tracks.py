@@ -261,3 +261,68 @@ def test_mirrored_world_is_the_mirror_image():
     hit = collision_info(scenes[0], pos, quat).prim
     hit_mirrored = collision_info(scenes[1], mirror_y(pos), quat_mirror_y(quat)).prim
     assert 0 < int((hit >= 0).sum()) < 256 and torch.equal(hit >= 0, hit_mirrored >= 0)
+
+
+# Hostile inputs and faults, second round.
+
+TEXT = """name: t
+waypoints:
+  - {position: [0, 0, 1], size: 1.5, gate: false}
+  - {position: [5, 0, 1], size: SIZE}
+obstacles:
+  - {shape: box, position: [2, 0, 1], size: [1, 1, 1]}
+"""
+
+
+def test_duplicate_keys_in_a_track_are_refused(tmp_path):
+    """A second `obstacles:` silently replaced the first (issue)."""
+    path = _write(tmp_path, TEXT.replace("SIZE", "1.5") + "obstacles: []\n")
+    with pytest.raises(ConfigError, match=r"t.yaml: line 7: duplicate key 'obstacles' \(first given on line 5\)"):
+        load_track(path)
+    path = _write(tmp_path, TEXT.replace("SIZE", "1.5, size: 2"))
+    with pytest.raises(ConfigError, match=r"t.yaml: line 4: duplicate key 'size'"):
+        load_track(path)
+
+
+def test_anchors_and_aliases_in_a_track_are_refused(tmp_path):
+    path = _write(tmp_path, "p: &p [0, 0, 1]\n" + TEXT.replace("SIZE", "1.5"))
+    with pytest.raises(ConfigError, match=r"t.yaml: line 1: YAML anchors and aliases are not accepted"):
+        load_track(path)
+
+
+def test_numbers_in_a_track_read_like_config_numbers(tmp_path):
+    """`1.5e0` was 'expected a number' in a track while config overrides took it (issue)."""
+    spec = load_track(_write(tmp_path, TEXT.replace("SIZE", "1.5e0")))
+    assert spec.waypoints[1].width == 1.5
+    assert load_track(_write(tmp_path, TEXT.replace("SIZE", "15e-1"))).waypoints[1].width == 1.5
+
+
+def test_huge_integers_in_a_track_are_clear_errors(tmp_path):
+    path = _write(tmp_path, TEXT.replace("SIZE", "9" * 5000))
+    with pytest.raises(ConfigError, match=r"t.yaml: line 4: an integer of 5000 digits is too long \(at most 4300\)"):
+        load_track(path)
+    path = _write(tmp_path, TEXT.replace("SIZE", "9" * 4000))  # Python reads it; no float holds it
+    with pytest.raises(ConfigError, match=r"waypoints\[1\]\.size: 9{37}\.\.\. is out of range \[0\.1, 20\]"):
+        load_track(path)
+    path = _write(tmp_path, TEXT.replace("shape: box, position: [2, 0, 1], size: [1, 1, 1]",
+                                         "shape: tree, position: [2, 0, 0], seed: " + "9" * 4000).replace("SIZE", "1"))
+    with pytest.raises(ConfigError, match=r"obstacles\[0\]\.seed: expected an integer in \[0, 2\^62\], "
+                                          r"got 9{37}\.\.\."):
+        load_track(path)
+
+
+@pytest.mark.parametrize("name, message", [
+    ('"' + "n" * 300 + '"', r"name: a track name has 1 to 100 characters, got 300"),
+    ('""', r"name: a track name has 1 to 100 characters, got 0"),
+    ('"a\\0b"', r"name: 'a\\x00b' holds the control character '\\x00' \(U\+0000\)"),
+    ('"a\\nb"', r"name: 'a\\nb' holds the control character '\\n' \(U\+000A\)"),
+    ('"' + "x" * 100_000 + '"', r"name: a track name has 1 to 100 characters, got 100000"),
+])
+def test_track_names_are_printable_and_short(tmp_path, name, message):
+    """A 300-character or NUL-holding name was an OSError/ValueError traceback in `track show` (issue)."""
+    path = _write(tmp_path, TEXT.replace("name: t", f"name: {name}").replace("SIZE", "1.5"))
+    with pytest.raises(ConfigError, match=message) as info:
+        load_track(path)
+    assert str(path) in str(info.value) and len(str(info.value)) < len(str(path)) + 200
+    assert load_track(_write(tmp_path, TEXT.replace("name: t", "name: ../../etc/π x").replace("SIZE", "1"))
+                      ).name == "../../etc/π x"  # any printable text: the file name is made safe where used

@@ -8,6 +8,7 @@ import torch
 
 from dronerace.app.plots import save_png, track_views
 from dronerace.errors import DroneraceError
+from dronerace.evaluate.replays import slug
 from dronerace.world.levels import LEVELS, load_level, random_world
 from dronerace.world.tracks import list_tracks, load_track
 
@@ -18,7 +19,8 @@ DPI = 110
 def show_track(file: str | None, level: int | None, seed: int, out: Path | None) -> Path:
     """Save a PNG with a top and a side view of a track file / shipped track, or of a random
     level-N world drawn with ``seed``. Returns the PNG path (default ``<name>.png`` in the cwd, or
-    in ``out`` when that is a folder)."""
+    in ``out`` when that is a folder; the name made safe by :func:`slug`, so that a track name
+    such as ``/etc/x`` or ``../x`` never writes outside that folder)."""
     if (file is None) == (level is None):
         raise DroneraceError("track show: give either a track file/name or a level (not both)")
     if file is not None:
@@ -32,9 +34,10 @@ def show_track(file: str | None, level: int | None, seed: int, out: Path | None)
         cfg = load_level(level)
         world = random_world(cfg, 1, torch.Generator().manual_seed(seed), "cpu")
         name, title = f"level{level}_seed{seed}", f"{cfg.description} (seed {seed})"
-    out = Path(out) if out is not None else Path.cwd() / f"{name}.png"
+    default = f"{slug(name)}.png"  # the name comes from the track file: never a path
+    out = Path(out) if out is not None else Path.cwd() / default
     if out.is_dir():  # --out DIR: the default file name inside it
-        out = out / f"{name}.png"
+        out = out / default
     if not out.parent.is_dir():
         raise DroneraceError(f"{out}: the folder {out.parent} does not exist")
     return save_png(track_views(world, title), out, DPI)

@@ -11,6 +11,7 @@ with the scalar fields).
 
 from __future__ import annotations
 
+import hashlib
 import json
 import math
 import zipfile
@@ -230,6 +231,22 @@ def _f32(x: Tensor) -> np.ndarray:
     return x.float().numpy()
 
 
+SLUG_MAX = 80
+"""Most characters of a :func:`slug` (a file name has at most 255 bytes, and a slug is only part of one)."""
+
+
 def slug(name: str) -> str:
-    """``name`` with every character but letters, digits and ``-_.`` replaced by ``_`` (file names)."""
-    return "".join(ch if ch.isalnum() or ch in "-_." else "_" for ch in name)
+    """``name`` made a safe part of a file name: every character but ASCII letters, digits and
+    ``-_.`` replaced by ``_``, a leading dot too (no hidden file, no ``..``), ``_`` for an empty
+    name, and one longer than :data:`SLUG_MAX` cut, with a hash of the whole name kept unique.
+
+    Names come from files a user gives (a track's ``name``): a slug never holds a path
+    separator, a NUL or a non-ASCII byte, so ``folder / f"{slug(name)}.png"`` stays in ``folder``.
+    """
+    text = "".join(ch if (ch.isascii() and ch.isalnum()) or ch in "-_." else "_" for ch in name)
+    if text.startswith("."):
+        text = "_" + text[1:]
+    if len(text) > SLUG_MAX:
+        digest = hashlib.sha256(name.encode("utf-8", "surrogatepass")).hexdigest()[:8]
+        text = f"{text[:SLUG_MAX - 9]}-{digest}"
+    return text or "_"

@@ -7,10 +7,11 @@ Each error is a :class:`~dronerace.errors.ConfigError` that names the file, the 
 from __future__ import annotations
 
 import math
+import unicodedata
 from dataclasses import dataclass
 from typing import Any
 
-from dronerace.cfg import MAX_SEED
+from dronerace.cfg import MAX_SEED, clip, show
 from dronerace.errors import ConfigError
 
 POS_LIMIT = 1000.0
@@ -40,6 +41,9 @@ MIN_WAYPOINT_GAP = 0.1
 """m: consecutive waypoints closer than this are refused (a drone cannot pass both gates)."""
 MAX_WAYPOINTS = 1000
 """Most waypoints in a track file (the shipped tracks have up to 12)."""
+MAX_NAME = 100
+"""Most characters of a track's ``name`` (it titles plots; where it names a file,
+:func:`dronerace.evaluate.replays.slug` makes it safe)."""
 
 
 @dataclass(frozen=True)
@@ -101,7 +105,7 @@ class _Reader:
             raise self.fail(where, f"expected a mapping, got {_show(value)}")
         for key in value:
             if key not in allowed:
-                raise self.fail(f"{where}.{key}" if where != "file" else str(key),
+                raise self.fail(f"{where}.{clip(str(key))}" if where != "file" else clip(str(key)),
                                 f"unknown field; allowed: {', '.join(allowed)}")
         for key in required:
             if key not in value:
@@ -111,6 +115,10 @@ class _Reader:
     def number(self, value: Any, where: str, lo: float, hi: float) -> float:
         if isinstance(value, bool) or not isinstance(value, (int, float)):
             raise self.fail(where, f"expected a number, got {_show(value)}")
+        try:
+            value = float(value)
+        except OverflowError:  # an integer beyond 1.8e308
+            raise self.fail(where, f"{_show(value)} is out of range [{lo:g}, {hi:g}]") from None
         if not math.isfinite(value):
             raise self.fail(where, f"expected a finite number, got {value}")
         if not lo <= value <= hi:
@@ -134,8 +142,22 @@ class _Reader:
 
 
 def _show(value: Any) -> str:
-    text = repr(value)
-    return text if len(text) <= 40 else text[:37] + "..."
+    return show(value, 40)
+
+
+def _name(rd: _Reader, data: dict, default_name: str) -> str:
+    """The track's ``name``: a string of 1 to :data:`MAX_NAME` characters without control characters
+    (a NUL or a newline broke ``track show``; path characters are made safe where it names a file)."""
+    if "name" not in data:
+        return default_name
+    name = rd.text(data["name"], "name")
+    if not 1 <= len(name) <= MAX_NAME:
+        raise rd.fail("name", f"a track name has 1 to {MAX_NAME} characters, got {len(name)}")
+    bad = next((ch for ch in name if unicodedata.category(ch) in ("Cc", "Cs")), None)
+    if bad is not None:
+        raise rd.fail("name", f"{_show(name)} holds the control character {bad!r} (U+{ord(bad):04X}); "
+                              "a track name is printable text")
+    return name
 
 
 def parse_track(data: Any, source: str, default_name: str) -> dict[str, Any]:
@@ -144,7 +166,7 @@ def parse_track(data: Any, source: str, default_name: str) -> dict[str, Any]:
     if not isinstance(data, dict):
         raise rd.fail("file", f"top level must be a mapping, got {type(data).__name__}")
     rd.mapping(data, "file", _TOP, ("waypoints",))
-    name = rd.text(data.get("name", default_name), "name")
+    name = _name(rd, data, default_name)
     description = rd.text(data.get("description", ""), "description")
     suite_raw = data.get("suite", [])
     suite = (suite_raw,) if isinstance(suite_raw, str) else suite_raw
