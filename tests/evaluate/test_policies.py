@@ -32,7 +32,7 @@ def test_checkpoint_flies_with_its_training_env(camera_checkpoint: Path, tiny_tr
 
 def test_a_copied_checkpoint_shows_no_unrelated_training_curves(camera_checkpoint: Path, tiny_track: Path,
                                                                tmp_path: Path) -> None:
-    """A checkpoint kept outside its run (policies/shipped.pt) must not pick up the curves of
+    """A checkpoint kept outside its run (as the shipped policy is) must not pick up the curves of
     whatever run lies nearby (issue: the report searched any parent for event files)."""
     import shutil
 
@@ -91,3 +91,61 @@ def test_unreadable_policy_file(tmp_path: Path) -> None:
     with pytest.raises(DroneraceError, match="neither a dronerace training checkpoint nor a TorchScript"):
         evaluate(policy=str(tmp_path / "junk.pt"), out_dir=tmp_path / "run", quick=True, episodes=1,
                  track="kebab", progress=False)
+
+
+def test_shipped_is_the_package_file_from_any_directory(tmp_path: Path, monkeypatch) -> None:
+    """``shipped`` names the checkpoint inside the installed package, never ./policies/shipped.pt
+    (issue: `dronerace eval` run elsewhere silently flew the scripted pilot)."""
+    import dronerace
+    from dronerace.evaluate.policies import SHIPPED, checkpoint_env_cfg, policy_file, resolve_policy, shipped_path
+
+    monkeypatch.chdir(tmp_path)
+    (tmp_path / "policies").mkdir()
+    (tmp_path / "policies" / "shipped.pt").write_bytes(b"not the shipped policy")  # a decoy in the cwd
+    path = policy_file(SHIPPED)
+    assert path == shipped_path() and path.is_file()
+    assert path.resolve() == (Path(dronerace.__file__).parent / "data" / "policies" / "shipped.pt").resolve()
+    assert checkpoint_env_cfg(SHIPPED).obs.camera
+    assert resolve_policy(SHIPPED, None, "cpu").obs_dims["depth"] == (1, 9, 16)
+
+
+def test_the_default_policy_is_shipped(tiny_track: Path, tmp_path: Path, monkeypatch, capsys) -> None:
+    from dronerace.evaluate.policies import default_policy, shipped_path
+
+    assert default_policy() == "shipped"
+    monkeypatch.chdir(tmp_path)
+    run = evaluate(quick=True, episodes=1, track=str(tiny_track), progress=False)
+    assert run == Path("runs") / "eval-tiny-quick-shipped-seed0"
+    assert '"policy": "shipped"' in (run / "summary.json").read_text()
+    assert f"dronerace eval: policy shipped (default) = {shipped_path()}" in capsys.readouterr().out
+
+
+def test_an_unknown_policy_name_is_a_clear_error(tmp_path: Path, capsys) -> None:
+    from dronerace.cli import main
+    from dronerace.evaluate.policies import resolve_policy
+
+    with pytest.raises(DroneraceError, match=r"unknown policy 'shiped' \(did you mean 'shipped'\?\): give "
+                                             r"'shipped', 'scripted', a checkpoint"):
+        evaluate(policy="shiped", out_dir=tmp_path / "run", quick=True, track="kebab", progress=False)
+    assert not (tmp_path / "run").exists()
+    with pytest.raises(DroneraceError, match="unknown policy 'neural': give 'shipped'"):
+        resolve_policy("neural", None, "cpu")
+    assert main(["eval", "--policy", "nosuch", "--quick", "--out", str(tmp_path / "cli")]) == 2
+    assert main(["fly", "--track", "kebab", "--policy", "nosuch"]) == 2
+    assert capsys.readouterr().err.count("dronerace: error: unknown policy 'nosuch'") == 2
+
+
+def test_a_missing_shipped_file_is_a_clear_error(tmp_path: Path, monkeypatch) -> None:
+    from dronerace.evaluate import policies
+
+    monkeypatch.setattr(policies, "shipped_path", lambda: tmp_path / "shipped.pt")
+    with pytest.raises(DroneraceError, match="shipped policy .* is missing from the installed dronerace package"):
+        policies.policy_file("shipped")
+
+
+def test_cli_fly_takes_the_shipped_policy(tiny_track: Path, tmp_path: Path, monkeypatch, capsys) -> None:
+    from dronerace.cli import main
+
+    monkeypatch.chdir(tmp_path)
+    assert main(["fly", "--track", str(tiny_track), "--policy", "shipped"]) == 0
+    assert f"track {tiny_track} with the shipped policy" in capsys.readouterr().out

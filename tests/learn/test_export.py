@@ -9,12 +9,12 @@ import pytest
 import torch
 
 from dronerace.errors import DroneraceError
-from dronerace.evaluate.policies import checkpoint_env_cfg
+from dronerace.evaluate.policies import checkpoint_env_cfg, shipped_path
 from dronerace.learn.export import export_onnx
 from dronerace.learn.policy import load_policy
 
 ort = pytest.importorskip("onnxruntime")
-SHIPPED = Path(__file__).resolve().parents[2] / "policies" / "shipped.pt"
+SHIPPED = shipped_path()
 
 
 def _recorded_observations(checkpoint: Path, steps: int = 12, n: int = 8) -> list[dict]:
@@ -62,3 +62,12 @@ def test_bad_export_requests_are_clear_errors(tmp_path: Path) -> None:
         export_onnx(SHIPPED, tmp_path / "missing" / "p.onnx")
     with pytest.raises(DroneraceError, match="checkpoint not found"):
         export_onnx(tmp_path / "nope.pt", tmp_path / "p.onnx")
+
+
+def test_cli_exports_the_shipped_policy_by_name(tmp_path: Path, monkeypatch, capsys) -> None:
+    from dronerace.cli import main
+
+    monkeypatch.chdir(tmp_path)
+    assert main(["export", "shipped", "--onnx", "shipped.onnx"]) == 0
+    assert (tmp_path / "shipped.onnx").is_file()
+    assert json.loads((tmp_path / "shipped.json").read_text())["checkpoint"] == "shipped.pt"

@@ -23,7 +23,7 @@ from pathlib import Path
 import pytest
 import torch
 
-from dronerace.cfg import load_yaml
+from dronerace.cfg import data_path, load_yaml
 from dronerace.learn.config import train_cfg_from_dict
 from dronerace.world.config import WorldCfg
 from dronerace.world.levels import LEVELS, load_level, random_world
@@ -126,6 +126,6 @@ def test_default_world_is_pinned():
 
 @pytest.mark.parametrize("name", ["shipped", "depth_block", "depth_close"])
 def test_policy_configs_load_and_give_the_same_worlds(name):
-    path = str(POLICIES / f"{name}.config.yaml")
+    path = str((data_path("policies") if name == "shipped" else POLICIES) / f"{name}.config.yaml")
     cfg = train_cfg_from_dict(load_yaml(path), path)
     _check(name, _world(cfg.env.world))

@@ -24,7 +24,7 @@ from dronerace.env.config import EnvCfg, load_env_cfg
 from dronerace.env.terminations import Termination
 from dronerace.errors import DroneraceError
 from dronerace.evaluate.metrics import episode_metrics
-from dronerace.evaluate.policies import checkpoint_env_cfg, default_policy, policy_label
+from dronerace.evaluate.policies import SHIPPED, checkpoint_env_cfg, default_policy, policy_file, policy_label
 from dronerace.evaluate.replay_html import write_replay_html
 from dronerace.evaluate.replays import REPLAY_DIR, save_replay, slug
 from dronerace.evaluate.report import FigureEntry, ReplayLink, build_report, format_summary_table
@@ -50,8 +50,8 @@ def evaluate(suite: str = "all", policy: str | None = None, out_dir: Path | None
     Args:
         suite: ``levels``, ``tracks``, ``hard`` or ``all`` (see :mod:`dronerace.evaluate.suites`);
             ignored when ``level`` or ``track`` is given.
-        policy: ``scripted``, a checkpoint / exported policy path, or ``module:function``;
-            None = ``policies/shipped.pt`` if it exists, else ``scripted``.
+        policy: ``shipped`` (the package's shipped policy), ``scripted``, a checkpoint /
+            TorchScript path, or ``module:function``; None = ``shipped``.
         out_dir: run directory (created); default ``runs/eval-<suite>[-quick]-<policy>-seed<seed>``.
         quick: a few tracks and episodes per case (minutes on a CPU).
         device: torch device, e.g. ``cpu`` or ``cuda``.
@@ -76,13 +76,15 @@ def evaluate(suite: str = "all", policy: str | None = None, out_dir: Path | None
         The run directory.
 
     Raises:
-        DroneraceError: unknown suite, track or level, missing checkpoint, a policy that does
-            not fit the env's observations, or an unwritable output directory.
+        DroneraceError: unknown suite, track, level or policy name, missing checkpoint, a policy
+            that does not fit the env's observations, or an unwritable output directory.
     """
     if record < 0:
         raise DroneraceError(f"--record must be >= 0 episodes per case, got {record}")
     spec = policy if policy is not None else default_policy()
-    print(f"dronerace eval: policy {spec}" + ("" if policy is not None else " (default)"))
+    path = policy_file(spec)  # an unknown policy name or a missing file fails here, before any work
+    print(f"dronerace eval: policy {spec}" + ("" if policy is not None else " (default)")
+          + (f" = {path}" if spec == SHIPPED else ""))
     cases = build_cases(suite, QUICK if quick else FULL, seed, episodes, tracks_per_level, level, track,
                         without_obstacles, ablate, mirror)
     if ablate:

@@ -13,10 +13,13 @@ The contract (``dronerace.env.rollout.Policy``, the one policy interface of the 
 * optional attribute ``obs_dims``: group name -> per-env shape (e.g. ``{"state": (18,)}``)
   the policy was built for; when present it is checked against the env before the first step.
 
-Policy strings: ``scripted`` (the env's pursuit pilot, ``dronerace.env.scripted.ScriptedPolicy``), a training
-checkpoint ``.pt`` (``dronerace.learn.policy.load_policy``: mean action, DCE latent mean; the
-env is built from the checkpoint's own env config), a TorchScript ``.pt`` exported from the
-flat ``policy`` group ((N, 56) -> (N, 4)), or ``package.module:function``.
+Policy strings: ``shipped`` (the default: the project's shipped policy, a training checkpoint that
+ships inside the package as ``dronerace/data/policies/shipped.pt``, found through the installed
+package and never through the working directory), ``scripted`` (the env's pursuit pilot,
+``dronerace.env.scripted.ScriptedPolicy``), a training checkpoint ``.pt``
+(``dronerace.learn.policy.load_policy``: mean action, DCE latent mean; the env is built from the
+checkpoint's own env config), a TorchScript ``.pt`` exported from the flat ``policy`` group
+((N, 56) -> (N, 4)), or ``package.module:function``.
 
 A policy keeps no per-episode state (a recurrent one would need the env's reset signal, which
 this contract does not carry).
@@ -24,6 +27,7 @@ this contract does not carry).
 
 from __future__ import annotations
 
+import difflib
 import importlib
 import warnings
 from pathlib import Path
@@ -31,17 +35,51 @@ from pathlib import Path
 import torch
 from torch import Tensor
 
+from dronerace.cfg import data_path
 from dronerace.env.rollout import Policy
 from dronerace.env.scripted import SCRIPTED, ScriptedPolicy
 from dronerace.errors import DroneraceError
 
-SHIPPED = Path("policies/shipped.pt")
-"""The project's shipped policy, relative to the working directory; the default if it exists."""
+SHIPPED = "shipped"
+"""The policy string of the project's shipped policy (``--policy shipped``, the default)."""
+NAMES = (SHIPPED, SCRIPTED)
+"""The policy strings that are names, not paths."""
+
+
+def shipped_path() -> Path:
+    """The shipped checkpoint inside the installed package: ``dronerace/data/policies/shipped.pt``."""
+    return data_path("policies", "shipped.pt")
 
 
 def default_policy() -> str:
-    """``policies/shipped.pt`` if it exists, else the scripted gate-following baseline."""
-    return str(SHIPPED) if SHIPPED.is_file() else SCRIPTED
+    """The policy ``dronerace eval`` flies without ``--policy``: ``shipped``."""
+    return SHIPPED
+
+
+def policy_file(spec: str) -> Path | None:
+    """The file a policy string names: the package's checkpoint for ``shipped``, the path itself for
+    a ``.pt`` / ``.pth`` path; None for ``scripted`` and ``module:function``.
+
+    Raises:
+        DroneraceError: the file is missing, or ``spec`` is no policy string at all (an unknown name).
+    """
+    if spec == SHIPPED:
+        path = shipped_path()
+        if not path.is_file():
+            raise DroneraceError(f"the shipped policy {path} is missing from the installed dronerace package "
+                                 "(reinstall it)")
+        return path
+    if spec.endswith((".pt", ".pth")):
+        path = Path(spec)
+        if not path.is_file():
+            raise DroneraceError(f"policy checkpoint {spec} not found")
+        return path
+    if spec == SCRIPTED or ":" in spec:
+        return None
+    close = difflib.get_close_matches(spec, NAMES, n=1)
+    hint = f" (did you mean {close[0]!r}?)" if close else ""
+    raise DroneraceError(f"unknown policy {spec!r}{hint}: give 'shipped', 'scripted', a checkpoint "
+                         "or TorchScript path (.pt) or 'package.module:function'")
 
 
 def policy_label(spec: str) -> str:
@@ -53,34 +91,33 @@ def resolve_policy(spec: str, env, device: str) -> Policy:
     """The callable a ``--policy`` string names, bound to ``env`` where it needs the env.
 
     Args:
-        spec: ``scripted``; a checkpoint or exported policy path (``.pt``, ``.pth``, ``.onnx``);
-            or ``package.module:function`` naming a callable that follows the contract.
+        spec: ``shipped`` (the package's shipped checkpoint); ``scripted``; a checkpoint or
+            TorchScript path (``.pt``, ``.pth``); or ``package.module:function`` naming a callable
+            that follows the contract.
         env: the :class:`~dronerace.env.RacingEnv` it will fly (the scripted baseline reads the
             track from it).
         device: torch device of the env.
 
     Raises:
-        DroneraceError: missing checkpoint, unknown module or attribute, or not a callable.
+        DroneraceError: unknown policy name, missing checkpoint, unknown module or attribute, or
+            not a callable.
     """
     if spec == SCRIPTED:
         return ScriptedPolicy(env)
-    if spec.endswith((".pt", ".pth")):
-        path = Path(spec)
-        if not path.is_file():
-            raise DroneraceError(f"policy checkpoint {spec} not found")
+    path = policy_file(spec)
+    if path is not None:
         return _load_file(path, device)
-    if ":" in spec:
-        return _import_callable(spec)
-    raise DroneraceError(f"unknown policy {spec!r}: give 'scripted', a checkpoint or TorchScript "
-                         "path (.pt) or 'package.module:function'")
+    return _import_callable(spec)
 
 
 def checkpoint_env_cfg(spec: str):
-    """The env config a training checkpoint was trained with, or None for any other policy."""
+    """The env config a training checkpoint (``shipped`` or a path) was trained with, or None for any
+    other policy."""
     from dronerace.learn.checkpoint import checkpoint_env
 
-    state = _training_state(Path(spec)) if spec.endswith((".pt", ".pth")) else None
-    return None if state is None else checkpoint_env(state, spec)
+    path = policy_file(spec)
+    state = _training_state(path) if path is not None else None
+    return None if state is None else checkpoint_env(state, str(path))
 
 
 def check_policy(policy: Policy, obs, num_envs: int) -> None:

@@ -4,8 +4,8 @@
 # so the stage starts from stage 3's exact policy). Same worlds, warm start and hyperparameters; an
 # iteration costs ~18 s instead of ~14 (two processes), so the stage runs the iterations that fit the
 # 77.3 minutes stages 1-3 leave of the 3 h: the measured run reached iteration 270 in 77.2 min. Its last
-# checkpoint is the shipped policy, policies/shipped.pt (validation 0.542 against depth_union's 0.529,
-# the same CPU).
+# checkpoint is the shipped policy, src/dronerace/data/policies/shipped.pt (validation 0.542 against
+# depth_union's 0.529, the same CPU).
 base: depth_union
 policy:
   hidden_dims: [512, 256, 128, 64]
