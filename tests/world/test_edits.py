@@ -31,11 +31,11 @@ def test_a_cache_older_than_the_log_rebuilds_everything():
 
 def test_env_gate_corners_follow_new_worlds_without_notice():
     env = RacingEnv(load_env_cfg("state"), 3, "cpu", seed=0)
-    corners = env._gate_corners_w()
-    assert env._gate_corners_w() is corners  # unchanged waypoints: nothing recomputed
+    corners = env.gate_corners_w()
+    assert env.gate_corners_w() is corners  # unchanged waypoints: nothing recomputed
     env.randomize(torch.tensor([1]))
     fresh = env.world.waypoints.corners_w()
-    assert torch.equal(env._gate_corners_w(), fresh)
+    assert torch.equal(env.gate_corners_w(), fresh)
     env.close()
 
 

@@ -252,7 +252,7 @@ class RacingEnv:
         log["Episode/length_steps"] = st.episode_length_buf[ended].float()
         return log
 
-    def _gate_corners_w(self) -> Tensor:
+    def gate_corners_w(self) -> Tensor:
         """(N, G, 4, 3) m, world frame: every waypoint's corners, refreshed for the envs the
         waypoints' edit log names since the last call (no device sync while nothing changed)."""
         wps = self.world.waypoints
@@ -311,7 +311,7 @@ class RacingEnv:
             else self.world.scene.select(ids)
         with self._timed("observation"):
             state = obs.drone_state(pos_w, st.spawn_pos_w[sel], quat_w, s.vel_w[sel], s.ang_vel_b[sel], o)
-            waypoints = obs.observed_waypoints(pos_w, quat_w, wps.pos_w[sel], wps.quat_w[sel], self._gate_corners_w()[sel],
+            waypoints = obs.observed_waypoints(pos_w, quat_w, wps.pos_w[sel], wps.quat_w[sel], self.gate_corners_w()[sel],
                                                st.target[sel], o)
             policy = torch.cat((state, waypoints, last_action), dim=-1)  # 18 + 34 + 4 = 56
             groups = {"policy": policy, "state": state, "waypoints": waypoints, "last_action": last_action.clone()}

@@ -199,6 +199,66 @@ class DaggerCfg(Validated):
                               f"{self.teacher_share:g}")
 
 
+class Backward(enum.Enum):
+    """What the analytic learner's gradient flows through (benchmarks/gradients.py measures both)."""
+
+    SIMULATOR = "simulator"
+    """The real step, re-run eagerly in torch on the differentiable state: exact."""
+    SURROGATE = "surrogate"
+    """:mod:`dronerace.sim.surrogate`: thrust and body rates as first-order lags, no controller."""
+
+
+@dataclass
+class AnalyticWeights(Validated):
+    """Weights of the analytic learner's loss terms (:mod:`dronerace.learn.analytic_loss`)."""
+
+    progress: float = bounded(1.0, 0.0, 1e3)
+    """Per m flown toward the target gate's pass region (the term is minus that distance)."""
+    obstacle: float = bounded(2.0, 0.0, 1e3)
+    """Barrier on the clearance to obstacles and gate bars."""
+    ground: float = bounded(2.0, 0.0, 1e3)
+    """Barrier on the height above the ground."""
+    bounds: float = bounded(2.0, 0.0, 1e3)
+    """Barrier on the distance to the world's bounds."""
+    smooth: float = bounded(0.02, 0.0, 1e3)
+    """Per squared stick change between policy steps."""
+    action_bound: float = bounded(1.0, 0.0, 1e3)
+    """Per squared stick excess of the action mean beyond [-1, 1]."""
+
+
+@dataclass
+class AnalyticCfg(Validated):
+    """Analytic policy gradients through the simulator instead of PPO (off by default).
+
+    The real simulator flies the policy's mean action; the gradient of a loss on the flown
+    states (exact geometry, training only) reaches the policy through a differentiable surrogate
+    of the drone (:mod:`dronerace.sim.surrogate`, straight-through). An iteration of
+    ``ppo.num_steps_per_env`` policy steps is cut into windows of ``horizon`` steps with one
+    optimizer step each; the state is detached between windows (:mod:`dronerace.learn.analytic`).
+    """
+
+    enabled: bool = False
+    """True: this learner; False: PPO (or DAgger)."""
+    backward: Backward = Backward.SIMULATOR
+    """The gradient's path: the real simulator's own step, or the surrogate."""
+    horizon: int = bounded(32, 1, 4096)
+    """Policy steps per window (one backward pass and one Adam step); must divide ppo.num_steps_per_env."""
+    gradient_decay: float = bounded(0.9, 0.0, 1.0)
+    """Factor on the gradient per policy step back through the state (1: the exact straight-through
+    gradient of the window; smaller: less variance from the far past)."""
+    learning_rate: float = bounded(3e-4, 1e-8, 1.0)
+    """Adam learning rate (fixed)."""
+    safe: float = bounded(0.6, 1e-3, 10.0)
+    """m, clearance at which the obstacle, ground and bounds barriers start (measured from the drone
+    box's bounding sphere)."""
+    gate_margin: float = bounded(0.3, 0.0, 5.0)
+    """m, the pass region keeps this far from every bar of the target gate."""
+    gate_lead: float = bounded(1.0, 0.0, 20.0)
+    """m, the progress term aims this far beyond the gate's plane, along its normal."""
+    weights: AnalyticWeights = field(default_factory=AnalyticWeights)
+    """Loss term weights."""
+
+
 @dataclass
 class RunCfg(Validated):
     """The training loop."""
@@ -245,6 +305,8 @@ class TrainCfg(Validated):
     """Obstacle-density curriculum (off by default)."""
     dagger: DaggerCfg = field(default_factory=DaggerCfg)
     """Teacher -> student distillation instead of PPO (off by default)."""
+    analytic: AnalyticCfg = field(default_factory=AnalyticCfg)
+    """Analytic policy gradients instead of PPO (off by default)."""
 
     def check(self, source: str, prefix: str) -> None:
         samples = self.num_envs * self.ppo.num_steps_per_env
@@ -266,6 +328,12 @@ class TrainCfg(Validated):
         if self.policy.critic_geometry and self.dagger.teacher:
             raise ConfigError(f"{source}: {prefix}policy.critic_geometry: a DAgger round trains no critic; turn one "
                               "of them off")
+        if self.analytic.enabled and self.dagger.teacher:
+            raise ConfigError(f"{source}: {prefix}analytic.enabled: a DAgger round and the analytic learner both "
+                              "replace PPO; turn one of them off")
+        if self.analytic.enabled and self.ppo.num_steps_per_env % self.analytic.horizon:
+            raise ConfigError(f"{source}: {prefix}analytic.horizon: {self.analytic.horizon} does not divide "
+                              f"ppo.num_steps_per_env = {self.ppo.num_steps_per_env}")
         if self.ppo.mirror_augment and self.dagger.teacher:
             raise ConfigError(f"{source}: {prefix}ppo.mirror_augment: a DAgger round replaces the PPO update it "
                               "augments; turn one of them off")

@@ -49,6 +49,7 @@ from dronerace.learn.checkpoint import (
     prune_checkpoints,
     remove_partial_saves,
 )
+from dronerace.learn.analytic import AnalyticRunner
 from dronerace.learn.config import (
     EncoderKind,
     TrainCfg,
@@ -208,7 +209,7 @@ class _Session:
         self.obs_dims = {k: v for k, v in widths.items() if not privileged_only(cfg, k)}
         self.encoded = EncodedEnv(self.env, features, cfg.encoder.sample_latent,
                                   self.generators["latent"], cfg.encoder.batch_size)
-        runner = DaggerRunner if cfg.dagger.teacher else RandomizingRunner
+        runner = DaggerRunner if cfg.dagger.teacher else AnalyticRunner if cfg.analytic.enabled else RandomizingRunner
         self.runner = runner(self.encoded, cfg, self.generators["policy"], device)
         if state is not None:
             self._restore(state)
