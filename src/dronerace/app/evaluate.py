@@ -19,6 +19,7 @@ import torch
 from tqdm import tqdm
 
 from dronerace.app import plots
+from dronerace.atomic import write_atomic
 from dronerace.cfg import parse_overrides, update
 from dronerace.env.config import EnvCfg, load_env_cfg
 from dronerace.env.terminations import Termination
@@ -131,7 +132,7 @@ def _evaluate_into(run_dir: Path, cases: list[Case], label: str, spec: str, pres
     wall_s = time.perf_counter() - t0
 
     summary, all_rows = _summarize(rollouts, label, spec, device, seed, quick)
-    (run_dir / "summary.json").write_text(json.dumps(_json_safe(summary), indent=2) + "\n")
+    write_atomic(run_dir / "summary.json", json.dumps(_json_safe(summary), indent=2) + "\n")
     write_episodes_csv(run_dir / "episodes.csv", all_rows)
     entries = _figures(run_dir, rollouts, all_rows, summary, spec)
     notes = [f"{sum(c.episodes for c in cases)} episodes in {wall_s:.0f} s wall time",

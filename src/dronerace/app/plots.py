@@ -33,6 +33,7 @@ from matplotlib.lines import Line2D
 from matplotlib.patches import Patch
 from torch import Tensor
 
+from dronerace.atomic import atomic_path
 from dronerace.errors import DroneraceError
 from dronerace.evaluate.recording import Trajectory
 from dronerace.evaluate.stats import Proportion
@@ -196,11 +197,10 @@ def new_figure(rows: int, cols: int, figsize: tuple[float, float], layout: str |
 
 
 def save_png(fig: Figure, path: Path, dpi: int = DPI) -> Path:
-    """Write ``fig`` as PNG at ``dpi`` (cropped to its content); an unwritable path is a DroneraceError."""
-    try:
-        fig.savefig(path, dpi=dpi, bbox_inches="tight", format="png")
-    except OSError as exc:
-        raise DroneraceError(f"{path}: cannot write the plot ({exc.strerror or exc})") from None
+    """Write ``fig`` as PNG at ``dpi`` (cropped to its content), atomically (a full disk leaves no
+    truncated PNG); an unwritable path is a DroneraceError."""
+    with atomic_path(Path(path), "the plot") as tmp:
+        fig.savefig(tmp, dpi=dpi, bbox_inches="tight", format="png")
     return Path(path)
 
 

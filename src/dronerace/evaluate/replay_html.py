@@ -19,7 +19,7 @@ from pathlib import Path
 
 import numpy as np
 
-from dronerace.errors import DroneraceError
+from dronerace.atomic import write_atomic
 from dronerace.evaluate.replays import Replay, load_replay, replay_path
 
 VIRIDIS_CSS = "#440154,#482878,#3e4989,#31688e,#26828e,#1f9e89,#35b779,#6ece58,#b5de2b,#fde725"
@@ -45,13 +45,10 @@ def write_replay_html(replay: Replay, out: Path) -> Path:
     """Write the viewer page of ``replay`` to ``out``.
 
     Raises:
-        DroneraceError: ``out`` cannot be written.
+        DroneraceError: ``out`` cannot be written (the write is atomic: a full disk leaves no
+            truncated page).
     """
-    try:
-        out.write_text(replay_page(replay), encoding="utf-8")
-    except OSError as exc:
-        raise DroneraceError(f"replay: cannot write {out}: {exc.strerror or exc}") from None
-    return out
+    return write_atomic(out, replay_page(replay), "the replay viewer")
 
 
 def replay_page(replay: Replay) -> str:

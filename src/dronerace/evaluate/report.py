@@ -9,6 +9,7 @@ from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
 
+from dronerace.atomic import write_atomic
 from dronerace.evaluate.metrics import OUTCOME_NAMES
 
 
@@ -57,6 +58,10 @@ def build_report(path: Path, summary: dict, figures: Sequence[FigureEntry], note
     It needs no server and no other file: ``notes`` are short run facts (wall time, device).
     ``replays`` (``eval --record``) add a section linking each case to its replay viewers, files
     beside the report; without them the report is unchanged.
+
+    Raises:
+        DroneraceError: the file cannot be written (a full disk: "no space left on device writing
+            PATH"); the write is atomic, so no truncated report is left behind.
     """
     parts = [
         "<!DOCTYPE html>", '<html lang="en"><head><meta charset="utf-8">',
@@ -75,8 +80,7 @@ def build_report(path: Path, summary: dict, figures: Sequence[FigureEntry], note
                      f"<figcaption><b>{html.escape(fig.title)}.</b> {html.escape(fig.caption)}"
                      "</figcaption></figure>")
     parts.append("</body></html>")
-    path.write_text("\n".join(parts) + "\n")
-    return path
+    return write_atomic(path, "\n".join(parts) + "\n")  # a full disk leaves no truncated report
 
 
 TOP_PARTS = 3

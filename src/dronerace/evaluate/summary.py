@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import csv
+import io
 import math
 from collections import Counter
 from collections.abc import Sequence
@@ -12,6 +13,7 @@ import numpy as np
 import torch
 from torch import Tensor
 
+from dronerace.atomic import write_atomic
 from dronerace.env.terminations import Termination
 from dronerace.evaluate.metrics import CRASH_GROUND, CRASH_NONE, CRASH_WITH_NAMES, EPISODE_METRICS, OUTCOME_NAMES
 from dronerace.evaluate.recording import EpisodeTable
@@ -89,14 +91,14 @@ def summarize_pool(name: str, cases: Sequence[dict]) -> dict:
 
 
 def write_episodes_csv(path: Path, all_rows: Sequence[Rows]) -> Path:
-    """One CSV line per episode of every case, columns :data:`EPISODE_COLUMNS`."""
-    with path.open("w", newline="") as f:
-        w = csv.writer(f)
-        w.writerow(EPISODE_COLUMNS)
-        for rows in all_rows:
-            for i in range(len(rows["env"])):
-                w.writerow([_cell(rows[c][i]) for c in EPISODE_COLUMNS])
-    return path
+    """One CSV line per episode of every case, columns :data:`EPISODE_COLUMNS` (written atomically)."""
+    text = io.StringIO(newline="")
+    w = csv.writer(text)
+    w.writerow(EPISODE_COLUMNS)
+    for rows in all_rows:
+        for i in range(len(rows["env"])):
+            w.writerow([_cell(rows[c][i]) for c in EPISODE_COLUMNS])
+    return write_atomic(path, text.getvalue())
 
 
 def _part(crash_with: int, prim: int, labels: Sequence[str] | None) -> str:

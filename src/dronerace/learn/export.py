@@ -17,6 +17,7 @@ from pathlib import Path
 import torch
 from torch import Tensor, nn
 
+from dronerace.atomic import atomic_path, write_atomic
 from dronerace.env.config import EnvCfg
 from dronerace.env.observations import GEOMETRY
 from dronerace.errors import DroneraceError
@@ -74,13 +75,14 @@ def export_onnx(checkpoint: Path, out: Path) -> tuple[Path, Path]:
     if not out.parent.is_dir():
         raise DroneraceError(f"--onnx {out}: the folder {out.parent} does not exist")
     contract_path = out.with_suffix(".json")
-    try:
-        torch.onnx.export(model, tuple(examples.values()), str(out), input_names=names, output_names=["action"],
-                          dynamic_axes={n: {0: "batch"} for n in [*names, "action"]}, opset_version=OPSET,
-                          dynamo=False)
-        contract_path.write_text(json.dumps(contract(checkpoint, env, examples, policy), indent=2) + "\n")
-    except OSError as exc:
-        raise DroneraceError(f"--onnx {out}: cannot write ({exc.strerror or exc})") from None
+    # the graph goes to a temporary file, renamed into place once it and the contract are complete:
+    # a full disk leaves no partial .onnx (the contract is renamed into place just before the graph)
+    with atomic_path(out, "the ONNX graph") as graph_tmp:
+        torch.onnx.export(model, tuple(examples.values()), str(graph_tmp), input_names=names,
+                          output_names=["action"], dynamic_axes={n: {0: "batch"} for n in [*names, "action"]},
+                          opset_version=OPSET, dynamo=False)
+        write_atomic(contract_path, json.dumps(contract(checkpoint, env, examples, policy), indent=2) + "\n",
+                     "the contract")
     return out, contract_path
 
 
