@@ -15,6 +15,7 @@ import hashlib
 import json
 import math
 import zipfile
+import zlib
 from dataclasses import dataclass, fields
 from pathlib import Path
 
@@ -22,10 +23,13 @@ import numpy as np
 import torch
 from torch import Tensor
 
+from dronerace.atomic import write_atomic
+from dronerace.cfg import show
 from dronerace.errors import DroneraceError
 from dronerace.env.terminations import Termination
 from dronerace.evaluate.metrics import CRASH_WITH_NAMES, OUTCOME_NAMES
 from dronerace.evaluate.recording import EpisodeTable, Recording, episode_index
+from dronerace.world.scene import Kind, Tag
 from dronerace.world.world import World
 
 REPLAY_DIR = "replays"
@@ -153,34 +157,184 @@ def cut_replays(rec: Recording, table: EpisodeTable, episodes_per_env: int, worl
 
 
 def save_replay(path: Path, replay: Replay) -> Path:
-    """Write ``replay`` as a compressed ``.npz`` (see the module docstring)."""
+    """Write ``replay`` as a compressed ``.npz`` (see the module docstring), atomically."""
     meta = {k: getattr(replay, k) for k in _META}
     meta["ground_z"] = None if not math.isfinite(replay.ground_z) else replay.ground_z
     meta["format"] = FORMAT
     arrays = {k: getattr(replay, k) for k in _ARRAYS if getattr(replay, k) is not None}
-    np.savez_compressed(path, meta=np.array(json.dumps(meta)), **arrays)
-    return path
+    return write_atomic(path, lambda f: np.savez_compressed(f, meta=np.array(json.dumps(meta)), **arrays))
+
+
+MAX_REPLAY_BYTES = 64 * 2**20
+"""Most bytes the arrays of one replay file may expand to when loaded (64 MiB; an eval replay of a
+60 s episode with the 60x34 depth frames is about 4 MB). The limit is checked on the sizes the
+file declares, before anything is decompressed: a 1 MB hand-made file once expanded to a 1.6 GB page."""
+MAX_REPLAY_PRIMS = 100_000
+"""Most scene primitives or waypoints of a replay file (each becomes a JSON object of the page)."""
+
+_F32, _I32, _I8, _U8, _BOOL = (np.dtype(t) for t in ("<f4", "<i4", "i1", "u1", "?"))
+_SPEC: dict[str, tuple[np.dtype, tuple[str | int, ...]]] = {
+    "pos_w": (_F32, ("T", "S", 3)), "quat_w": (_F32, ("T", "S", 4)), "speed": (_F32, ("T", "S")),
+    "gates": (_I32, ("T",)), "actions": (_F32, ("T", 4)), "depth": (_U8, ("T", "H", "W")),
+    "crash_point_w": (_F32, (3,)), "prim_kind": (_I8, ("P",)), "prim_pos_w": (_F32, ("P", 3)),
+    "prim_quat_w": (_F32, ("P", 4)), "prim_size": (_F32, ("P", 3)), "prim_tag": (_I8, ("P",)),
+    "wp_pos_w": (_F32, ("G", 3)), "wp_quat_w": (_F32, ("G", 4)), "wp_size": (_F32, ("G", 2)),
+    "wp_gate": (_BOOL, ("G",)), "bounds_w": (_F32, (2, 3)),
+}
+"""Each array of a replay file: its dtype and shape (letters: sizes shared between arrays)."""
+assert set(_SPEC) == set(_ARRAYS)
+_OPTIONAL = ("depth",)
+_FINITE = ("prim_pos_w", "prim_quat_w", "prim_size", "wp_pos_w", "wp_quat_w", "wp_size", "bounds_w")
+"""Arrays the viewer writes as JSON numbers (NaN or inf would break the page)."""
+_META_TYPES = {"suite": str, "case": str, "env": int, "index": int, "policy": str, "termination": str,
+               "crash_with": str, "gates_passed": int, "step_dt": float, "ground_z": float}
 
 
 def load_replay(path: Path) -> Replay:
-    """Read a replay file written by :func:`save_replay`.
+    """Read a replay file written by :func:`save_replay`, checking it first: its entries (no unknown,
+    none missing), the sizes its arrays declare (at most :data:`MAX_REPLAY_BYTES` in all, before
+    any is decompressed), each array's dtype and shape and that the shared sizes (steps, substeps,
+    primitives, waypoints) agree, and the ``meta`` fields and their types.
 
     Raises:
-        DroneraceError: not a readable replay file.
+        DroneraceError: not a readable replay file; the message names the file and the problem.
     """
+    path = Path(path)
     try:
+        with zipfile.ZipFile(path) as z:
+            headers = _check_entries(path, z)
         with np.load(path, allow_pickle=False) as f:
-            meta = json.loads(str(f["meta"]))
-            if meta.get("format") != FORMAT:
-                raise DroneraceError(f"{path}: not a dronerace replay file (format {meta.get('format')!r})")
-            arrays = {k: f[k] if k in f.files else None for k in _ARRAYS}
+            meta_text = str(f["meta"][()])
+            arrays = {k: f[k] if k in headers else None for k in _ARRAYS}
     except DroneraceError:
         raise
-    except (OSError, ValueError, KeyError, zipfile.BadZipFile) as exc:
-        raise DroneraceError(f"{path}: cannot read the replay file ({exc})") from None
-    meta.pop("format")
-    meta["ground_z"] = -math.inf if meta["ground_z"] is None else meta["ground_z"]
+    except (OSError, ValueError, KeyError, EOFError, zipfile.BadZipFile, zlib.error, NotImplementedError,
+            RuntimeError) as exc:
+        raise DroneraceError(f"{path}: cannot read the replay file, truncated or not a replay "
+                             f"({type(exc).__name__}: {exc})") from None
+    meta = _check_meta(path, meta_text)
+    _check_values(path, arrays)
     return Replay(**meta, **arrays)
+
+
+def _check_entries(path: Path, z: zipfile.ZipFile) -> dict[str, tuple[tuple[int, ...], np.dtype]]:
+    """The (shape, dtype) each entry of an open replay archive declares, all checked."""
+    infos = z.infolist()
+    names = [i.filename for i in infos]
+    allowed = {f"{k}.npy" for k in ("meta", *_ARRAYS)}
+    unknown = sorted({n for n in names if n not in allowed})
+    if unknown:
+        raise DroneraceError(f"{path}: not a dronerace replay file: unknown entries {', '.join(map(repr, unknown[:5]))}")
+    if len(set(names)) != len(names):
+        raise DroneraceError(f"{path}: not a dronerace replay file: an entry appears twice")
+    missing = [k for k in ("meta", *_ARRAYS) if f"{k}.npy" not in names and k not in _OPTIONAL]
+    if missing:
+        raise DroneraceError(f"{path}: not a complete dronerace replay file: no {', '.join(missing)}")
+    declared = sum(i.file_size for i in infos)
+    if declared > MAX_REPLAY_BYTES:
+        raise DroneraceError(f"{path}: the replay file expands to {_mib(declared)}, more than the limit of "
+                             f"{_mib(MAX_REPLAY_BYTES)} for a replay file (refused before decompressing)")
+    headers: dict[str, tuple[tuple[int, ...], np.dtype]] = {}
+    total = 0
+    for info in infos:
+        key = info.filename[:-4]
+        with z.open(info) as member:
+            version = np.lib.format.read_magic(member)
+            read = {(1, 0): np.lib.format.read_array_header_1_0,
+                    (2, 0): np.lib.format.read_array_header_2_0}.get(version)
+            if read is None:
+                raise DroneraceError(f"{path}: {key}: unsupported .npy format version {version}")
+            shape, fortran, dtype = read(member)
+            header_end = member.tell()
+        nbytes = math.prod(shape) * dtype.itemsize
+        total += nbytes
+        if total > MAX_REPLAY_BYTES:
+            raise DroneraceError(f"{path}: its arrays declare more than {_mib(MAX_REPLAY_BYTES)}, the limit of a "
+                                 "replay file (refused before decompressing)")
+        if header_end + nbytes > info.file_size:
+            raise DroneraceError(f"{path}: {key}: truncated (declares {nbytes} bytes of data, the entry holds "
+                                 f"{max(info.file_size - header_end, 0)})")
+        headers[key] = (tuple(shape), dtype)
+    mshape, mdtype = headers.pop("meta")
+    if mshape != () or mdtype.kind != "U":
+        raise DroneraceError(f"{path}: meta: expected a JSON string, got a {mdtype} array of shape {mshape}")
+    _check_shapes(path, headers)
+    return headers
+
+
+def _check_shapes(path: Path, headers: dict[str, tuple[tuple[int, ...], np.dtype]]) -> None:
+    sizes: dict[str, tuple[int, str]] = {}  # letter -> (size, the array it came from)
+    for key, (shape, dtype) in headers.items():
+        want_dtype, want = _SPEC[key]
+        if dtype != want_dtype:
+            raise DroneraceError(f"{path}: {key}: expected dtype {want_dtype.name}, got {dtype}")
+        if len(shape) != len(want):
+            raise DroneraceError(f"{path}: {key}: expected shape ({', '.join(map(str, want))}), got {shape}")
+        for axis, (n, w) in enumerate(zip(shape, want)):
+            if isinstance(w, int):
+                if n != w:
+                    raise DroneraceError(f"{path}: {key}: expected shape ({', '.join(map(str, want))}), got {shape}")
+            elif w in sizes and sizes[w][0] != n:
+                raise DroneraceError(f"{path}: {key}: axis {axis} has {n} entries, {sizes[w][1]} has {sizes[w][0]} "
+                                     f"({w} must agree)")
+            else:
+                sizes.setdefault(w, (n, key))
+    for letter, what in (("T", "steps"), ("S", "substeps"), ("H", "depth rows"), ("W", "depth columns")):
+        if letter in sizes and sizes[letter][0] < 1:
+            raise DroneraceError(f"{path}: {sizes[letter][1]}: an episode has at least one of its {what}, got 0")
+    for letter, what in (("P", "primitives"), ("G", "waypoints")):
+        if sizes[letter][0] > MAX_REPLAY_PRIMS:
+            raise DroneraceError(f"{path}: {sizes[letter][0]} {what}, more than the limit {MAX_REPLAY_PRIMS}")
+
+
+def _check_meta(path: Path, text: str) -> dict:
+    try:
+        meta = json.loads(text)
+    except (ValueError, RecursionError):
+        raise DroneraceError(f"{path}: meta: not valid JSON") from None
+    if not isinstance(meta, dict):
+        raise DroneraceError(f"{path}: meta: expected a JSON object, got {type(meta).__name__}")
+    if meta.get("format") != FORMAT:
+        raise DroneraceError(f"{path}: not a dronerace replay file (format {show(meta.get('format'), 40)})")
+    meta.pop("format")
+    keys = set(meta)
+    if keys != set(_META):
+        extra, missing = sorted(keys - set(_META)), [k for k in _META if k not in keys]
+        raise DroneraceError(f"{path}: meta: " + "; ".join(
+            ([f"missing {', '.join(missing)}"] if missing else []) + ([f"unknown {', '.join(map(show, extra))}"]
+                                                                      if extra else [])))
+    for key, kind in _META_TYPES.items():
+        value = meta[key]
+        if key == "ground_z" and value is None:
+            meta[key] = -math.inf
+            continue
+        ok = (not isinstance(value, bool) and (isinstance(value, (int, float)) if kind is float else
+                                               isinstance(value, kind)))
+        if ok and kind is int:
+            ok = value >= 0
+        if ok and kind is float:
+            ok = math.isfinite(value) and (value > 0 or key != "step_dt")
+        if not ok:
+            want = {str: "a string", int: "an integer >= 0", float: "a finite number"}[kind]
+            raise DroneraceError(f"{path}: meta.{key}: expected {want}{' > 0' if key == 'step_dt' else ''}, "
+                                 f"got {show(value, 40)}")
+        if kind is float:
+            meta[key] = float(value)
+    return meta
+
+
+def _check_values(path: Path, arrays: dict[str, np.ndarray | None]) -> None:
+    for key in _FINITE:
+        if not np.isfinite(arrays[key]).all():
+            raise DroneraceError(f"{path}: {key}: holds NaN or inf")
+    if not np.isin(arrays["prim_kind"], [int(k) for k in Kind]).all():
+        raise DroneraceError(f"{path}: prim_kind: values must be {', '.join(f'{int(k)} ({k.name.lower()})' for k in Kind)}")
+    if not np.isin(arrays["prim_tag"], [int(t) for t in Tag]).all():
+        raise DroneraceError(f"{path}: prim_tag: values must be {', '.join(f'{int(t)} ({t.name.lower()})' for t in Tag)}")
+
+
+def _mib(n: int) -> str:
+    return f"{n / 2**20:.1f} MiB" if n < 2**30 else f"{n / 2**30:.1f} GiB"
 
 
 def replay_files(run_dir: Path) -> list[Path]:
