@@ -154,7 +154,13 @@ def check_policy(policy: Policy, obs, num_envs: int) -> None:
 
 
 def _training_state(path: Path) -> dict | None:
-    """The contents of a dronerace training checkpoint; None if ``path`` is another kind of file."""
+    """The contents of a dronerace training checkpoint; None if ``path`` is another kind of file.
+
+    Raises:
+        DroneraceError: the file is missing, or it is an unsafe pickle (Python objects beyond
+            tensors and plain containers: ``load_checkpoint`` refuses it as "unsafe", and it is no
+            TorchScript archive either, so that is the diagnosis to report).
+    """
     from dronerace.learn.checkpoint import load_checkpoint
 
     if not path.is_file():
@@ -163,8 +169,24 @@ def _training_state(path: Path) -> dict | None:
         with warnings.catch_warnings():  # torch.load notes a TorchScript archive; we load those next
             warnings.simplefilter("ignore", UserWarning)
             return load_checkpoint(path)
-    except DroneraceError:
+    except DroneraceError as exc:
+        if "unsafe checkpoint" in str(exc):  # load_checkpoint's wording for a pickle it refuses
+            raise
         return None
+
+
+def check_finite_weights(module: torch.nn.Module, source: str) -> None:
+    """Refuse a policy whose parameters or buffers hold NaN or inf (a diverged training run): it
+    would fly NaN actions, or export a graph that outputs them.
+
+    Raises:
+        DroneraceError: naming ``source``, the first non-finite tensor and how many entries are bad.
+    """
+    for name, tensor in [*module.named_parameters(), *module.named_buffers()]:
+        if tensor.is_floating_point() and not bool(torch.isfinite(tensor).all()):
+            bad = int((~torch.isfinite(tensor)).sum())
+            raise DroneraceError(f"{source}: the policy's weights hold NaN or inf ({bad} of {tensor.numel()} "
+                                 f"entries of {name}); the training run diverged, use an earlier checkpoint")
 
 
 def _load_file(path: Path, device: str) -> Policy:
@@ -175,6 +197,7 @@ def _load_file(path: Path, device: str) -> Policy:
         from dronerace.learn.policy import policy_from_state
 
         policy = policy_from_state(state, str(path), device)
+        check_finite_weights(policy, str(path))
         dims = state["obs_dims"]
         policy.obs_dims = {g: (dims[g],) for g in policy.groups if g in dims and g != "latent"}
         if policy.encoder is not None:
@@ -185,6 +208,7 @@ def _load_file(path: Path, device: str) -> Policy:
     except (RuntimeError, ValueError) as exc:
         raise DroneraceError(f"{path}: neither a dronerace training checkpoint nor a TorchScript "
                              f"policy ({type(exc).__name__}: {exc})") from None
+    check_finite_weights(module, str(path))
     return _FlatPolicy(module.eval())
 
 
