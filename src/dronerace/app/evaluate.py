@@ -29,7 +29,7 @@ from dronerace.evaluate.policies import SHIPPED, checkpoint_env_cfg, default_pol
 from dronerace.evaluate.replay_html import write_replay_html
 from dronerace.evaluate.replays import REPLAY_DIR, save_replay, slug
 from dronerace.evaluate.report import FigureEntry, ReplayLink, build_report, format_summary_table
-from dronerace.evaluate.rollout import CaseRollout, fly_case
+from dronerace.evaluate.rollout import CaseRollout, check_case_memory, fly_case
 from dronerace.evaluate.stats import Proportion
 from dronerace.evaluate.suites import FULL, QUICK, Case, build_cases
 from dronerace.evaluate.summary import episode_rows, summarize_case, summarize_pool, write_episodes_csv
@@ -115,6 +115,8 @@ def _evaluate_into(run_dir: Path, cases: list[Case], label: str, spec: str, pres
                    record: int) -> Path:
     """The body of :func:`evaluate` once its run directory exists."""
     base = _base_cfg(spec, preset, overrides)
+    for case in cases:  # every case's memory is checked before the first one flies
+        check_case_memory(case, base, device, record)
 
     t0 = time.perf_counter()
     rollouts: list[CaseRollout] = []
@@ -134,9 +136,9 @@ def _evaluate_into(run_dir: Path, cases: list[Case], label: str, spec: str, pres
     summary, all_rows = _summarize(rollouts, label, spec, device, seed, quick)
     write_atomic(run_dir / "summary.json", json.dumps(_json_safe(summary), indent=2) + "\n")
     write_episodes_csv(run_dir / "episodes.csv", all_rows)
-    entries = _figures(run_dir, rollouts, all_rows, summary, spec)
     notes = [f"{sum(c.episodes for c in cases)} episodes in {wall_s:.0f} s wall time",
              f"torch {torch.__version__}"]
+    entries = _figures(run_dir, rollouts, all_rows, summary, spec, notes)
     links = _write_replays(run_dir, rollouts, spec) if record else []
     build_report(run_dir / "report.html", _json_safe(summary), entries, notes, links)
     print(format_summary_table(_json_safe(summary)))
@@ -189,7 +191,9 @@ def _summarize(rollouts: list[CaseRollout], label: str, spec: str, device: str, 
 
 
 def _figures(run_dir: Path, rollouts: list[CaseRollout], all_rows: list[dict], summary: dict,
-             spec: str) -> list[FigureEntry]:
+             spec: str, notes: list[str]) -> list[FigureEntry]:
+    """The report's figures, written as PNGs; ``notes`` gets a line when the training run of a
+    checkpoint has no readable training log (the report then has no training curves)."""
     def drawer(world, env):
         return lambda ax, view: plots.plot_world(ax, world, env, view)
 
@@ -230,7 +234,12 @@ def _figures(run_dir: Path, rollouts: list[CaseRollout], all_rows: list[dict], s
                                        "episode that did not finish."))
     train_dir = _training_dir(spec)
     if train_dir is not None:
-        fig = plots.training_figure(read_scalars(train_dir))
+        try:
+            scalars = read_scalars(train_dir)
+        except DroneraceError as exc:  # the logs are optional: a run copied without tb/ still evaluates
+            notes.append(f"no training log found, so no training curves ({exc})")
+            scalars = {}
+        fig = plots.training_figure(scalars) if scalars else None
         if fig is not None:
             entries.append(FigureEntry(plots.save_png(fig, run_dir / "training.png"), "Training curves",
                                        f"From the training run {train_dir}."))

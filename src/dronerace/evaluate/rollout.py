@@ -16,6 +16,7 @@ import torch
 from torch import Tensor
 
 from dronerace.env.config import STRESS_INIT, EnvCfg, Mode
+from dronerace.env.memory import check_memory, env_bytes, record_bytes, scene_prims
 from dronerace.env.racing_env import RacingEnv
 from dronerace.env.randomize import flown_track
 from dronerace.env.rollout import rollout
@@ -68,6 +69,31 @@ def case_env_cfg(base: EnvCfg, case: Case) -> EnvCfg:
                                         only_obstacles=case.only_obstacles, mirror=case.mirror))
 
 
+def case_memory(case: Case, base: EnvCfg, record: int = 0) -> int:
+    """Estimated peak bytes of :func:`fly_case` (:mod:`dronerace.env.memory`): the env batch and the
+    record of every step, as if every episode ran to its time limit."""
+    cfg = case_env_cfg(base, case)
+    depth_px = 0
+    if cfg.obs.camera:
+        stride = -(-cfg.camera.width // MAX_DEPTH_WIDTH)
+        depth_px = -(-cfg.camera.width // stride) * -(-cfg.camera.height // stride)
+    steps = case.episodes_per_env * cfg.episode.max_steps
+    return (env_bytes(cfg, case.num_envs, scene_prims(cfg))
+            + record_bytes(cfg.sim.substeps, case.num_envs, steps, min(record, case.num_envs), depth_px))
+
+
+def check_case_memory(case: Case, base: EnvCfg, device: str, record: int = 0) -> None:
+    """Refuse a case whose :func:`case_memory` exceeds the machine's limit, before allocating it.
+
+    Raises:
+        DroneraceError: naming the case, its envs and episodes, the estimate and the limit.
+    """
+    check_memory(case_memory(case, base, record),
+                 f"case {case.name} ({case.num_envs} envs x {case.episodes_per_env} episodes of up to "
+                 f"{case.timeout_s:g} s)", device,
+                 "give fewer --episodes or --tracks-per-level, or a track with fewer obstacles")
+
+
 def fly_case(case: Case, policy_spec: str, base: EnvCfg, device: str,
              on_progress: Callable[[int], None] = lambda n: None, record: int = 0) -> CaseRollout:
     """Fly every episode of ``case`` with the policy ``policy_spec``.
@@ -78,6 +104,7 @@ def fly_case(case: Case, policy_spec: str, base: EnvCfg, device: str,
             0 keeps none and adds no work to the loop.
     """
     cfg = case_env_cfg(base, case)
+    check_case_memory(case, base, device, record)  # before the allocation, not as its traceback
     env = RacingEnv(cfg, case.num_envs, device, seed=case.seed)
     try:
         world = env.world  # one track per env for the whole case: re-spawns keep it
