@@ -16,6 +16,7 @@ import numpy as np
 import torch
 from tensordict import TensorDict
 
+from dronerace.cfg import MAX_SEED, show
 from dronerace.env.config import EnvCfg
 from dronerace.env.gym_render import RENDER_MODES, check_render_mode, render_frames
 from dronerace.env.observations import ACTION_DIM, NUM_OBS_WAYPOINTS, STATE_DIM, WAYPOINT_DIM
@@ -25,6 +26,18 @@ from dronerace.sensors.chase import ChaseCamera, ChaseCfg
 
 GROUPS = ("state", "waypoints", "last_action", "depth")
 """The observation groups in the Gymnasium spaces (``depth`` only with the camera)."""
+
+
+def check_seed(seed: Any, who: str) -> int | None:
+    """``seed`` as an int in [0, 2^62] (``dronerace.cfg.MAX_SEED``, the range of every dronerace seed), or
+    None; a DroneraceError says what was given (``reset(seed=2**64)`` overflowed inside torch)."""
+    if seed is None:
+        return None
+    if isinstance(seed, (bool, np.bool_)) or not isinstance(seed, (int, np.integer)):
+        raise DroneraceError(f"{who}: seed must be an int or None, got {type(seed).__name__} {show(seed, 40)}")
+    if not 0 <= int(seed) <= MAX_SEED:
+        raise DroneraceError(f"{who}: seed {show(int(seed), 40)} is out of range [0, 2^62]")
+    return int(seed)
 
 
 def observation_space(cfg: EnvCfg) -> gym.spaces.Dict:
@@ -57,8 +70,22 @@ def episode_info(log: dict[str, torch.Tensor]) -> dict[str, np.ndarray]:
 
 
 def check_actions(action: np.ndarray, shape: tuple[int, ...], who: str) -> np.ndarray:
-    """``action`` as a float32 array of ``shape``; a DroneraceError names the expected and the given shape."""
-    act = np.asarray(action, dtype=np.float32)
+    """``action`` as a float32 array of ``shape``; a DroneraceError names the expected and the given shape,
+    or what was given instead of numbers (a string, a sparse matrix or tensor, an object, complex values)."""
+    if getattr(action, "layout", torch.strided) != torch.strided or hasattr(action, "toarray"):
+        raise DroneraceError(f"{who}: action must be a dense array of {shape} numbers, got a sparse "
+                             f"{type(action).__name__} (convert it with .to_dense() or .toarray())")
+    try:
+        raw = np.asarray(action)
+    except (TypeError, ValueError, RuntimeError, NotImplementedError) as exc:
+        raise DroneraceError(f"{who}: action must be an array of {shape} numbers, got a {type(action).__name__} "
+                             f"that numpy cannot read ({exc})") from None
+    if raw.dtype.kind not in "fiu":
+        got = {"U": "text", "S": "bytes", "O": "Python objects", "c": "complex numbers", "b": "booleans"}.get(
+            raw.dtype.kind, f"dtype {raw.dtype}")
+        raise DroneraceError(f"{who}: action must be an array of {shape} real numbers, got {got} "
+                             f"({type(action).__name__} {show(action, 60)})")
+    act = raw.astype(np.float32)
     if act.shape != shape:
         raise DroneraceError(f"{who}: action must have shape {shape}, got {act.shape}")
     return act
@@ -76,6 +103,7 @@ class RacingGymEnv(gym.Env):
     def __init__(self, cfg: EnvCfg, device: str = "cpu", seed: int = 0, render_mode: str | None = None,
                  chase: ChaseCfg | None = None):
         check_render_mode(render_mode, cfg.obs.camera)
+        seed = check_seed(seed, "RacingGymEnv")
         self.env = RacingEnv(cfg, num_envs=1, device=device, seed=seed, world_per_episode=True,
                              keep_final_obs=True)
         self.render_mode = render_mode
@@ -90,6 +118,7 @@ class RacingGymEnv(gym.Env):
 
         Without a seed right after an episode ended, the start drawn by that step is returned.
         """
+        seed = check_seed(seed, "RacingGymEnv.reset")
         super().reset(seed=seed)
         if seed is not None:
             self.env.seed(seed)

@@ -24,7 +24,9 @@ from gymnasium.vector import AutoresetMode, VectorEnv
 from gymnasium.vector.utils import batch_space
 
 from dronerace.env.config import EnvCfg
-from dronerace.env.gym_adapter import action_space, check_actions, episode_info, observation_space, to_numpy
+from dronerace.env.gym_adapter import (action_space, check_actions, check_seed, episode_info, observation_space,
+                                      to_numpy)
+from dronerace.env.memory import check_memory, env_bytes, scene_prims
 from dronerace.env.gym_render import RENDER_MODES, check_render_mode, render_frames
 from dronerace.env.observations import ACTION_DIM
 from dronerace.env.racing_env import RacingEnv
@@ -43,6 +45,9 @@ class RacingVectorEnv(VectorEnv):
     def __init__(self, cfg: EnvCfg, num_envs: int, device: str = "cpu", seed: int = 0,
                  render_mode: str | None = None, chase: ChaseCfg | None = None):
         check_render_mode(render_mode, cfg.obs.camera)
+        if isinstance(num_envs, int) and not isinstance(num_envs, bool) and num_envs > 0:  # RacingEnv checks the type
+            check_memory(env_bytes(cfg, num_envs, scene_prims(cfg)), f"RacingVectorEnv of {num_envs} envs", device,
+                         "use fewer envs")
         self.env = RacingEnv(cfg, num_envs, device=device, seed=seed, world_per_episode=True, keep_final_obs=True)
         self.num_envs = num_envs
         self.render_mode = render_mode
@@ -55,12 +60,13 @@ class RacingVectorEnv(VectorEnv):
 
     def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None) -> tuple[dict, dict]:
         """New worlds and spawns for all envs; ``seed`` (an int) restarts the shared random stream."""
-        if seed is not None and (isinstance(seed, bool) or not isinstance(seed, (int, np.integer))):
+        if isinstance(seed, (list, tuple)):
             raise DroneraceError(f"RacingVectorEnv.reset: seed must be an int or None (one stream for all envs), "
                                  f"got {seed!r}")
+        seed = check_seed(seed, "RacingVectorEnv.reset")
         super().reset(seed=seed)
         if seed is not None:
-            self.env.seed(int(seed))
+            self.env.seed(seed)
         return to_numpy(self.env.randomize(), self.single_observation_space), {}
 
     def step(self, actions: np.ndarray) -> tuple[dict, np.ndarray, np.ndarray, np.ndarray, dict]:
