@@ -13,6 +13,7 @@ from typing import Any
 
 from dronerace.cfg import MAX_SEED, clip, show
 from dronerace.errors import ConfigError
+from dronerace.world.shapes import PRIMS_PER_GATE, PRIMS_PER_HOLLOW_CUBOID, PRIMS_PER_TREE, PRIMS_PER_WIREFRAME
 
 POS_LIMIT = 1000.0
 """m: largest |coordinate| accepted in a track file."""
@@ -41,6 +42,15 @@ MIN_WAYPOINT_GAP = 0.1
 """m: consecutive waypoints closer than this are refused (a drone cannot pass both gates)."""
 MAX_WAYPOINTS = 1000
 """Most waypoints in a track file (the shipped tracks have up to 12)."""
+MAX_OBSTACLES = 1000
+"""Most obstacles in a track file (the shipped tracks have up to 43)."""
+MAX_PRIMS = 4000
+"""Most collision primitives of a track file's scene: 4 per gate frame plus each obstacle's
+(:data:`PRIMS_PER_SHAPE`; the shipped tracks have up to 121). Every env holds them all and every
+substep queries them: a 1 MiB file of trees took 7 GB and 1 m 45 s to draw."""
+PRIMS_PER_SHAPE = {"box": 1, "capsule": 1, "cylinder": 1, "sphere": 1, "wireframe": PRIMS_PER_WIREFRAME,
+                   "hollow_cuboid": PRIMS_PER_HOLLOW_CUBOID, "tree": PRIMS_PER_TREE}
+"""Collision primitives of one obstacle of each shape (see :mod:`dronerace.world.shapes`)."""
 MAX_NAME = 100
 """Most characters of a track's ``name`` (it titles plots; where it names a file,
 :func:`dronerace.evaluate.replays.slug` makes it safe)."""
@@ -201,7 +211,14 @@ def parse_track(data: Any, source: str, default_name: str) -> dict[str, Any]:
         raw_obs = []
     if not isinstance(raw_obs, list):
         raise rd.fail("obstacles", f"expected a list of obstacles, got {_show(raw_obs)}")
+    if len(raw_obs) > MAX_OBSTACLES:
+        raise rd.fail("obstacles", f"a track has at most {MAX_OBSTACLES} obstacles, got {len(raw_obs)}")
     obstacles = [_obstacle(rd, o, f"obstacles[{i}]") for i, o in enumerate(raw_obs)]
+    prims = PRIMS_PER_GATE * sum(w.gate for w in waypoints) + sum(PRIMS_PER_SHAPE[o.shape] for o in obstacles)
+    if prims > MAX_PRIMS:
+        raise rd.fail("obstacles", f"the gate frames and obstacles make {prims} collision primitives, more than "
+                                   f"the limit of {MAX_PRIMS} (a tree is {PRIMS_PER_TREE}, a wireframe "
+                                   f"{PRIMS_PER_WIREFRAME}, a hollow cuboid or a gate frame {PRIMS_PER_GATE})")
 
     first = waypoints[0]
     start = StartSpec(pos=first.pos, rpy_deg=first.rpy_deg, spread=0.0)
