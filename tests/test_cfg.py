@@ -252,3 +252,20 @@ def test_values_in_error_messages_are_bounded():
         cfgmod.parse_overrides(["y" * 100_000])
     assert len(str(err.value)) < 400
     assert cfgmod.show(10**5000) == "<an integer of about 5000 digits>"
+
+
+@pytest.mark.parametrize("text", ["1e5", "3e-4", ".5e3", "+1.5E+2", "1.0", "yes", "null", "0x1f", "1_000", "~", "",
+                                  "12", "-.inf", "2001-12-14", "a: b", "- x", "#c", " lead", "1e5 "])
+def test_dump_yaml_quotes_every_string_the_loader_would_read_otherwise(tmp_path, text):
+    """A run's config.yaml was written with yaml.safe_dump, which leaves 1e5 unquoted: a string field
+    holding it read back as a float on --resume (issue)."""
+    data = {"name": text, "list": [text, 1e5, 3], "nested": {"value": text, "number": 1e-4, "flag": True}}
+    dumped = cfgmod.dump_yaml(data)
+    path = tmp_path / "c.yaml"
+    path.write_text(dumped)
+    assert cfgmod.load_yaml(path) == data
+    assert type(cfgmod.load_yaml(path)["name"]) is str
+
+
+def test_dump_yaml_writes_numbers_and_plain_strings_plainly():
+    assert cfgmod.dump_yaml({"a": "1e5", "b": 1e5, "c": "kebab", "d": 2}) == "a: '1e5'\nb: 100000.0\nc: kebab\nd: 2\n"

@@ -147,6 +147,30 @@ _StrictLoader.add_constructor("tag:yaml.org,2002:int", _StrictLoader.construct_y
 _StrictLoader.add_implicit_resolver("tag:yaml.org,2002:float", _EXP_NUMBER, list("+-.0123456789"))
 
 
+class _Dumper(yaml.SafeDumper):
+    """``yaml.SafeDumper`` that quotes every string :class:`_StrictLoader` would read as another type.
+
+    The dumper quotes a string when its own resolver would read the plain scalar as something else;
+    it is given the loader's extra resolver (the exponent forms, ``1e5``), so a string ``"1e5"`` is
+    written ``'1e5'`` and reads back as the same string.
+    """
+
+
+_Dumper.add_implicit_resolver("tag:yaml.org,2002:float", _EXP_NUMBER, list("+-.0123456789"))
+
+
+def dump_yaml(data: Any) -> str:
+    """``data`` (plain containers and scalars) as YAML that :func:`load_yaml` reads back equal.
+
+    Raises:
+        ValueError: it would not read back equal (a bug, never a user error).
+    """
+    text = yaml.dump(data, Dumper=_Dumper, sort_keys=False, allow_unicode=True)
+    if _parse_yaml(text) != data:
+        raise ValueError("dump_yaml: the YAML does not read back as the data it was written from")
+    return text
+
+
 def _parse_yaml(text: str) -> Any:
     """``text`` read by :class:`_StrictLoader`; raises ``_Refused`` or ``yaml.YAMLError``."""
     return yaml.load(text, Loader=_StrictLoader)  # noqa: S506 (a SafeLoader subclass)
