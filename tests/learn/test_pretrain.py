@@ -9,6 +9,7 @@ from pathlib import Path
 
 import pytest
 import torch
+from full_disk import full_disk  # noqa: F401 (a fixture)
 
 from dronerace.app.pretrain import pretrain
 from dronerace.env.config import load_env_cfg
@@ -144,3 +145,24 @@ def test_every_env_preset_is_a_profile() -> None:
 
     for name in ["default", *preset_names()]:
         assert PretrainCfg(profile=name).profile == name
+
+
+def test_a_full_disk_is_a_clear_error_that_keeps_the_old_files(tmp_path, full_disk) -> None:  # noqa: F811
+    """A full disk ended pretrain-encoder in torch's RuntimeError traceback, and metrics.json was
+    written in place (issue)."""
+    import re
+
+    from dronerace.learn.checkpoint import WriteError
+
+    cfg = PretrainCfg(num_images=12, epochs=1, batch_size=6, scenes_per_batch=8)
+    out = tmp_path / "enc"
+    pretrain_encoder(cfg, out)
+    before = {name: (out / name).read_bytes() for name in ("encoder.pt", "metrics.json")}
+    size = len(before["encoder.pt"])
+    for free, failed in ((size // 2, "encoder.pt"), (size + 100, "metrics.json")):
+        full_disk.free = free
+        with pytest.raises(WriteError, match=rf"^no space left on device writing {re.escape(str(out / failed))}$"):
+            pretrain_encoder(cfg, out)
+        assert (out / failed).read_bytes() == before[failed]
+        assert not [p.name for p in out.iterdir() if p.name.endswith(".tmp")]
+    load_dce(out / "encoder.pt")
