@@ -49,10 +49,21 @@ def _cmd_track_show(args: argparse.Namespace) -> None:
     print(f"wrote {out}")
 
 
+TRAIN_CONFIG = "cpu"
+"""``train --config`` when none is given."""
+
+
 def _cmd_train(args: argparse.Namespace) -> None:
     from dronerace.learn.train import train
 
-    run_dir = train(config=args.config, overrides=args.overrides, resume=args.resume,
+    if args.resume is not None:
+        given = [flag for flag, value in (("--config", args.config), ("--run-dir", args.run_dir)) if value is not None]
+        if given:
+            raise DroneraceError(
+                f"{' and '.join(given)} cannot be given with --resume: a resumed run keeps its own directory and "
+                f"its saved config ({args.resume / 'config.yaml'}; only run.* overrides apply); to start a new run "
+                "from its checkpoint, leave out --resume and give policy.warm_start=CHECKPOINT")
+    run_dir = train(config=args.config or TRAIN_CONFIG, overrides=args.overrides, resume=args.resume,
                     run_dir=args.run_dir, device=args.device, seed=args.seed)
     print(f"run directory: {run_dir}")
 
@@ -159,11 +170,13 @@ def build_parser() -> argparse.ArgumentParser:
     show.set_defaults(func=_cmd_track_show)
 
     train = sub.add_parser("train", help="train a racing policy with PPO (new random tracks every rollout)")
-    train.add_argument("--config", default="cpu",
-                       help=f"training preset ({', '.join(shipped_presets('train'))}) or a YAML file (default cpu)")
+    train.add_argument("--config", default=None,
+                       help=f"training preset ({', '.join(shipped_presets('train'))}) or a YAML file (default "
+                            f"{TRAIN_CONFIG}; not with --resume, which keeps the run's config)")
     train.add_argument("overrides", nargs="*", metavar="key.sub=value", help="config overrides")
     train.add_argument("--resume", type=Path, default=None, metavar="RUN_DIR", help="continue a run")
-    train.add_argument("--run-dir", type=Path, default=None, help="run directory (default runs/<config>-<time>)")
+    train.add_argument("--run-dir", type=Path, default=None,
+                       help="run directory of a new run (default runs/<config>-<time>; not with --resume)")
     train.add_argument("--device", default="cpu")
     train.add_argument("--seed", type=_seed, default=None, help="override the preset's seed")
     train.set_defaults(func=_cmd_train)

@@ -9,10 +9,16 @@ Run directory (default ``runs/<config>-<YYYYmmdd-HHMMSS>``)::
     checkpoints/model_<it>.pt   every run.save_interval iterations and at exit (atomic writes)
     .lock                held (flock) by the process training in the directory; a second one is refused
 
+config.yaml and meta.json are replaced atomically and a progress line is appended whole or not at
+all, so a full disk or a kill never leaves them corrupt; a failed write is a clear error that keeps
+the last good checkpoint. A start that is refused (or fails) before its first checkpoint removes
+the ``.lock`` it created, and the directory if it created it and nothing else is in it.
+
 A checkpoint holds the models, the optimizer, the value normalizer, the learning rate, the
 iteration count and the states of every generator (env, latent noise, policy noise /
 minibatches), so ``resume=RUN_DIR`` continues exactly where the checkpoint was taken. Ctrl-C
-(or SIGTERM) saves the last completed iteration and raises KeyboardInterrupt.
+(or SIGTERM) saves the last completed iteration and raises KeyboardInterrupt; further Ctrl-Cs
+until that save is written are ignored.
 """
 
 from __future__ import annotations
@@ -33,21 +39,24 @@ from importlib import metadata
 from pathlib import Path
 
 import torch
-import yaml
 from rsl_rl.env import VecEnv
 from tensordict import TensorDict
 from tqdm import tqdm
 
-from dronerace.cfg import parse_overrides, to_dict, update
-from dronerace.errors import DroneraceError
+from dronerace.cfg import dump_yaml, parse_overrides, to_dict, update
+from dronerace.errors import ConfigError, DroneraceError
 from dronerace.learn.checkpoint import (
+    WriteError,
+    append_line,
     atomic_save,
+    atomic_write_text,
     checkpoint_path,
     latest_checkpoint,
     list_checkpoints,
     load_checkpoint,
     prune_checkpoints,
     remove_partial_saves,
+    write_error,
 )
 from dronerace.learn.analytic import AnalyticRunner
 from dronerace.learn.config import (
@@ -63,7 +72,6 @@ from dronerace.learn.depth_features import FlatDepth
 from dronerace.learn.encoded_env import EncodedEnv, feature_dim
 from dronerace.learn.encoder import VAE, load_dce
 from dronerace.learn.models import init_parameters
-from dronerace.learn.ppo import RacingPPO
 from dronerace.learn.runner import FIRST_EPISODE_FINISH, IterationStats, RandomizingRunner, privileged_only
 from dronerace.learn.warm_start import warm_start
 from dronerace.sim.device import resolve_device
@@ -81,11 +89,13 @@ def train(config: str = "cpu", overrides: list[str] | None = None, resume: Path 
 
     Args:
         config: train preset name (``paper``, ``cpu``, ``state``, ``depth``, ``depth_long``, ``depth_close``,
-            ``depth_block``, ``depth_slalom``, ``teacher``, ``student``) or YAML path; ignored on resume.
+            ``depth_block``, ``depth_slalom``, ``teacher``, ``student``) or YAML path; ignored on resume
+            (the run's config.yaml; the CLI refuses ``--config`` with ``--resume``).
         overrides: ``key.sub=value`` items on top of the preset (on resume: on top of the saved
             config, only :data:`RESUMABLE_RUN_FIELDS`, e.g. ``run.iterations=2000`` to extend a run).
         resume: a run directory; continues from its newest checkpoint.
-        run_dir: where a new run goes (default ``runs/<config>-<time>``); must not hold checkpoints.
+        run_dir: where a new run goes (default ``runs/<config>-<time>``); must not hold checkpoints;
+            refused with ``resume`` (a run stays in its directory). Created only once the config is valid.
         device: torch device (``cuda:LOCAL_RANK`` under torchrun).
         seed: replaces ``run.seed`` of a new run.
         env_factory: builds the env (default: :func:`make_env`, the racing env); tests pass a fake.
@@ -94,8 +104,15 @@ def train(config: str = "cpu", overrides: list[str] | None = None, resume: Path 
     device = str(resolve_device(distributed_device(device)))
     if resume is not None and seed is not None:
         raise DroneraceError("--seed cannot change a resumed run (its generators continue from the checkpoint)")
+    if resume is not None and run_dir is not None:
+        raise DroneraceError(f"--run-dir cannot be given with --resume: a resumed run stays in its own "
+                             f"directory ({resume}); to start a new run elsewhere from its checkpoint, use "
+                             "--run-dir with policy.warm_start=CHECKPOINT instead of --resume")
     if resume is None:
         run_dir = Path(run_dir) if run_dir is not None else _default_run_dir(config)
+        cfg = load_train_cfg(config, overrides)  # before the run directory exists: a refused config makes none
+        if seed is not None:
+            cfg = update(cfg, {"run": {"seed": seed}}, "--seed")
     else:
         run_dir = Path(resume)
         if not (run_dir / "config.yaml").is_file():
@@ -104,11 +121,16 @@ def train(config: str = "cpu", overrides: list[str] | None = None, resume: Path 
         remove_partial_saves(run_dir)
         if resume is not None:
             cfg = _load_run_cfg(run_dir, overrides)
-            state = load_checkpoint(latest_checkpoint(run_dir), device)
+            _progress_lines(run_dir / "progress.jsonl")  # a damaged file is refused before the env is built
+            path = latest_checkpoint(run_dir)
+            state = load_checkpoint(path, device)
+            bad = _nonfinite(state)
+            if bad:
+                raise DroneraceError(
+                    f"{path}: {_listed(bad)} not finite (saved by a run that diverged); --resume would diverge "
+                    f"again at once. Start a new run from an older, finite checkpoint with a lower learning "
+                    f"rate: --config {run_dir / 'config.yaml'} policy.warm_start=CHECKPOINT ppo.learning_rate=...")
         else:
-            cfg = load_train_cfg(config, overrides)
-            if seed is not None:
-                cfg = update(cfg, {"run": {"seed": seed}}, "--seed")
             if list_checkpoints(run_dir):
                 raise DroneraceError(f"{run_dir}: already holds checkpoints; continue it with --resume {run_dir}")
             state = None
@@ -136,26 +158,51 @@ LOCK_FILE = ".lock"
 def _run_lock(run_dir: Path):
     """Exclusive lock on a run directory (rank 0 only; torchrun's other ranks share the run).
 
+    When the block raises and the directory holds no checkpoint (a refused or failed start), the lock
+    file is removed if this call created it (while still holding it: never another process's lock),
+    and then the directory if this call created it and it is empty.
+
     Raises:
         DroneraceError: another process trains in ``run_dir``.
     """
     if _rank() != 0:
         yield
         return
+    lock = run_dir / LOCK_FILE
+    made_dir = not run_dir.exists()
     try:
         run_dir.mkdir(parents=True, exist_ok=True)
-        handle = (run_dir / LOCK_FILE).open("a")
+        try:
+            fd, made_lock = os.open(lock, os.O_WRONLY | os.O_APPEND | os.O_CREAT | os.O_EXCL, 0o644), True
+        except FileExistsError:
+            fd, made_lock = os.open(lock, os.O_WRONLY | os.O_APPEND | os.O_CREAT, 0o644), False
+        handle = os.fdopen(fd, "a")
     except OSError as e:
         raise DroneraceError(f"{run_dir}: cannot use the run directory ({e.strerror or e})") from None
     try:
         try:
             fcntl.flock(handle, fcntl.LOCK_EX | fcntl.LOCK_NB)
         except BlockingIOError:
+            made_lock = False  # another process's: never ours to remove
             raise DroneraceError(f"{run_dir}: another training process is using this run directory "
-                                 f"(it holds {run_dir / LOCK_FILE}); wait for it or stop it first") from None
+                                 f"(it holds {lock}); wait for it or stop it first") from None
         yield
+    except BaseException:
+        if made_lock and not list_checkpoints(run_dir):
+            _remove_own_lock(lock, handle, run_dir if made_dir else None)
+        raise
     finally:
         handle.close()  # releases the lock
+
+
+def _remove_own_lock(lock: Path, handle, run_dir: Path | None) -> None:
+    """Unlink ``lock`` if it is still the file ``handle`` holds locked, then remove ``run_dir`` (when
+    given) if that left it empty. Best effort: a failure leaves them."""
+    with contextlib.suppress(OSError):
+        if os.path.samestat(os.fstat(handle.fileno()), os.stat(lock)):
+            lock.unlink()
+        if run_dir is not None:
+            run_dir.rmdir()  # only an empty directory
 
 
 def make_env(cfg: TrainCfg, num_envs: int, device: str, seed: int) -> tuple[VecEnv, torch.Generator]:
@@ -259,43 +306,68 @@ class _Session:
             print(f"dronerace: {self.run_dir} already ran {start_it} of {cfg.run.iterations} iterations "
                   "(raise run.iterations to continue)", file=sys.stderr)
             return self.run_dir
-        log = _RunLog(self.run_dir, cfg, self.device, start_it) if self.main else None
+        try:
+            log = _RunLog(self.run_dir, cfg, self.device, start_it) if self.main else None
+        except WriteError as exc:
+            raise self._write_failed(exc) from None
         bar = tqdm(total=cfg.run.iterations, initial=start_it, unit="it", dynamic_ncols=True,
                    disable=not (cfg.run.progress_bar and self.main), desc=self.run_dir.name)
-        previous_term = _raise_on_sigterm()
+        interrupts, failed = _Interrupts(), True
         try:
+            interrupts.install()
             while runner.current_learning_iteration < cfg.run.iterations:
                 stats = runner.iterate()
-                diverged = _divergence(stats, runner.alg)
-                if diverged:
-                    self._save()  # the snapshot still holds the last finite iteration
-                    raise DroneraceError(
-                        f"training diverged at iteration {runner.current_learning_iteration}: {diverged} not "
-                        f"finite; saved the last finite iteration ({self.snapshot['iter']}) to {self.run_dir}; "
-                        "lower ppo.learning_rate (or use ppo.schedule=adaptive) and --resume")
                 self._step_curriculum(stats)
+                snapshot = self._checkpoint()
+                diverged = _divergence(stats, snapshot)
+                if diverged:
+                    self._save()  # self.snapshot still holds the last finite iteration
+                    raise DroneraceError(self._diverged(diverged))
                 it = runner.current_learning_iteration
                 if log is not None:  # before the snapshot: an interrupt in between re-runs this iteration
                     log.write(it, stats, runner.alg.get_policy().distribution.std.mean().item())
-                self.snapshot = self._checkpoint()
+                self.snapshot = snapshot
                 bar.update(1)
                 bar.set_postfix(_postfix(stats), refresh=False)
                 if it % cfg.run.save_interval == 0:
                     self._save()
+            self._save()  # inside the try: an interrupt during this save takes the interrupt's save
+            failed = False
         except KeyboardInterrupt:
+            interrupts.disarm()  # a KeyboardInterrupt raised without a signal: later Ctrl-Cs wait too
             with _signals_held():  # a second Ctrl-C must not abort the save of the first
-                self._save()
+                try:
+                    self._save()
+                except WriteError as exc:
+                    raise self._write_failed(exc, "interrupted, but ") from None
             print(f"\ndronerace: interrupted; saved iteration {self.snapshot['iter']} to {self.run_dir}; "
                   f"continue with --resume {self.run_dir}", file=sys.stderr)
             raise
+        except WriteError as exc:
+            raise self._write_failed(exc) from None
         finally:
-            if previous_term is not None:
-                signal.signal(signal.SIGTERM, previous_term)
+            interrupts.restore()
             bar.close()
             if log is not None:
-                log.close()
-        self._save()
+                log.close(quiet=failed)  # a failure in flight is the error to report, not a second one
         return self.run_dir
+
+    def _diverged(self, what: str) -> str:
+        """The message of a diverged run, whose last finite iteration :meth:`_save` just wrote."""
+        path = checkpoint_path(self.run_dir, self.snapshot["iter"])
+        lower = f"{self.cfg.ppo.learning_rate / 3:.3g}"
+        return (f"training diverged at iteration {self.runner.current_learning_iteration}: {what} not finite; "
+                f"saved the last finite iteration ({self.snapshot['iter']}) to {path}. --resume keeps the "
+                f"learning rate and would diverge again: start a new run from that checkpoint with a lower one, "
+                f"e.g. dronerace train --config {self.run_dir / 'config.yaml'} policy.warm_start={path} "
+                f"ppo.learning_rate={lower} (or ppo.schedule=adaptive)")
+
+    def _write_failed(self, exc: WriteError, prefix: str = "") -> WriteError:
+        """``exc`` with what the run kept and how to go on."""
+        kept = list_checkpoints(self.run_dir) if self.main else []
+        then = (f"{self.run_dir} keeps its last good checkpoint {kept[-1].name}; free some space, then continue "
+                f"with --resume {self.run_dir}") if kept else "no checkpoint was written; free some space and start again"
+        return WriteError(f"{prefix}{exc}; {then}")
 
     def _checkpoint(self) -> dict:
         """A detached copy of the training state at the end of the last completed iteration."""
@@ -353,52 +425,123 @@ class _RunLog:
     def __init__(self, run_dir: Path, cfg: TrainCfg, device: str, start_it: int) -> None:
         from torch.utils.tensorboard import SummaryWriter
 
-        run_dir.mkdir(parents=True, exist_ok=True)
-        (run_dir / "config.yaml").write_text(yaml.safe_dump(to_dict(cfg), sort_keys=False))
+        self.progress = run_dir / "progress.jsonl"
+        kept = _kept_progress(self.progress, start_it)  # read (and checked) before anything is written
+        atomic_write_text(dump_yaml(to_dict(cfg)), run_dir / "config.yaml")
         meta_path = run_dir / "meta.json"
-        meta = json.loads(meta_path.read_text()) if meta_path.is_file() else {"starts": []}
+        meta = _read_meta(meta_path)
         meta["starts"].append({"time": time.strftime("%Y-%m-%dT%H:%M:%S%z"), "iteration": start_it,
                                "seed": cfg.run.seed, "device": device, "git_commit": _git_commit(),
                                "command": sys.argv, "versions": _versions()})
-        meta_path.write_text(json.dumps(meta, indent=2) + "\n")
-        self.progress = run_dir / "progress.jsonl"
-        _truncate_progress(self.progress, start_it)
-        self.writer = SummaryWriter(log_dir=str(run_dir / "tb"), purge_step=start_it + 1, flush_secs=30)
+        atomic_write_text(json.dumps(meta, indent=2) + "\n", meta_path)
+        if kept is not None:
+            atomic_write_text("".join(json.dumps(ln) + "\n" for ln in kept), self.progress)
+        self.tb = run_dir / "tb"
+        self._thread_hook = threading.excepthook
+        threading.excepthook = self._thread_error
+        try:
+            self.writer = SummaryWriter(log_dir=str(self.tb), purge_step=start_it + 1, flush_secs=30)
+        except OSError as exc:
+            threading.excepthook = self._thread_hook
+            raise write_error(self.tb, exc) from None
         self.t0 = time.perf_counter()
-        self.elapsed0 = _last_elapsed(self.progress)
+        self.elapsed0 = float(kept[-1]["wall_s"]) if kept else 0.0
 
     def write(self, it: int, stats: IterationStats, mean_std: float) -> None:
         total = stats.collect_time + stats.learn_time
         scalars = {f"Loss/{k}": v for k, v in stats.losses.items()} | stats.episodes | {
             "Policy/mean_std": mean_std, "Perf/samples_per_s": stats.samples / total,
             "Perf/collection_time": stats.collect_time, "Perf/learning_time": stats.learn_time}
-        for key, value in scalars.items():
-            self.writer.add_scalar(key, value, it)
         line = {"iteration": it, "wall_s": self.elapsed0 + time.perf_counter() - self.t0} | scalars
-        with self.progress.open("a") as f:
-            f.write(json.dumps(line) + "\n")
+        append_line(self.progress, json.dumps(line) + "\n")
+        try:  # the event writer's thread raises a failed write (OSError) at the next call
+            for key, value in scalars.items():
+                self.writer.add_scalar(key, value, it)
+        except OSError as exc:
+            raise write_error(self.tb, exc) from None
 
-    def close(self) -> None:
-        self.writer.close()
+    def close(self, quiet: bool = False) -> None:
+        """Flush and close TensorBoard; ``quiet``: ignore a failed write (an error is already in flight)."""
+        try:
+            self.writer.close()
+        except OSError as exc:
+            if not quiet:
+                raise write_error(self.tb, exc) from None
+        finally:
+            threading.excepthook = self._thread_hook
+
+    def _thread_error(self, args: threading.ExceptHookArgs) -> None:
+        """No traceback for a failed write of TensorBoard's event thread: it hands the OSError on to
+        the next ``add_scalar`` or ``close``, which report it (one line); anything else as before."""
+        if type(args.thread).__name__ == "_AsyncWriterThread" and issubclass(args.exc_type, OSError):
+            return
+        self._thread_hook(args)
 
 
-def _divergence(stats: IterationStats, alg: RacingPPO) -> str:
-    """What went non-finite in an iteration (losses, actor or critic parameters), '' if nothing.
+def _divergence(stats: IterationStats, snapshot: dict) -> str:
+    """What went non-finite in an iteration (its losses, or any tensor or number of the checkpoint it
+    would save: actor, critic, optimizer moments, value normalizer, learning rate, ...), '' if nothing.
 
-    Checked before the iteration is logged or snapshotted, so a diverged state is never written
-    and checkpoint pruning never removes the last finite checkpoint.
+    Checked before the iteration is logged or becomes the snapshot, so a diverged state is never
+    written and checkpoint pruning never removes the last finite checkpoint.
     """
     bad = [f"Loss/{k} = {v}" for k, v in stats.losses.items() if not math.isfinite(v)]
-    for net in (alg.actor, alg.critic):
-        bad += [f"parameter {n}" for n, t in net.named_parameters() if not bool(torch.isfinite(t).all())]
-    return ", ".join(bad[:4]) + (" is" if len(bad) == 1 else " are") if bad else ""
+    return _listed(bad + _nonfinite(snapshot))
+
+
+def _listed(bad: list[str]) -> str:
+    """The first few of ``bad`` and the verb: 'x is', 'x, y are' ('' for none)."""
+    if not bad:
+        return ""
+    more = f" (and {len(bad) - 4} more)" if len(bad) > 4 else ""
+    return ", ".join(bad[:4]) + more + (" is" if len(bad) == 1 else " are")
+
+
+_STATE_NAMES = {"actor_state_dict": "parameter", "critic_state_dict": "critic parameter",
+                "optimizer_state_dict": "optimizer", "value_normalizer_state_dict": "value normalizer",
+                "encoder_state_dict": "encoder parameter"}
+"""How a message names the tensors under a checkpoint's top-level keys."""
+
+
+def _nonfinite(state: dict) -> list[str]:
+    """The floating-point tensors and numbers of a checkpoint (its config aside) that hold a NaN or
+    infinity, named e.g. ``parameter mlp.0.0.weight`` or ``value normalizer _var``."""
+    bad: list[str] = []
+
+    def walk(value: object, name: str) -> None:
+        if isinstance(value, torch.Tensor):
+            if (value.is_floating_point() or value.is_complex()) and not bool(torch.isfinite(value).all()):
+                bad.append(name)
+        elif isinstance(value, float):
+            if not math.isfinite(value):
+                bad.append(name)
+        elif isinstance(value, dict):
+            for key, item in value.items():
+                walk(item, f"{name}{'.' if name[-1:] not in ('', ' ') else ''}{key}")
+        elif isinstance(value, (list, tuple)):
+            for i, item in enumerate(value):
+                walk(item, f"{name}[{i}]")
+
+    for key, value in state.items():
+        if key != "config":
+            walk(value, f"{_STATE_NAMES[key]} " if key in _STATE_NAMES else key)
+    return bad
 
 
 def _load_run_cfg(run_dir: Path, overrides: list[str]) -> TrainCfg:
-    """The saved config of a run directory (``train`` checked that it has one) plus the allowed overrides."""
+    """The saved config of a run directory (``train`` checked that it has one) plus the allowed overrides.
+
+    Raises:
+        ConfigError: config.yaml is empty, not a mapping or not valid (never read as the defaults).
+    """
     path = run_dir / "config.yaml"
     from dronerace.cfg import load_yaml
 
+    saved = load_yaml(path)  # refuses invalid YAML and a top level other than a mapping
+    if not saved:
+        raise ConfigError(f"{path}: empty; a run's config.yaml holds its whole resolved config, so the run "
+                          "cannot resume without it (restore the file, or start a new run from its checkpoint "
+                          "with policy.warm_start=CHECKPOINT)")
     changes = parse_overrides(overrides)
     fixed = [k for k in _flat_keys(changes) if k not in {f"run.{f}" for f in RESUMABLE_RUN_FIELDS}]
     if fixed:
@@ -407,7 +550,7 @@ def _load_run_cfg(run_dir: Path, overrides: list[str]) -> TrainCfg:
             f"models, optimizer, learning rate and generators, and the run must stay one recipe); only "
             f"run.{{{','.join(RESUMABLE_RUN_FIELDS)}}} apply. To change the recipe, start a new run from the "
             f"checkpoint with policy.warm_start=CHECKPOINT")
-    return train_cfg_from_dict(load_yaml(path), str(path), changes)
+    return train_cfg_from_dict(saved, str(path), changes)
 
 
 def _flat_keys(tree: dict, prefix: str = "") -> list[str]:
@@ -445,6 +588,43 @@ def _seed(seed: int, rank: int, stream: int) -> int:
     return (seed * 1_000_003 + rank * 7_919 + stream) % (2**63)
 
 
+class _Interrupts:
+    """SIGINT and SIGTERM (a scheduler's stop, ``kill``) raise KeyboardInterrupt in the main thread,
+    once: every later one is ignored until :meth:`restore`, so that a second Ctrl-C anywhere while the
+    first one unwinds to the interrupt save, or during that save, cannot abort it. A SIGINT that the
+    process ignores (a job started with ``&`` from a script) stays ignored."""
+
+    def __init__(self) -> None:
+        self._armed = [True]  # list.pop is atomic, even for a handler that interrupts this one
+        self._previous: dict[int, object] = {}
+
+    def install(self) -> None:
+        if threading.current_thread() is not threading.main_thread():
+            return
+        for sig in (signal.SIGINT, signal.SIGTERM):
+            if sig == signal.SIGINT and signal.getsignal(sig) == signal.SIG_IGN:
+                continue
+            self._previous[sig] = signal.signal(sig, self._handler)
+
+    def _handler(self, signum: int, frame: object) -> None:
+        try:
+            self._armed.pop()
+        except IndexError:
+            return  # an interrupt is already under way: its save must finish
+        raise KeyboardInterrupt
+
+    def disarm(self) -> None:
+        """From now on the signals are ignored (an interrupt is being handled)."""
+        self._armed.clear()
+
+    def restore(self) -> None:
+        """The handlers from before :meth:`install`."""
+        while self._previous:
+            sig, handler = self._previous.popitem()
+            if handler is not None:
+                signal.signal(sig, handler)
+
+
 @contextlib.contextmanager
 def _signals_held():
     """Ignore SIGINT and SIGTERM inside the block (main thread only), then restore the handlers;
@@ -458,17 +638,6 @@ def _signals_held():
     finally:
         for sig, handler in previous.items():
             signal.signal(sig, handler)
-
-
-def _raise_on_sigterm() -> signal.Handlers | None:
-    """SIGTERM (a scheduler's stop, ``kill``) takes the Ctrl-C path: save, then stop. Returns the old handler."""
-    if threading.current_thread() is not threading.main_thread():
-        return None
-
-    def handler(signum: int, frame: object) -> None:
-        raise KeyboardInterrupt
-
-    return signal.signal(signal.SIGTERM, handler)
 
 
 def distributed_device(device: str) -> str:
@@ -489,28 +658,86 @@ def _postfix(stats: IterationStats) -> dict[str, str]:
     return out
 
 
-def _truncate_progress(path: Path, start_it: int) -> None:
-    """Drop lines of iterations after ``start_it`` (left by a run killed after its last checkpoint)."""
+def _kept_progress(path: Path, start_it: int) -> list[dict] | None:
+    """The progress lines a start keeps: those up to ``start_it`` (later ones were left by a run killed
+    after its last checkpoint); None when there is no file. A new run (``start_it`` 0) keeps none and
+    does not read the file."""
     if not path.is_file():
-        return
-    lines = [ln for ln in _progress_lines(path) if ln["iteration"] <= start_it]
-    path.write_text("".join(json.dumps(ln) + "\n" for ln in lines))
-
-
-def _last_elapsed(path: Path) -> float:
-    lines = _progress_lines(path) if path.is_file() else []
-    return float(lines[-1]["wall_s"]) if lines else 0.0
+        return None
+    return [ln for ln in _progress_lines(path) if ln["iteration"] <= start_it] if start_it else []
 
 
 def _progress_lines(path: Path) -> list[dict]:
-    """Parsed progress lines; a line cut short by a kill is skipped."""
+    """Parsed progress lines (none when there is no file); a last line cut short by a kill (it has no
+    newline) is skipped.
+
+    Raises:
+        DroneraceError: any other line is not a progress line (damaged file).
+    """
+    if not path.is_file():
+        return []
+    try:
+        *lines, last = path.read_bytes().split(b"\n")
+    except OSError as exc:
+        raise DroneraceError(f"{path}: cannot read it ({exc.strerror or exc})") from None
     out = []
-    for line in path.read_text().splitlines():
-        try:
-            out.append(json.loads(line))
-        except json.JSONDecodeError:
-            continue
+    for number, raw in enumerate(lines, 1):
+        line, problem = _progress_line(raw)
+        if problem:
+            raise DroneraceError(f"{path}: line {number} is not a progress line ({problem}); the file is damaged: "
+                                 "remove that line (or the file, which only logs) and start again")
+        if line is not None:
+            out.append(line)
+    if last.strip():
+        line, _ = _progress_line(last)  # damaged: cut short by a kill, so it is skipped
+        if line is not None:
+            out.append(line)
     return out
+
+
+def _progress_line(raw: bytes) -> tuple[dict | None, str]:
+    """A progress line parsed, or what is wrong with it; (None, '') for a blank line."""
+    if not raw.strip():
+        return None, ""
+    try:
+        line = json.loads(raw)
+    except ValueError as exc:  # JSONDecodeError, UnicodeDecodeError
+        return None, f"not JSON: {exc}"
+    if not isinstance(line, dict):
+        return None, f"a JSON {type(line).__name__}, not an object"
+    for key, kinds in (("iteration", int), ("wall_s", (int, float))):
+        if isinstance(line.get(key), bool) or not isinstance(line.get(key), kinds):
+            return None, f"no {key} number"
+    return line, ""
+
+
+def _read_meta(path: Path) -> dict:
+    """meta.json's content, or a new one (``{"starts": []}``) when there is none; a damaged one
+    (not JSON, or no list of starts) is moved aside to ``meta.json.damaged[.N]`` with a warning, since
+    it only records the starts."""
+    if not path.is_file():
+        return {"starts": []}
+    try:
+        meta = json.loads(path.read_bytes())
+        problem = "" if isinstance(meta, dict) and isinstance(meta.get("starts"), list) else "no list of starts"
+    except ValueError as exc:  # JSONDecodeError, UnicodeDecodeError
+        problem = f"not JSON: {exc}"
+    except OSError as exc:
+        problem = f"unreadable: {exc.strerror or exc}"
+    if not problem:
+        return meta
+    aside = path.with_name(path.name + ".damaged")
+    n = 1
+    while aside.exists():
+        n += 1
+        aside = path.with_name(f"{path.name}.damaged.{n}")
+    try:
+        os.replace(path, aside)
+    except OSError as exc:
+        raise DroneraceError(f"{path}: damaged ({problem}) and cannot be moved aside ({exc.strerror or exc})") from None
+    print(f"dronerace: warning: {path} was damaged ({problem}); moved it to {aside.name} and started a new one",
+          file=sys.stderr)
+    return {"starts": []}
 
 
 def _git_commit() -> str | None:
