@@ -10,7 +10,7 @@
 # Re-running the script after an interruption resumes the stage it was in (--resume); a finished
 # stage is skipped. Usage: scripts/train_shipped.sh [RUNS_DIR] [extra overrides for stages 2-4 ...]
 # The previous release's chain (stage 4 `depth_block`, every stage one process, 178 min) is
-# docs/recipes.md, *The previous release*.
+# experiments/narratives.md, *The previous release*.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 runs=${1:-runs/shipped}

@@ -106,14 +106,14 @@ def test_every_shipped_preset_loads_and_the_close_stages_differ_from_long_only_i
                                                                                       (0.0, 0.8), (3.0, 8.0))
     assert mix.env.world.obstacles == block.env.world.obstacles and mix.run.iterations == 150
     assert (mix.ppo, mix.curriculum, mix.env.episode) == (block.ppo, block.curriculum, block.env.episode)
-    assert mix.policy.warm_start == "policies/two_process/stage4.pt"
+    assert mix.policy.warm_start == "experiments/two_process/stage4.pt"
     # the sixth stage is depth_mix with the ground nearer the gates, from depth_mix's end, 60 iterations
     ground = cfgs["depth_ground"]
     assert ground.env.world == dataclasses.replace(
         mix.env.world, obstacles=dataclasses.replace(mix.env.world.obstacles, ground_dist=(-1.5, 2.0)))
     assert (ground.ppo, ground.env.episode, ground.encoder) == (mix.ppo, mix.env.episode, mix.encoder)
     assert ground.curriculum == dataclasses.replace(mix.curriculum, start=0.5) and ground.run.iterations == 60
-    assert ground.policy.warm_start == "policies/two_process/stage5.pt"
+    assert ground.policy.warm_start == "experiments/two_process/stage5.pt"
     # its variant closes the virtual walls in to 3-8 m beyond the track's outermost waypoints
     bounds = cfgs["depth_bounds"]
     assert bounds.env.world == dataclasses.replace(ground.env.world, bounds_margin=(3.0, 8.0))
@@ -276,14 +276,14 @@ def test_a_run_saves_its_config_resolved_and_resumes_from_it(tmp_path, tiny) -> 
 PINNED = {
     "cpu": "94765ef76b77d42af1582df443cecd7cd8e900d44cc14ae33ee9de2b23868435",
     "depth": "ea3eaaf66d8b8dd674144b5831ec2df0adeb15300c47ce86cd35f1b879cb993d",
-    "depth_block": "303262e8c7fb66fdc1f27a2e2a515072cf79b925ad717b6c1234440ef5559445",
-    "depth_bounds": "34080726a400e403bbd0a283c6f609be14191dc6a4841c5e970745844934124c",
-    "depth_cage": "365a183b302af9450d89fb1f8b51a2c18826e0986f9bd074d159c128b3ec573d",
-    "depth_close": "cad14bb6d54297848fabd4d2e342ad9a4f40cd686d2af9c83b48a919f8e81f28",
-    "depth_ground": "d6f3770e16dc26e6571b95e7558822c2e1d29ae36c16929f543c3cca873cc376",
-    "depth_long": "1dbaa5a37725038dec29d7a290f5e059da8cb032f75544964da6524c3551f072",
-    "depth_mix": "30d75854950b2a75f47ad082bceb1411d5cfb981c71e0068aae2693437b5cd29",
-    "depth_slalom": "7034d336b23ed073e81c3c46e7fa7be987812a9c95223fa284f99d3c34c61d2b",
+    "depth_block": "ee11c4167d703c7b51963a7bef6dca15f036f9aba917c317a7b2b2ef2eaee697",
+    "depth_bounds": "42699b2ffeeb0e68d71e571ef264346e7e52de9326b2454781cb1b401fbbc45e",
+    "depth_cage": "252f021e82882be1782f92154d1b1654983eb2862281b94dacb8a863f84e7d87",
+    "depth_close": "c65c1ac5fd4a92af35ee7a81c60601d194b2f12b192b76468c9b1962ec276efe",
+    "depth_ground": "3fbf0ec57f5039777f7f2d03ca46b0a8bb31e47469bf3de72059e642e48922a3",
+    "depth_long": "27f08fd0a5c28bd94ee9e76e95b7d38423e4e4eb6c54283f1f60923103d36f7a",
+    "depth_mix": "f7625aadfcb4ee809cb02b30dbb73c7b17228faff20e5c813193b4a6a9174040",
+    "depth_slalom": "bb2d0d5d592a83f13093957b502647e93a6fb62bacc1c33b5550845d4622f85d",
     "depth_union": "bb24de624c564961a3dcfc367cb765918d4f9ccb3a31d8889794b56cfad7c5f8",
     "depth_union_sym": "c06d9fc3b0af267783afdbb848cd6222aa77d192fbac304213884c741b8a9437",
     "depth_union_wide": "61ce997a6e99c252526837a905e282e1a942fa56754f0a7f88fc2d9a13d08df8",

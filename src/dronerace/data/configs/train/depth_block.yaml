@@ -1,4 +1,4 @@
-# Stage 4 of the release before last (policies/depth_block.pt; docs/recipes.md, *The previous release:
+# Stage 4 of the release before last (experiments/one_process/depth_block.pt; docs/recipes.md, *The previous release:
 # `depth_block`*), not in today's chain: `depth_close` where, in addition, each flown segment holds with
 # probability 1/2 (times the curriculum's density scale) a blocker: a wall across the straight line
 # between its two gates, between their bars (world.obstacles.blocker_share). The paper's generator

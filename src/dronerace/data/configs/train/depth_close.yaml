@@ -1,4 +1,4 @@
-# Stage 4 of the release before `depth_block`'s (policies/depth_close.pt; docs/recipes.md, *Close
+# Stage 4 of the release before `depth_block`'s (experiments/one_process/depth_close.pt; docs/recipes.md, *Close
 # obstacles and blockers, stage 4*), not in today's chain: stage 3 (`depth_long`) fine-tuned on worlds
 # whose obstacles may stand right beside and behind the gates (extra clearance 0; the paper's generator
 # keeps a sphere of gate diagonal + 1.0 m clear around each waypoint on level 4), on legs of 3-18 m
@@ -12,6 +12,6 @@ env:
     obstacles:
       extra_clearance: 0.0
 policy:
-  warm_start: policies/depth_stage3.pt   # the one-process stage 3 of that chain
+  warm_start: experiments/one_process/depth_stage3.pt   # the one-process stage 3 of that chain
 run:
   iterations: 45               # ~15 min: the whole pipeline had to stay within 3 h

@@ -9,7 +9,7 @@ env:
     obstacles:
       ground_dist: [-1.5, 2.0]
 policy:
-  warm_start: policies/two_process/stage5.pt   # the depth_mix run's last checkpoint
+  warm_start: experiments/two_process/stage5.pt   # the depth_mix run's last checkpoint
 curriculum:
   start: 0.5                   # the depth_mix run ended at density 0.65
 run:

@@ -14,7 +14,7 @@ env:
     bounds_lo: [-120.0, -120.0, -60.0]   # the paper's +-20 m walls would cut 6-waypoint segments
     bounds_hi: [120.0, 120.0, 100.0]     # (five legs of up to 18 m around waypoint 1 at z = 20)
 policy:
-  warm_start: policies/depth_stage2.pt   # scripts/train_shipped.sh passes its own stage-2 run
+  warm_start: policies/two_process/stage2.pt   # the shipped chain's stage 2 (scripts/train_shipped.sh passes its own run)
   warm_start_std: true         # keep the stage-2 action std
 curriculum:
   start: 0.0                   # several gates in full clutter: no rollout finished in 49 iterations

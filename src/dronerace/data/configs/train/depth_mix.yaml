@@ -12,6 +12,6 @@ env:
       mix:
         share: 0.5
 policy:
-  warm_start: policies/two_process/stage4.pt   # the two-process depth_block run's last checkpoint
+  warm_start: experiments/two_process/stage4.pt   # the two-process depth_block run's last checkpoint
 run:
   iterations: 150

@@ -12,6 +12,6 @@ env:
     obstacles:
       blocker_share: 1.0
 policy:
-  warm_start: policies/depth_block.pt   # the one-process depth_block stage 4 (the release before last)
+  warm_start: experiments/one_process/depth_block.pt   # the one-process depth_block stage 4 (the release before last)
 run:
   iterations: 60

@@ -1,4 +1,4 @@
-# Stage 4 of the previous release (policies/two_process/stage4u.pt; docs/recipes.md, *Stages 4-6 as one
+# Stage 4 of the previous release (experiments/two_process/stage4u.pt; docs/recipes.md, *Stages 4-6 as one
 # stage*), not in today's chain, whose stage 4 `depth_union_wide` is this preset with a wider trunk:
 # "flat depth, stages 4-6 in one": the worlds of `depth_ground` (close obstacles and blockers, a tight
 # segment on half the tracks, the ground within reach of the lowest gate) trained as one stage 4 from
