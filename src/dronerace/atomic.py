@@ -1,7 +1,9 @@
 """Atomic output files: write to a temporary file in the same folder, flush it to disk, rename it over
 the target (``os.replace``). A full disk, a crash or ``kill -9`` therefore leaves either the previous
-file or the complete new one, never a truncated one; a failed write is a :class:`DroneraceError`
-that names the file ("no space left on device writing X").
+file or the complete new one, never a truncated one; a failed write is a :class:`WriteError`
+that names the file ("no space left on device writing X"). A temporary file is named
+``.<name>.<random>.tmp<suffix>`` (the suffix kept for writers that infer a format from it), so a
+caller can find the ones a ``kill -9`` left (``learn.checkpoint.remove_partial_saves``).
 """
 
 from __future__ import annotations
@@ -16,19 +18,20 @@ from typing import BinaryIO
 
 from dronerace.errors import DroneraceError
 
-_FULL = (errno.ENOSPC, getattr(errno, "EDQUOT", errno.ENOSPC), errno.EFBIG)
-"""Errors of a disk (or quota, or file-size limit) that is full."""
+class WriteError(DroneraceError):
+    """A file could not be written (most often: no space left on the device); names the file."""
 
 
-def write_error(path: Path, exc: OSError, what: str = "") -> DroneraceError:
+NO_SPACE = {errno.ENOSPC: "no space left on device", errno.EDQUOT: "disk quota exceeded",
+            errno.EFBIG: "file too large for the file system or the process's file-size limit"}
+"""The errno values of a full disk (or quota, or file-size limit), and how a message says them."""
+
+
+def write_error(path: Path, exc: OSError, what: str = "") -> WriteError:
     """The user-facing error of a failed write of ``path`` (``what``: e.g. "the plot", for the message)."""
-    if exc.errno in (errno.ENOSPC, getattr(errno, "EDQUOT", errno.ENOSPC)):
-        return DroneraceError(f"no space left on device writing {path} (nothing was written there; free some "
-                              "space and run it again)")
-    if exc.errno == errno.EFBIG:
-        return DroneraceError(f"{path}: file too large for this file system or the process's file-size limit "
-                              "(nothing was written there)")
-    return DroneraceError(f"{path}: cannot write{' ' + what if what else ''} ({exc.strerror or exc})")
+    if exc.errno in NO_SPACE:
+        return WriteError(f"{NO_SPACE[exc.errno]} writing {path}")
+    return WriteError(f"{path}: cannot write{' ' + what if what else ''} ({exc.strerror or exc})")
 
 
 @contextmanager
@@ -60,7 +63,7 @@ def atomic_path(path: Path, what: str = "") -> Iterator[Path]:
         raise
 
 
-def write_atomic(path: Path, data: bytes | str | Callable[[BinaryIO], None], what: str = "") -> Path:
+def write_atomic(path: Path, data: bytes | memoryview | str | Callable[[BinaryIO], None], what: str = "") -> Path:
     """Write ``data`` (bytes, text as UTF-8, or a function that writes to a binary file) to ``path``
     atomically (see :func:`atomic_path`). Returns ``path``."""
     with atomic_path(path, what) as tmp, open(tmp, "wb") as f:
@@ -69,3 +72,34 @@ def write_atomic(path: Path, data: bytes | str | Callable[[BinaryIO], None], wha
         else:
             f.write(data.encode("utf-8") if isinstance(data, str) else data)
     return Path(path)
+
+
+def append_line(path: Path, line: str) -> None:
+    """Append ``line`` (which ends with a newline) to ``path`` whole or not at all: a failed write
+    (a full disk) is cut off again, so the file never holds half a line that a later append would
+    glue to the next one.
+
+    Raises:
+        WriteError: the line could not be written.
+    """
+    data = memoryview(line.encode("utf-8"))
+    try:
+        fd = os.open(path, os.O_WRONLY | os.O_APPEND | os.O_CREAT, 0o644)
+    except OSError as exc:
+        raise write_error(path, exc) from None
+    try:
+        start = os.fstat(fd).st_size
+        try:
+            while data:
+                written = os.write(fd, data)
+                if written <= 0:  # no progress: as full as a disk gets
+                    raise OSError(errno.ENOSPC, os.strerror(errno.ENOSPC))
+                data = data[written:]
+        except OSError as exc:
+            try:
+                os.ftruncate(fd, start)
+            except OSError:
+                pass
+            raise write_error(path, exc) from None
+    finally:
+        os.close(fd)

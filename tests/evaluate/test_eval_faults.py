@@ -88,7 +88,8 @@ def test_a_report_cut_off_midway_leaves_no_truncated_file(tmp_path: Path, file_s
     report = tmp_path / "report.html"
     report.write_text("the previous report\n")
     file_size_limit(64 * 1024)  # the report (270 kB of base64) is cut off after 64 kB
-    with pytest.raises(DroneraceError, match=f"{report}: file too large"):
+    with pytest.raises(DroneraceError, match=f"^file too large for the file system or the process's file-size limit "
+                                             f"writing {report}$"):
         build_report(report, summary, [FigureEntry(png, "t", "c")])
     file_size_limit(None)
     assert report.read_text() == "the previous report\n"

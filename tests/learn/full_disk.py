@@ -1,9 +1,10 @@
-"""A full disk for the writes of :mod:`dronerace.learn.checkpoint` (checkpoints, config.yaml, meta.json,
-progress lines): writes beyond ``free`` bytes fail with ENOSPC, as a real full file system does
+"""A full disk for the writes of :mod:`dronerace.atomic` (checkpoints, config.yaml, meta.json,
+progress lines, through :mod:`dronerace.learn.checkpoint` and the run log): writes beyond ``free`` bytes fail with ENOSPC, as a real full file system does
 (the first write that does not fit writes what fits, the next one fails)."""
 
 from __future__ import annotations
 
+import builtins
 import errno
 import math
 import os
@@ -16,7 +17,7 @@ def _no_space() -> OSError:
 
 
 class FullDisk:
-    """Stands in for the ``os`` module of :mod:`dronerace.learn.checkpoint`; ``free`` bytes are left
+    """Stands in for the ``os`` module and (:meth:`open_file`) ``open`` of :mod:`dronerace.atomic`; ``free`` bytes are left
     (``math.inf`` until a test fills the disk)."""
 
     def __init__(self) -> None:
@@ -40,6 +41,9 @@ class FullDisk:
 
     def fdopen(self, fd: int, mode: str = "r", *args, **kw):
         return _File(os.fdopen(fd, mode, *args, **kw), self)
+
+    def open_file(self, file, mode: str = "r", *args, **kw):
+        return _File(builtins.open(file, mode, *args, **kw), self)
 
 
 class _File:
@@ -68,9 +72,10 @@ class _File:
 
 @pytest.fixture
 def full_disk(monkeypatch: pytest.MonkeyPatch) -> FullDisk:
-    """A :class:`FullDisk` under dronerace.learn.checkpoint (its writes only; nothing else sees it)."""
-    import dronerace.learn.checkpoint as checkpoint
+    """A :class:`FullDisk` under dronerace.atomic (its writes only; nothing else sees it)."""
+    import dronerace.atomic as atomic
 
     disk = FullDisk()
-    monkeypatch.setattr(checkpoint, "os", disk)
+    monkeypatch.setattr(atomic, "os", disk)
+    monkeypatch.setattr(atomic, "open", disk.open_file, raising=False)
     return disk

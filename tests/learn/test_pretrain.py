@@ -152,7 +152,7 @@ def test_a_full_disk_is_a_clear_error_that_keeps_the_old_files(tmp_path, full_di
     written in place (issue)."""
     import re
 
-    from dronerace.learn.checkpoint import WriteError
+    from dronerace.atomic import WriteError
 
     cfg = PretrainCfg(num_images=12, epochs=1, batch_size=6, scenes_per_batch=8)
     out = tmp_path / "enc"
@@ -164,5 +164,5 @@ def test_a_full_disk_is_a_clear_error_that_keeps_the_old_files(tmp_path, full_di
         with pytest.raises(WriteError, match=rf"^no space left on device writing {re.escape(str(out / failed))}$"):
             pretrain_encoder(cfg, out)
         assert (out / failed).read_bytes() == before[failed]
-        assert not [p.name for p in out.iterdir() if p.name.endswith(".tmp")]
+        assert not [p.name for p in out.iterdir() if ".tmp" in p.name]
     load_dce(out / "encoder.pt")

@@ -22,7 +22,8 @@ from full_disk import FullDisk, full_disk  # noqa: F401 (a fixture)
 import dronerace.learn.train as train_module
 from dronerace.cli import main
 from dronerace.errors import ConfigError, DroneraceError
-from dronerace.learn.checkpoint import WriteError, list_checkpoints, load_checkpoint
+from dronerace.atomic import WriteError
+from dronerace.learn.checkpoint import list_checkpoints, load_checkpoint
 from dronerace.learn.runner import RandomizingRunner
 from dronerace.learn.train import train
 
@@ -220,7 +221,7 @@ def test_a_full_disk_is_a_clear_error_that_keeps_the_last_good_checkpoint(
     assert full_disk.refused >= 1
     assert [p.name for p in list_checkpoints(run)] == ["model_000001.pt", "model_000002.pt"]
     assert load_checkpoint(list_checkpoints(run)[-1])["iter"] == 2
-    assert not [p for p in run.rglob("*.tmp")]  # no temporary file left
+    assert not [p for p in run.rglob("*.tmp*")]  # no temporary file left
     assert _progress(run) == ([1, 2] if free == 0 else [1, 2, 3])  # whole lines only
     monkeypatch.undo()  # space again
     train("state", [], resume=run, env_factory=fake_factory())
@@ -239,7 +240,7 @@ def test_a_full_disk_at_a_resume_leaves_config_and_meta_whole(tmp_path: Path, ti
                                          r".* keeps its last good checkpoint model_000001.pt"):
         train("state", ["run.iterations=2"], resume=run, env_factory=fake_factory())
     assert {name: (run / name).read_bytes() for name in before} == before
-    assert not [p for p in run.rglob("*.tmp")]
+    assert not [p for p in run.rglob("*.tmp*")]
     full_disk.free = len(before["config.yaml"]) + 50  # config.yaml fits, meta.json does not
     with pytest.raises(WriteError, match=rf"writing {re.escape(str(run / 'meta.json'))}"):
         train("state", ["run.iterations=2"], resume=run, env_factory=fake_factory())

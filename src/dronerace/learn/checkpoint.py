@@ -4,23 +4,22 @@ A checkpoint is ``<run>/checkpoints/model_<iteration:06d>.pt``: a dict of tensor
 strings only, so it loads with ``torch.load(weights_only=True)``. It is written to a temporary
 file in the same folder, flushed to disk, then renamed over the target (``os.replace``), so a
 crash or ``kill -9`` leaves either the previous file or the complete new one. The run directory's
-small files (config.yaml, meta.json) are written the same way (:func:`atomic_write_text`); a write
-that fails (a full disk) raises :class:`WriteError` naming the file, and leaves the old file.
+small files (config.yaml, meta.json) are written the same way (:func:`dronerace.atomic.write_atomic`);
+a write that fails (a full disk) raises :class:`~dronerace.atomic.WriteError` naming the file, and
+leaves the old file.
 """
 
 from __future__ import annotations
 
-import errno
 import io
-import os
 import pickle
 import re
 import struct
-import tempfile
 from pathlib import Path
 
 import torch
 
+from dronerace.atomic import write_atomic, write_error
 from dronerace.cfg import update
 from dronerace.env.config import EnvCfg
 from dronerace.env.observations import GEOMETRY
@@ -28,90 +27,11 @@ from dronerace.errors import DroneraceError
 
 CHECKPOINT_DIR = "checkpoints"
 RUN_FILES = ("config.yaml", "meta.json", "progress.jsonl")
-"""The files of a run directory that are rewritten atomically (their temporary files are ``.<name>.*.tmp``)."""
+"""The files of a run directory that are rewritten atomically (their temporary files are ``.<name>.*.tmp*``)."""
 _NAME = re.compile(r"^model_(\d{6,})\.pt$")
 LOAD_ERRORS = (pickle.UnpicklingError, RuntimeError, EOFError, ValueError, OSError, AttributeError, TypeError,
                struct.error)
 """What ``torch.load`` raises for a truncated, foreign or unsafe file (a few junk bytes: struct.error)."""
-
-
-class WriteError(DroneraceError):
-    """A file could not be written (most often: no space left on the device); names the file."""
-
-
-NO_SPACE = {errno.ENOSPC: "no space left on device", errno.EDQUOT: "disk quota exceeded",
-            errno.EFBIG: "file too large for the file system or the process's file-size limit"}
-"""The errno values of a full disk (or quota, or file-size limit), and how a message says them."""
-
-
-def write_error(path: Path, exc: OSError) -> WriteError:
-    """The user-facing error for an ``OSError`` raised while writing ``path``."""
-    if exc.errno in NO_SPACE:
-        return WriteError(f"{NO_SPACE[exc.errno]} writing {path}")
-    return WriteError(f"cannot write {path} ({exc.strerror or exc})")
-
-
-def atomic_write_bytes(data: bytes | memoryview, path: Path) -> Path:
-    """Write ``data`` to ``path`` via a temporary file in the same folder + fsync + os.replace.
-
-    Raises:
-        WriteError: the folder or the file could not be written (the old ``path``, if any, is kept
-            and the temporary file removed).
-    """
-    path = Path(path)
-    tmp = None
-    try:
-        path.parent.mkdir(parents=True, exist_ok=True)
-        fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
-        with os.fdopen(fd, "wb") as f:
-            f.write(data)
-            f.flush()
-            os.fsync(f.fileno())
-        os.chmod(tmp, 0o644)  # mkstemp creates 0600; these are ordinary readable files
-        os.replace(tmp, path)
-    except BaseException as exc:
-        if tmp is not None:
-            Path(tmp).unlink(missing_ok=True)
-        if isinstance(exc, OSError):
-            raise write_error(path, exc) from None
-        raise
-    return path
-
-
-def atomic_write_text(text: str, path: Path) -> Path:
-    """:func:`atomic_write_bytes` of ``text`` as UTF-8."""
-    return atomic_write_bytes(text.encode("utf-8"), path)
-
-
-def append_line(path: Path, line: str) -> None:
-    """Append ``line`` (which ends with a newline) to ``path`` whole or not at all: a failed write
-    (a full disk) is cut off again, so the file never holds half a line that a later append would
-    glue to the next one.
-
-    Raises:
-        WriteError: the line could not be written.
-    """
-    data = memoryview(line.encode("utf-8"))
-    try:
-        fd = os.open(path, os.O_WRONLY | os.O_APPEND | os.O_CREAT, 0o644)
-    except OSError as exc:
-        raise write_error(path, exc) from None
-    try:
-        start = os.fstat(fd).st_size
-        try:
-            while data:
-                written = os.write(fd, data)
-                if written <= 0:  # no progress: as full as a disk gets
-                    raise OSError(errno.ENOSPC, os.strerror(errno.ENOSPC))
-                data = data[written:]
-        except OSError as exc:
-            try:
-                os.ftruncate(fd, start)
-            except OSError:
-                pass
-            raise write_error(path, exc) from None
-    finally:
-        os.close(fd)
 
 
 def atomic_save(obj: object, path: Path) -> Path:
@@ -122,7 +42,12 @@ def atomic_save(obj: object, path: Path) -> Path:
     """
     buffer = io.BytesIO()
     torch.save(obj, buffer)
-    return atomic_write_bytes(buffer.getbuffer(), path)
+    path = Path(path)
+    try:
+        path.parent.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        raise write_error(path, exc) from None
+    return write_atomic(path, buffer.getbuffer())
 
 
 def remove_partial_saves(run_dir: Path) -> list[Path]:
@@ -130,9 +55,9 @@ def remove_partial_saves(run_dir: Path) -> list[Path]:
     :func:`atomic_save`). Only safe while no other process saves there: call it under the run's
     lock. Returns the deleted paths."""
     folder = run_dir / CHECKPOINT_DIR
-    stale = sorted(folder.glob(".model_*.pt.*.tmp")) if folder.is_dir() else []
+    stale = sorted(folder.glob(".model_*.pt.*.tmp*")) if folder.is_dir() else []
     if run_dir.is_dir():  # the run's atomically written small files (config.yaml, meta.json, ...)
-        stale += sorted(p for name in RUN_FILES for p in run_dir.glob(f".{name}.*.tmp"))
+        stale += sorted(p for name in RUN_FILES for p in run_dir.glob(f".{name}.*.tmp*"))
     for path in stale:
         path.unlink(missing_ok=True)
     return stale

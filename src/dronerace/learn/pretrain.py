@@ -21,10 +21,10 @@ import torch
 from torch import Tensor
 from tqdm import tqdm
 
+from dronerace.atomic import write_atomic
 from dronerace.cfg import to_dict
 from dronerace.env.config import EnvCfg, load_env_cfg
 from dronerace.errors import ConfigError, DroneraceError
-from dronerace.learn.checkpoint import atomic_write_text
 from dronerace.learn.collision_image import inflate_scene
 from dronerace.learn.config import PretrainCfg
 from dronerace.learn.encoder import LATENT_DIM, VAE, save_dce
@@ -111,7 +111,7 @@ def pretrain_encoder(cfg: PretrainCfg, out_dir: Path, device: str = "cpu") -> Pr
         raise DroneraceError(f"--out {out_dir}: cannot write the encoder ({exc.strerror or exc})") from None
     # atomic writes: a full disk is a WriteError naming the file and leaves any older file whole
     path = save_dce(vae.cpu(), out_dir / "encoder.pt", {"beta": cfg.beta, "profile": cfg.profile})
-    atomic_write_text(json.dumps(metrics, indent=2) + "\n", out_dir / "metrics.json")
+    write_atomic(out_dir / "metrics.json", json.dumps(metrics, indent=2) + "\n")
     depth = test_x[:NUM_SAMPLES].float().cpu()
     vae.eval()
     with torch.no_grad():

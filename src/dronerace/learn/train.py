@@ -43,20 +43,17 @@ from rsl_rl.env import VecEnv
 from tensordict import TensorDict
 from tqdm import tqdm
 
+from dronerace.atomic import WriteError, append_line, write_atomic, write_error
 from dronerace.cfg import dump_yaml, parse_overrides, to_dict, update
 from dronerace.errors import ConfigError, DroneraceError
 from dronerace.learn.checkpoint import (
-    WriteError,
-    append_line,
     atomic_save,
-    atomic_write_text,
     checkpoint_path,
     latest_checkpoint,
     list_checkpoints,
     load_checkpoint,
     prune_checkpoints,
     remove_partial_saves,
-    write_error,
 )
 from dronerace.learn.analytic import AnalyticRunner
 from dronerace.learn.config import (
@@ -427,15 +424,15 @@ class _RunLog:
 
         self.progress = run_dir / "progress.jsonl"
         kept = _kept_progress(self.progress, start_it)  # read (and checked) before anything is written
-        atomic_write_text(dump_yaml(to_dict(cfg)), run_dir / "config.yaml")
+        write_atomic(run_dir / "config.yaml", dump_yaml(to_dict(cfg)))
         meta_path = run_dir / "meta.json"
         meta = _read_meta(meta_path)
         meta["starts"].append({"time": time.strftime("%Y-%m-%dT%H:%M:%S%z"), "iteration": start_it,
                                "seed": cfg.run.seed, "device": device, "git_commit": _git_commit(),
                                "command": sys.argv, "versions": _versions()})
-        atomic_write_text(json.dumps(meta, indent=2) + "\n", meta_path)
+        write_atomic(meta_path, json.dumps(meta, indent=2) + "\n")
         if kept is not None:
-            atomic_write_text("".join(json.dumps(ln) + "\n" for ln in kept), self.progress)
+            write_atomic(self.progress, "".join(json.dumps(ln) + "\n" for ln in kept))
         self.tb = run_dir / "tb"
         self._thread_hook = threading.excepthook
         threading.excepthook = self._thread_error
