@@ -59,18 +59,20 @@ def test_barriers_by_hand() -> None:
 
 
 def test_obstacle_term_on_a_sphere_and_its_gradient() -> None:
-    scene = Scene.empty(1, 1, torch.device("cpu"))
+    scene = Scene.empty(1, 3, torch.device("cpu"))
     scene.kind[:] = Kind.SPHERE
-    scene.size[0, 0, 0] = 1.0  # radius 1 m at the origin
-    scene.active[:] = True
+    scene.size[0, :, 0] = 1.0  # radius 1 m at the origin; a second sphere far away, a third inactive
+    scene.pos_w[0, 1] = torch.tensor([20.0, 0.0, 0.0])
+    scene.pos_w[0, 2] = torch.tensor([1.5, 0.1, 0.0])
+    scene.active[0, :2] = True
     pos = torch.tensor([[1.5, 0.0, 0.0]], requires_grad=True)
     out = terms.obstacle_term(scene, pos, radius=0.2, safe=0.6)  # gap 0.5 - 0.2 = 0.3
     assert torch.allclose(out, torch.tensor([0.25]))
     out.sum().backward()
     # d/dx (1 - (x - 1.2) / 0.6)^2 = -2 (1 - 0.5) / 0.6
     assert torch.allclose(pos.grad, torch.tensor([[-1.0 / 0.6, 0.0, 0.0]]))
-    empty = Scene.empty(1, 1, torch.device("cpu"))
-    assert float(terms.obstacle_term(empty, pos.detach(), 0.2, 0.6)) == 0.0
+    for empty in (Scene.empty(1, 1, torch.device("cpu")), Scene.empty(1, 0, torch.device("cpu"))):
+        assert float(terms.obstacle_term(empty, pos.detach(), 0.2, 0.6)) == 0.0
 
 
 def test_straight_through_and_decay_keep_the_value_and_scale_the_gradient() -> None:

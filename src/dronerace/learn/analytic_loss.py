@@ -28,7 +28,7 @@ import torch
 from torch import Tensor
 
 from dronerace.sim.frames import quat_rotate, quat_rotate_inv
-from dronerace.world.distance import signed_distance
+from dronerace.world.distance import nearest_primitives, signed_distance
 from dronerace.world.scene import Scene
 
 TERMS = ("progress", "obstacle", "ground", "bounds", "smooth", "action_bound")
@@ -84,8 +84,19 @@ def barrier(gap: Tensor, safe: float) -> Tensor:
 
 
 def obstacle_term(scene: Scene, pos_w: Tensor, radius: float, safe: float) -> Tensor:
-    """(N,) :func:`barrier` of the bounding sphere's clearance to the nearest active primitive (0 without any)."""
-    gap = signed_distance(scene, pos_w.unsqueeze(1))[:, 0] - radius
+    """(N,) :func:`barrier` of the bounding sphere's clearance to the nearest active primitive (0 without any).
+
+    The nearest primitive is found without gradient (:func:`~dronerace.world.distance.nearest_primitives`),
+    and only its exact signed distance is differentiated: the gradient of the minimum is the
+    nearest one's anyway, at an eighth of the cost of differentiating every primitive's.
+    """
+    if scene.num_prims == 0:
+        return torch.zeros_like(pos_w[:, 0])
+    with torch.no_grad():
+        sd, idx = nearest_primitives(scene, pos_w, 1)
+    near = scene.gather(idx)
+    near.active = torch.isfinite(sd)
+    gap = signed_distance(near, pos_w.unsqueeze(1))[:, 0] - radius
     return barrier(gap, safe)
 
 
