@@ -276,6 +276,7 @@ def test_a_run_saves_its_config_resolved_and_resumes_from_it(tmp_path, tiny) -> 
 PINNED = {
     "cpu": "94765ef76b77d42af1582df443cecd7cd8e900d44cc14ae33ee9de2b23868435",
     "depth": "ea3eaaf66d8b8dd674144b5831ec2df0adeb15300c47ce86cd35f1b879cb993d",
+    "depth_analytic": "2c84a3e86ddd9234de4d1541e1c8636d4c758cf2f0021d6a58af600413ae85b5",
     "depth_block": "ee11c4167d703c7b51963a7bef6dca15f036f9aba917c317a7b2b2ef2eaee697",
     "depth_bounds": "42699b2ffeeb0e68d71e571ef264346e7e52de9326b2454781cb1b401fbbc45e",
     "depth_cage": "252f021e82882be1782f92154d1b1654983eb2862281b94dacb8a863f84e7d87",
