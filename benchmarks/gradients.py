@@ -173,9 +173,9 @@ def closed_loop(horizon: int, backward: str, decay: float, eps_list: tuple[float
 
     def window_loss() -> torch.Tensor:
         saved = copy.deepcopy(racing.__dict__)
-        latent, x, total = runner.env.get_observations(), runner._real_state(), 0.0
+        env_obs, x, total = runner.env.get_observations(), runner._real_state(), 0.0
         for _ in range(horizon):
-            x, latent, step_terms, _ = runner._step(x, runner.alg.actor(runner._policy_obs(x, latent)))
+            x, env_obs, step_terms, _ = runner._step(x, runner.alg.actor(runner._policy_obs(x, env_obs)))
             total = total + sum(t.mean() for t in step_terms.values())
         racing.__dict__.update(saved)
         return total / horizon

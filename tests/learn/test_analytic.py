@@ -10,7 +10,9 @@ from pathlib import Path
 import pytest
 import torch
 
-from dronerace.errors import ConfigError
+from fake_env import fake_factory
+
+from dronerace.errors import ConfigError, DroneraceError
 from dronerace.learn import analytic_loss as terms
 from dronerace.learn.analytic import decay_gradient, straight_through
 from dronerace.learn.checkpoint import load_checkpoint
@@ -91,14 +93,14 @@ def test_policy_inputs_from_the_differentiable_state_equal_the_envs(tmp_path: Pa
     cfg = load_train_cfg("state", tiny + ANALYTIC + ["num_envs=8"])
     session = _Session(cfg, tmp_path / "run", "cpu", make_env, None)
     runner = session.runner
-    x, latent = runner._real_state(), runner.env.get_observations()
+    x, env_obs = runner._real_state(), runner.env.get_observations()
     resets = 0
     for _ in range(60):
-        ours = runner._policy_obs(x, latent)
+        ours = runner._policy_obs(x, env_obs)
         for group in ("state", "waypoints", "last_action"):
-            assert torch.equal(ours[group], latent[group]), group
+            assert torch.equal(ours[group], env_obs[group]), group
         action = runner.alg.actor(ours) + 0.3 * torch.randn(8, 4)
-        x, latent, step_terms, _ = runner._step(x, action)
+        x, env_obs, step_terms, _ = runner._step(x, action)
         resets += int(runner.racing.episode_length_buf.eq(0).sum())
         assert set(step_terms) == set(terms.TERMS)
     assert resets > 0  # the check covered envs that restarted
@@ -130,6 +132,11 @@ def test_resume_continues_bit_for_bit(tmp_path: Path, tiny: list[str]) -> None:
         assert torch.equal(value, b["actor_state_dict"][name]), name
     for idx, moments in a["optimizer_state_dict"]["state"].items():
         assert torch.equal(moments["exp_avg"], b["optimizer_state_dict"]["state"][idx]["exp_avg"])
+
+
+def test_an_env_without_the_simulator_is_a_clear_error(tmp_path: Path, tiny: list[str]) -> None:
+    with pytest.raises(DroneraceError, match="analytic.enabled: needs the racing env"):
+        train("state", tiny + ANALYTIC + ["run.iterations=1"], run_dir=tmp_path / "run", env_factory=fake_factory())
 
 
 def test_config_errors() -> None:

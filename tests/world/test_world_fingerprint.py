@@ -29,7 +29,8 @@ from dronerace.world.config import WorldCfg
 from dronerace.world.levels import LEVELS, load_level, random_world
 from dronerace.world.world import World
 
-POLICIES = Path(__file__).parents[2] / "policies"
+RELEASES = Path(__file__).parents[2] / "experiments" / "one_process"
+"""The configs of the releases before the shipped policy (their checkpoints moved out of policies/)."""
 
 
 def fingerprint(world: World) -> dict[str, float]:
@@ -126,6 +127,6 @@ def test_default_world_is_pinned():
 
 @pytest.mark.parametrize("name", ["shipped", "depth_block", "depth_close"])
 def test_policy_configs_load_and_give_the_same_worlds(name):
-    path = str((data_path("policies") if name == "shipped" else POLICIES) / f"{name}.config.yaml")
+    path = str((data_path("policies") if name == "shipped" else RELEASES) / f"{name}.config.yaml")
     cfg = train_cfg_from_dict(load_yaml(path), path)
     _check(name, _world(cfg.env.world))

@@ -146,7 +146,7 @@ class AnalyticRunner(RandomizingRunner):
         with torch.no_grad():
             if self.renew_worlds():
                 self._episodes.restart()
-        latent = self.env.get_observations().to(self.device)
+        env_obs = self.env.get_observations().to(self.device)
         x = self._real_state()
         sums = torch.zeros(len(terms.TERMS) + 2, device=self.device)  # terms, total, grad norm
         steps, windows = self.cfg["num_steps_per_env"], self.cfg["num_steps_per_env"] // self.analytic.horizon
@@ -154,9 +154,9 @@ class AnalyticRunner(RandomizingRunner):
             x = x.map(Tensor.detach)
             window = torch.zeros(len(terms.TERMS), device=self.device)
             for _ in range(self.analytic.horizon):
-                policy_obs = self._policy_obs(x, latent)
+                policy_obs = self._policy_obs(x, env_obs)
                 action = self.alg.actor(policy_obs)
-                x, latent, step_terms, dt = self._step(x, action)
+                x, env_obs, step_terms, dt = self._step(x, action)
                 env_time += dt
                 window = window + torch.stack([t.mean() for t in step_terms.values()])
             window = window / self.analytic.horizon
@@ -182,9 +182,9 @@ class AnalyticRunner(RandomizingRunner):
         gate = terms.Gate(*(obs.gather_waypoint(v, target) for v in (wps.pos_w, wps.quat_w, wps.width, wps.height)))
         t0 = time.perf_counter()
         with torch.no_grad():
-            latent, rewards, dones, extras = self.env.step(action.detach())
+            env_obs, rewards, dones, extras = self.env.step(action.detach())
         dt = time.perf_counter() - t0
-        latent = latent.to(self.device)
+        env_obs = env_obs.to(self.device)
         info = extras["step"]
         self._episodes.add(rewards.to(self.device), dones.to(self.device), extras)
         params = env.quad.params
@@ -213,7 +213,7 @@ class AnalyticRunner(RandomizingRunner):
             return torch.where(ended.view(-1, *([1] * (f.dim() - 1))), r, f)
 
         return DiffState(tuple(map(pick, flown.quad, restart.quad)), pick(flown.last_action, restart.last_action)), \
-            latent, step_terms, dt
+            env_obs, step_terms, dt
 
     def _optimize(self, loss: Tensor) -> Tensor:
         """Backward, (all-reduce), clip, Adam step; returns the gradient norm before the clip (0-d)."""
@@ -234,7 +234,7 @@ class AnalyticRunner(RandomizingRunner):
         return DiffState(tuple(f.clone() for f in self.model.fields(quad.state, quad.params)),
                          self.racing.state.last_action.clone())
 
-    def _policy_obs(self, x: DiffState, latent: TensorDict) -> TensorDict:
+    def _policy_obs(self, x: DiffState, env_obs: TensorDict) -> TensorDict:
         """The actor's input groups computed from ``x`` (differentiable; the depth features from the env).
 
         Equal in value to the env's own observation: the same pure functions of the same state.
@@ -250,5 +250,5 @@ class AnalyticRunner(RandomizingRunner):
         }
         for name in self.alg.actor.obs_groups:
             if name not in groups:
-                groups[name] = latent[name]
+                groups[name] = env_obs[name]
         return TensorDict(groups, batch_size=[env.num_envs], device=self.device)
