@@ -139,6 +139,20 @@ def test_an_env_without_the_simulator_is_a_clear_error(tmp_path: Path, tiny: lis
         train("state", tiny + ANALYTIC + ["run.iterations=1"], run_dir=tmp_path / "run", env_factory=fake_factory())
 
 
+def test_the_divergence_advice_names_the_analytic_learning_rate(tmp_path: Path) -> None:
+    """Its advice named ppo.learning_rate, which the analytic learner does not read."""
+    from types import SimpleNamespace
+
+    from dronerace.learn.train import _Session
+
+    cfg = load_train_cfg("depth_analytic")
+    session = SimpleNamespace(cfg=cfg, run_dir=tmp_path, snapshot={"iter": 4},
+                              runner=SimpleNamespace(current_learning_iteration=5))
+    message = _Session._diverged(session, "Loss/total = nan is")
+    assert message.endswith(f"analytic.learning_rate={cfg.analytic.learning_rate / 3:.3g}")
+    assert "ppo." not in message
+
+
 def test_config_errors() -> None:
     with pytest.raises(ConfigError, match="analytic.horizon: 5 does not divide ppo.num_steps_per_env = 8"):
         load_train_cfg("state", ["ppo.num_steps_per_env=8", "ppo.minibatch_size=256", "analytic.enabled=true",

@@ -352,12 +352,13 @@ class _Session:
     def _diverged(self, what: str) -> str:
         """The message of a diverged run, whose last finite iteration :meth:`_save` just wrote."""
         path = checkpoint_path(self.run_dir, self.snapshot["iter"])
-        lower = f"{self.cfg.ppo.learning_rate / 3:.3g}"
+        analytic = self.cfg.analytic.enabled  # its learning rate is its own, and fixed
+        field, rate = ("analytic", self.cfg.analytic.learning_rate) if analytic else ("ppo", self.cfg.ppo.learning_rate)
         return (f"training diverged at iteration {self.runner.current_learning_iteration}: {what} not finite; "
                 f"saved the last finite iteration ({self.snapshot['iter']}) to {path}. --resume keeps the "
                 f"learning rate and would diverge again: start a new run from that checkpoint with a lower one, "
                 f"e.g. dronerace train --config {self.run_dir / 'config.yaml'} policy.warm_start={path} "
-                f"ppo.learning_rate={lower} (or ppo.schedule=adaptive)")
+                f"{field}.learning_rate={rate / 3:.3g}" + ("" if analytic else " (or ppo.schedule=adaptive)"))
 
     def _write_failed(self, exc: WriteError, prefix: str = "") -> WriteError:
         """``exc`` with what the run kept and how to go on."""
