@@ -35,6 +35,7 @@ import math
 import torch
 from _common import ROOT, machine_info, median_time, write_results
 
+from dronerace.learn.analytic import straight_through
 from dronerace.sim.config import SimCfg
 from dronerace.sim.controller import hover_throttle
 from dronerace.sim.pipeline import make_step_fn
@@ -77,7 +78,7 @@ def rollout(step, state: tuple, params: tuple, sticks: torch.Tensor, k: Surrogat
         state = out[:10]
         model = surrogate_step(*x, a, params[0], params[2], k)
         real = (state[0], state[1], state[2], state[3], collective_thrust(state[4], params[2], k))
-        x = tuple(r + (m - m.detach()) for r, m in zip(real, model))
+        x = tuple(straight_through(r, m) for r, m in zip(real, model))
         positions.append(x[0])
     return torch.stack(positions, 1)
 
@@ -173,12 +174,9 @@ def closed_loop(horizon: int, backward: str, decay: float, eps_list: tuple[float
 
     def window_loss() -> torch.Tensor:
         saved = copy.deepcopy(racing.__dict__)
-        env_obs, x, total = runner.env.get_observations(), runner._real_state(), 0.0
-        for _ in range(horizon):
-            x, env_obs, step_terms, _ = runner._step(x, runner.alg.actor(runner._policy_obs(x, env_obs)))
-            total = total + sum(t.mean() for t in step_terms.values())
+        _, _, window, _ = runner._fly_window(runner._real_state(), runner.env.get_observations())
         racing.__dict__.update(saved)
-        return total / horizon
+        return window.sum()
 
     params = [p for p in runner.alg.actor.parameters() if p.requires_grad]
     loss = window_loss()

@@ -57,10 +57,6 @@ class DiffState:
     quad: tuple[Tensor, ...]
     last_action: Tensor
 
-    @property
-    def pos_w(self) -> Tensor:
-        return self.quad[0]
-
     def map(self, fn) -> DiffState:
         """A state of ``fn`` applied to every tensor."""
         return DiffState(tuple(fn(f) for f in self.quad), fn(self.last_action))
@@ -151,20 +147,13 @@ class AnalyticRunner(RandomizingRunner):
         sums = torch.zeros(len(terms.TERMS) + 2, device=self.device)  # terms, total, grad norm
         steps, windows = self.cfg["num_steps_per_env"], self.cfg["num_steps_per_env"] // self.analytic.horizon
         for _ in range(windows):
-            x = x.map(Tensor.detach)
-            window = torch.zeros(len(terms.TERMS), device=self.device)
-            for _ in range(self.analytic.horizon):
-                policy_obs = self._policy_obs(x, env_obs)
-                action = self.alg.actor(policy_obs)
-                x, env_obs, step_terms, dt = self._step(x, action)
-                env_time += dt
-                window = window + torch.stack([t.mean() for t in step_terms.values()])
-            window = window / self.analytic.horizon
+            x, env_obs, window, dt = self._fly_window(x.map(Tensor.detach), env_obs)
+            env_time += dt
             loss = window.sum()
             grad_norm = self._optimize(loss)
             sums += torch.cat((window.detach(), loss.detach().view(1), grad_norm.view(1)))
-        with torch.no_grad():  # the log reads the (unused, unchanged) action std from the distribution
-            self.alg.actor.update_distribution(policy_obs.detach())
+        with torch.no_grad():  # the log reads the (state-independent, unchanged) action std from the distribution
+            self.alg.actor.update_distribution(self._policy_obs(x.map(Tensor.detach), env_obs))
         sync_device(self.device)
         total = time.perf_counter() - t0
         means = (sums / windows).tolist()  # one host sync per iteration
@@ -172,6 +161,18 @@ class AnalyticRunner(RandomizingRunner):
         self.current_learning_iteration += 1
         return IterationStats(env_time, total - env_time, self.gpu_world_size * self.env.num_envs * steps, losses,
                               self._episodes.summary())
+
+    def _fly_window(self, x: DiffState, env_obs: TensorDict) -> tuple[DiffState, TensorDict, Tensor, float]:
+        """Fly ``analytic.horizon`` steps from ``x``; the state and observation after them, the window's
+        loss terms ((len(TERMS),), each the mean over envs and steps, differentiable) and the env's wall
+        time (s)."""
+        window = torch.zeros(len(terms.TERMS), device=self.device)
+        env_time = 0.0
+        for _ in range(self.analytic.horizon):
+            x, env_obs, step_terms, dt = self._step(x, self.alg.actor(self._policy_obs(x, env_obs)))
+            env_time += dt
+            window = window + torch.stack([t.mean() for t in step_terms.values()])
+        return x, env_obs, window / self.analytic.horizon, env_time
 
     def _step(self, x: DiffState, action: Tensor) -> tuple[DiffState, TensorDict, dict[str, Tensor], float]:
         """Fly ``action`` (N, 4) in the real env; the next differentiable state, the env's next
