@@ -64,6 +64,7 @@ def test_sample_mounts_ranges_and_determinism():
     ("width", 0, "width: 0 is out of range [1, 4096]"),
     ("height", -3, "height: -3 is out of range"),
     ("supersample", 0, "supersample: 0 is out of range"),
+    ("supersample", 9, "supersample: 9 is out of range [1, 8]"),
 ])
 def test_bad_cfg_is_rejected(field, value, msg):
     with pytest.raises(ConfigError, match=re.escape(msg)):

@@ -45,7 +45,9 @@ class CameraCfg(Validated):
     backend: Backend = Backend.WARP
     """Renderer: "warp" (default) or "torch" (oracle)."""
     supersample: int = bounded(1, 1, 8)
-    """Render at k x the resolution and min-pool k x k blocks (1 = off)."""
+    """Render at k x the resolution and min-pool k x k blocks (1 = off): a pixel reads the nearest
+    surface any of its k^2 sub-rays saw, at k^2 times the rays. The policy's 16x9 input needs k >= 4 for a
+    0.1 m pole at 4 m (docs/camera.md, *Thin poles in the policy's input*)."""
     cpu_threads: int = bounded(2, 1, 64)
     """Python threads that split the env range of a Warp CPU launch (ignored on CUDA)."""
     torch_chunk: int = bounded(1 << 18, 1 << 10, 1 << 26)
