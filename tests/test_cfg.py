@@ -2,6 +2,7 @@
 
 import dataclasses
 from dataclasses import dataclass, field
+from typing import ClassVar
 
 import pytest
 
@@ -97,6 +98,33 @@ def test_a_removed_field_of_an_older_config_is_ignored_with_a_note(capsys):
     with pytest.raises(ConfigError, match="camera.bvh_updates: unknown field"):
         cfgmod.update(CameraCfg(), {"bvh_updates": "refit"}, "old/config.yaml", "camera.")
 
+
+
+@dataclass
+class RetiringCfg(cfgmod.Validated):
+    width: int = cfgmod.bounded(64, 1, 4096)
+    """pixels"""
+    RETIRED_FIELDS: ClassVar[dict[str, cfgmod.Retired]] = {
+        "augment": cfgmod.Retired(False, "experiments/README.md, row `sym`"),
+        "dims": cfgmod.Retired((), "row `dims`"),
+        "coef": cfgmod.Retired(0.0, "row `coef`"),
+        "section": cfgmod.Retired({"teacher": "", "share": 0.5}, "row `section`"),
+    }
+
+
+def test_a_retired_field_at_its_default_is_dropped_at_any_other_value_refused(capsys):
+    saved = {"width": 8, "augment": False, "dims": [], "coef": 0, "section": {"teacher": "", "share": 0.5}}
+    assert cfgmod.update(RetiringCfg(), saved, "old/config.yaml") == RetiringCfg(width=8)
+    assert cfgmod.update(RetiringCfg(), {"section": {"share": 0.5}}, "old/config.yaml") == RetiringCfg()
+    assert capsys.readouterr().err == ""  # dropped silently: every config saved before holds them
+    for key, value, shown in (("augment", True, "True"), ("augment", 0, "0"), ("dims", [256], r"\[256\]"),
+                              ("coef", 1.0, "1.0"), ("coef", "0", "'0'"), ("section", {"teacher": "t.pt"}, ".*"),
+                              ("section", {"share": 0.5, "extra": 1}, ".*"), ("section", 3, "3")):
+        with pytest.raises(ConfigError, match=rf"^old/config.yaml: {key}: {shown}: this option was retired with the "
+                                              rf"lost experiment that used it \(.*row `{key if key != 'augment' else 'sym'}`"
+                                              rf"\); only its default .* is accepted. Its code is at commit "
+                                              rf"{cfgmod.RETIRED_AT_COMMIT}$"):
+            cfgmod.update(RetiringCfg(), {key: value}, "old/config.yaml")
 
 @dataclass
 class PairCfg(cfgmod.Validated):

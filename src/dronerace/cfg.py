@@ -261,12 +261,34 @@ def set_dotted(into: dict, key: str, value: Any, source: str, last_wins: bool = 
     node[parts[-1]] = value
 
 
+RETIRED_AT_COMMIT = "d7b7d38b6219"
+"""The last commit whose code runs every option in a :class:`Retired` entry: check it out to re-run
+a lost experiment (experiments/configs/ holds their presets)."""
+
+
+@dataclasses.dataclass(frozen=True)
+class Retired:
+    """A field removed with the lost experiment that used it (``Validated.RETIRED_FIELDS``).
+
+    Configs and checkpoints saved before its removal hold it, almost always at ``default``, where it
+    changed nothing: :func:`update` drops it. Any other value asks for the experiment, which this code
+    no longer runs: a ConfigError names the field, ``record`` and :data:`RETIRED_AT_COMMIT`.
+    """
+
+    default: Any
+    """The field's default, the only value accepted (a mapping for a retired section: each key given
+    must hold its default)."""
+    record: str
+    """Where the experiment is recorded, e.g. ``experiments/README.md, row `depth_union_sym```."""
+
+
 class Validated:
     """Base of the config dataclasses: every construction validates the whole tree.
 
     Subclasses state their cross-field rules in :meth:`check`. The class attributes
-    ``REMOVED_FIELDS`` (name -> why it is gone) and ``MERGED_FIELDS`` (retired dotted field ->
-    the dotted field that replaced it) let :func:`update` read older config files.
+    ``REMOVED_FIELDS`` (name -> why it is gone), ``MERGED_FIELDS`` (retired dotted field -> the
+    dotted field that replaced it) and ``RETIRED_FIELDS`` (name -> :class:`Retired`: an option
+    removed with the lost experiment it served) let :func:`update` read older config files.
     """
 
     def __post_init__(self) -> None:
@@ -342,10 +364,14 @@ def _merge(cfg: T, data: dict, source: str, prefix: str) -> T:
     data = _retire_merged(cfg, data, source, prefix)
     changes = {}
     removed = getattr(type(cfg), "REMOVED_FIELDS", {})
+    retired = getattr(type(cfg), "RETIRED_FIELDS", {})
     for key, value in data.items():
         name = f"{prefix}{clip(str(key))}"
         if key in removed and key not in fields:
             _note_removed(f"{source}: {name}", removed[key])
+            continue
+        if key in retired and key not in fields:
+            _check_retired(value, retired[key], source, name)
             continue
         if key not in fields:
             close = difflib.get_close_matches(str(key), list(fields), n=1)
@@ -381,6 +407,27 @@ def _retire_merged(cfg: Any, data: dict, source: str, prefix: str) -> dict:
                               f"the two are one field now ({prefix}{new}): set only that one")
         _note_removed(f"{source}: {prefix}{old}", f"it is {prefix}{new} now, which has the same value")
     return data
+
+
+def _check_retired(value: Any, retired: Retired, source: str, name: str) -> None:
+    """Accept a retired field at its default (dropped); raise a ConfigError at any other value."""
+    if not _same_value(value, retired.default):
+        raise ConfigError(f"{source}: {name}: {show(value)}: this option was retired with the lost experiment "
+                          f"that used it ({retired.record}); only its default {show(retired.default)} is accepted. "
+                          f"Its code is at commit {RETIRED_AT_COMMIT}")
+
+
+def _same_value(value: Any, default: Any) -> bool:
+    """Whether a config value read from a file (lists for tuples, ints for floats) is ``default``;
+    a mapping is when every key it gives holds ``default``'s value."""
+    if isinstance(default, dict):
+        return isinstance(value, dict) and all(k in default and _same_value(v, default[k]) for k, v in value.items())
+    if isinstance(default, tuple):
+        return (isinstance(value, (list, tuple)) and len(value) == len(default)
+                and all(map(_same_value, value, default)))
+    if isinstance(default, bool) or isinstance(value, bool):
+        return value is default
+    return type(value) in (int, float, str) and value == default
 
 
 def _copy_mappings(data: Any) -> Any:

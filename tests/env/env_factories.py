@@ -14,7 +14,6 @@ def make_inputs(n: int = 2, **overrides) -> RewardInputs:
         target_width=torch.full((n,), 1.5), target_height=torch.full((n,), 1.5),
         action=torch.zeros(n, 4), prev_action=torch.zeros(n, 4), vel_b=torch.zeros(n, 3),
         crashed=torch.zeros(n, dtype=torch.bool), timed_out=torch.zeros(n, dtype=torch.bool),
-        clearance=torch.full((n,), float("inf")),
     )
     base.update(overrides)
     return RewardInputs(**base)

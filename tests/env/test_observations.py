@@ -2,12 +2,11 @@
 
 import math
 
-import pytest
 import torch
 from torch.testing import assert_close
 
 from dronerace.env.config import ObsCfg
-from dronerace.env.observations import (POLICY_DIM, STATE_DIM, WAYPOINT_DIM, clearance, drone_state,
+from dronerace.env.observations import (POLICY_DIM, STATE_DIM, WAYPOINT_DIM, drone_state,
                                         gather_waypoint, observed_waypoints, waypoint_info)
 from dronerace.sim.frames import rot_z
 from dronerace.world.waypoints import Waypoints
@@ -75,46 +74,6 @@ def test_observed_waypoints_uses_target_and_next_clamped_to_last():
     assert (out.abs() <= 1.0 + 1e-6).all()
 
 
-def test_gather_waypoint_and_clearance():
+def test_gather_waypoint():
     values = torch.arange(24.0).reshape(2, 4, 3)
     assert_close(gather_waypoint(values, torch.tensor([3, 0])), torch.tensor([[9.0, 10, 11], [12, 13, 14]]))
-    assert_close(clearance(torch.tensor([-10.0, 2.5]), CFG), torch.tensor([[-1.0], [0.5]]))
-
-
-def test_nearest_geometry_hand_computed():
-    from dronerace.env.observations import PRIMITIVE_DIM, nearest_geometry
-    from dronerace.world.scene import Kind, Scene, Tag
-
-    scene = Scene.empty(1, 4)
-    # a 1 x 2 x 3 m box (half-extents 0.5, 1, 1.5) 4 m north of the drone, yawed 90 deg; a sphere
-    # of radius 1 at 10 m east; an inactive slot; a gate bar 1 m away, which the group leaves out.
-    # Ground 2 m below the drone.
-    scene.kind[0] = torch.tensor([Kind.BOX, Kind.SPHERE, Kind.BOX, Kind.BOX])
-    scene.pos_w[0] = torch.tensor([[0.0, 4.0, 1.0], [10.0, 0.0, 1.0], [0.0, 0.0, 1.0], [1.0, 0.0, 1.0]])
-    scene.quat_w[0, 0] = rot_z(torch.tensor([math.pi / 2]))[0]
-    scene.size[0, 0] = torch.tensor([0.5, 1.0, 1.5])
-    scene.size[0, 1, 0] = 1.0
-    scene.size[0, 3] = 0.05
-    scene.active[0] = torch.tensor([True, True, False, True])
-    scene.tag[0] = torch.tensor([Tag.WALL, Tag.ORBIT, Tag.WALL, Tag.GATE])
-    scene.ground_z[:] = -1.0
-    cfg = ObsCfg(geometry=3)
-    # the drone at (0, 0, 1), yawed 90 deg: body x = world north, body y = world west
-    pos, quat, still = torch.tensor([[0.0, 0.0, 1.0]]), rot_z(torch.tensor([math.pi / 2])), torch.zeros(1, 3)
-    out = nearest_geometry(scene, pos, quat, still, cfg)
-    assert out.shape == (1, 3 * PRIMITIVE_DIM + 1)
-    box, sphere, empty = out[0, :-1].view(3, PRIMITIVE_DIM)
-    # box: 4 m ahead (0.4 of 10 m); its local x (yawed to world north) is body x, its local z body z;
-    # its half-extent along north is hx = 0.5, so its near face is 3.5 m away: nearness 1 - 3.5 / 10
-    w = 0.65
-    assert_close(box, w * torch.tensor([1.0, 1, 0, 0, 0, 0.4, 0.0, 0.0, 1, 0, 0, 0, 0, 1, 0.05, 0.1, 0.15]),
-                 atol=1e-6, rtol=0)
-    # sphere: 10 m east = body -y (clamped to -1); its local x (world east) is body -y; 9 m away: w = 0.1
-    assert_close(sphere, 0.1 * torch.tensor([1.0, 0, 0, 0, 1, 0.0, -1.0, 0.0, 0, -1, 0, 0, 0, 1, 0.1, 0, 0]),
-                 atol=1e-6, rtol=0)
-    assert bool((empty == 0).all())
-    assert out[0, -1].item() == pytest.approx(2.0 / 5)  # height above the ground / clearance_max
-    # flying east at 10 m/s with a 0.8 s look-ahead: ranked from (8, 0, 1), the sphere (1 m away) comes first
-    ahead = nearest_geometry(scene, pos, quat, torch.tensor([[10.0, 0.0, 0.0]]), ObsCfg(geometry=3, geometry_lookahead=0.8))
-    first = ahead[0, :-1].view(3, PRIMITIVE_DIM)[0]
-    assert first[4].item() > 0 and first[0].item() == pytest.approx(0.9)  # a sphere, nearness 1 - 1 / 10

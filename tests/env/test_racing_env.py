@@ -213,32 +213,6 @@ def test_bad_env_ids_are_rejected():
         assert message in str(err.value)
 
 
-def test_critic_group_adds_the_exact_clearance():
-    # obstacle-free world with a ground: the clearance is the box's height above the ground
-    env = make_env("state", "obs.critic=true", "world.obstacles.ground=true")
-    ground = env.world.scene.ground_z
-    pos = env.world.waypoints.pos_w[:, 0].clone()
-    pos[0] = torch.tensor([0.0, 0.0, float(ground[0]) + 1.01])  # box bottom 0.01 m below the body origin
-    env.quad.reset(torch.arange(N), pos, torch.tensor([[1.0, 0.0, 0.0, 0.0]]).repeat(N, 1),
-                   torch.zeros(N, 3), torch.zeros(N, 3))
-    critic = env.reset(torch.tensor([], dtype=torch.long))["critic"]
-    assert critic.shape == (N, 57)
-    assert torch.equal(critic[:, :56], env.get_observations()["policy"])
-    assert critic[0, 56].item() == pytest.approx(1.0 / 5.0, abs=1e-4)  # 1.0 m / clearance_max 5 m
-    assert ((critic[:, 56] > 0) & (critic[:, 56] <= 1)).all()
-
-
-def test_geometry_group_of_the_env_and_of_a_subset_agree():
-    """The privileged group: K slots of 17 plus the height, the same for the whole batch and for the
-    sub-scene of some envs (as the final observation of ended envs is computed)."""
-    env = make_env("depth", "obs.camera=false", "obs.geometry=4", "world.obstacles.density_scale=[1.0, 1.0]")
-    full = env.get_observations()["geometry"]
-    assert full.shape == (N, 4 * 17 + 1) and bool((full.abs() <= 1).all())
-    assert bool((full[:, 0] > 0).any())  # level-4 clutter: some env has an obstacle within 10 m
-    ids = torch.tensor([2, 0])
-    assert torch.equal(env._observe(ids)["geometry"], full[ids])
-
-
 def test_randomize_draws_dynamics_only_when_enabled():
     on = make_env("state", "randomize_dynamics=true", "sim.randomization.mass_scale=[0.5, 1.5]")
     off = make_env("state", "sim.randomization.mass_scale=[0.5, 1.5]")

@@ -93,32 +93,3 @@ def test_weighted_terms_apply_weights_and_zero_switches_off():
     assert set(out) == set(TERMS)
     assert_close(out["collision"], torch.tensor([-3.0, 0.0]))
     assert_close(out["perception"], torch.zeros(2))
-
-
-def test_proximity_hand_values_and_off_by_default():
-    # proximity_dist 1 m: clearance 2 m -> 0, 0.5 m -> 0.25, 0 and inside (-0.1 m) -> 1, none (+inf) -> 0
-    s = make_inputs(n=5, clearance=torch.tensor([2.0, 0.5, 0.0, -0.1, math.inf]))
-    assert_close(rewards.proximity(s, CFG), torch.tensor([0.0, 0.25, 1.0, 1.0, 0.0]))
-    assert CFG.weights.proximity == 0.0  # the paper has no such term
-    assert_close(weighted_terms(s, CFG)["proximity"], torch.zeros(5))
-
-
-def test_env_computes_clearance_only_when_proximity_is_weighted():
-    from dronerace.env import RacingEnv, load_env_cfg
-
-    on = load_env_cfg("cpu", ["obs.camera=false", "rewards.weights.proximity=-1.0", "sim.compile=false",
-                                "rewards.proximity_dist=50.0"])  # 50 m: every env is "near" something
-    env = RacingEnv(on, 4, "cpu", seed=0)
-    env.step(torch.zeros(4, 4))
-    s = env.quad.state
-    from dronerace.world.distance import drone_clearance
-
-    expected = rewards.proximity(make_inputs(n=4, clearance=drone_clearance(env.world.scene, s.pos_w, s.quat_w,
-                                                                            ground=True)), on.rewards)
-    crashed_or_reset = env.episode_length_buf == 0
-    assert (expected[~crashed_or_reset] > 0).all()
-    got = env.state.episode_sums["proximity"]
-    assert_close(got[~crashed_or_reset], -expected[~crashed_or_reset])
-    off = RacingEnv(replace(on, rewards=CFG), 4, "cpu", seed=0)
-    off.step(torch.zeros(4, 4))
-    assert torch.equal(off.state.episode_sums["proximity"], torch.zeros(4))

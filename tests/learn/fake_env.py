@@ -16,12 +16,11 @@ class PointMassEnv(VecEnv):
     """Batched toy env; ``randomize()`` draws new goals and respawns every env."""
 
     def __init__(self, num_envs: int, device: str = "cpu", seed: int = 0, depth_hw: tuple[int, int] | None = None,
-                 max_steps: int = 40, geometry: int = 0) -> None:
+                 max_steps: int = 40) -> None:
         self.num_envs, self.num_actions, self.device = num_envs, 4, device
         self.max_episode_length = max_steps
         self.cfg = {"toy": True}
         self.depth_hw = depth_hw
-        self.geometry = geometry
         self.generator = torch.Generator(device).manual_seed(seed)
         self.goal = torch.zeros(num_envs, 3, device=device)
         self.pos = torch.zeros(num_envs, 3, device=device)
@@ -51,8 +50,6 @@ class PointMassEnv(VecEnv):
         groups = {"state": torch.cat([self.pos / 6.0, torch.zeros(self.num_envs, 15, device=self.device)], -1),
                   "waypoints": torch.cat([rel / 6.0, torch.zeros(self.num_envs, 31, device=self.device)], -1),
                   "last_action": self.last_action.clone()}
-        if self.geometry:  # a privileged group: the exact goal offset, zero-padded to its width
-            groups["geometry"] = torch.cat([rel, torch.zeros(self.num_envs, self.geometry - 3, device=self.device)], -1)
         if self.depth_hw is not None:
             h, w = self.depth_hw
             ramp = torch.linspace(0.0, 1.0, w, device=self.device)
@@ -79,9 +76,9 @@ class PointMassEnv(VecEnv):
         return self.get_observations(), reward, dones, extras
 
 
-def fake_factory(depth_hw: tuple[int, int] | None = None, geometry: int = 0):
-    """An env_factory for dronerace.learn.train.train (``geometry``: width of a privileged group, >= 3)."""
+def fake_factory(depth_hw: tuple[int, int] | None = None):
+    """An env_factory for dronerace.learn.train.train."""
     def make(cfg, num_envs: int, device: str, seed: int) -> tuple[PointMassEnv, torch.Generator]:
-        env = PointMassEnv(num_envs, device, seed, depth_hw=depth_hw, geometry=geometry)
+        env = PointMassEnv(num_envs, device, seed, depth_hw=depth_hw)
         return env, env.generator
     return make

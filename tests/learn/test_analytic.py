@@ -157,5 +157,3 @@ def test_config_errors() -> None:
     with pytest.raises(ConfigError, match="analytic.horizon: 5 does not divide ppo.num_steps_per_env = 8"):
         load_train_cfg("state", ["ppo.num_steps_per_env=8", "ppo.minibatch_size=256", "analytic.enabled=true",
                                  "analytic.horizon=5"])
-    with pytest.raises(ConfigError, match="a DAgger round and the analytic learner both replace PPO"):
-        load_train_cfg("state", ["analytic.enabled=true", "dagger.teacher=x.pt", "analytic.horizon=32"])

@@ -1,4 +1,4 @@
-"""Checkpoint files: atomic replace, discovery, pruning."""
+"""Checkpoint files: atomic replace, discovery, pruning; every kept checkpoint loads."""
 
 from __future__ import annotations
 
@@ -7,14 +7,18 @@ from pathlib import Path
 import pytest
 import torch
 
-from dronerace.errors import DroneraceError
+from dronerace.cfg import RETIRED_AT_COMMIT, data_path, to_dict
+from dronerace.errors import ConfigError, DroneraceError
 from dronerace.learn.checkpoint import (
     atomic_save,
+    checkpoint_env,
     checkpoint_path,
     latest_checkpoint,
     list_checkpoints,
+    load_checkpoint,
     prune_checkpoints,
 )
+from dronerace.learn.policy import policy_from_state
 
 
 def test_atomic_save_leaves_old_file_when_writing_fails(tmp_path: Path) -> None:
@@ -41,3 +45,30 @@ def test_discovery_and_pruning(tmp_path: Path) -> None:
     assert [p.name for p in list_checkpoints(tmp_path)] == ["model_000002.pt", "model_000010.pt"]
     with pytest.raises(DroneraceError, match="no checkpoint"):
         latest_checkpoint(tmp_path / "empty")
+
+
+ROOT = Path(__file__).resolve().parents[2]
+KEPT = sorted([*ROOT.glob("experiments/*/*.pt"), *ROOT.glob("policies/**/*.pt"), data_path("policies", "shipped.pt")])
+"""Every checkpoint the repository keeps, saved by older code: their configs hold options retired since."""
+
+
+@pytest.mark.parametrize("path", KEPT, ids=lambda p: str(p.relative_to(p.parents[1])))
+def test_every_kept_checkpoint_loads_its_policy_and_env(path: Path) -> None:
+    """Retired options at their defaults are dropped; the policy is built from its network fields only,
+    so stage4opt.pt and stage6c.pt (``policy.warm_start_optimizer: true``) load too."""
+    state = load_checkpoint(path)
+    env = to_dict(checkpoint_env(state, str(path)))
+    assert "geometry" not in env["obs"] and "proximity" not in env["rewards"]["weights"]
+    assert policy_from_state(state, str(path)).groups
+
+
+def test_a_checkpoint_env_with_a_retired_option_set_is_refused_by_name() -> None:
+    state = load_checkpoint(data_path("policies", "shipped.pt"))
+    obs = state["config"]["env"]["obs"]
+    assert obs["geometry"] == 0 and "geometry" not in to_dict(checkpoint_env(state, "s"))["obs"]
+    obs["geometry"] = 16  # a DAgger student's env computed a teacher's group
+    with pytest.raises(ConfigError, match=rf"shipped: config.env: obs.geometry: 16: this option was retired with "
+                                          rf"the lost experiment that used it \(experiments/README.md, rows teacher "
+                                          rf"→ student and `depth_union_wide_pcritic`\); only its default 0 is "
+                                          rf"accepted. Its code is at commit {RETIRED_AT_COMMIT}$"):
+        checkpoint_env(state, "shipped")

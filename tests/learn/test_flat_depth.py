@@ -131,24 +131,3 @@ def test_warm_start_can_restart_the_action_std(tmp_path: Path, tiny: list[str]) 
     assert torch.allclose(load_checkpoint(latest_checkpoint(reset))["actor_state_dict"][key],
                           torch.full((4,), -0.5), atol=1e-6)
 
-
-def test_warm_start_can_continue_the_optimizer(tmp_path: Path, tiny: list[str]) -> None:
-    parent = train("state", tiny + ["run.iterations=2"], run_dir=tmp_path / "p", env_factory=fake_factory(None))
-    old = load_checkpoint(latest_checkpoint(parent))
-    assert old["learning_rate"] != 1e-3  # the adaptive rule moved it
-    common = tiny + ["run.iterations=1", "ppo.schedule=fixed", f"policy.warm_start={latest_checkpoint(parent)}"]
-    fresh = load_checkpoint(latest_checkpoint(train("state", common, run_dir=tmp_path / "fresh",
-                                                    env_factory=fake_factory(None))))
-    kept = load_checkpoint(latest_checkpoint(train("state", common + ["policy.warm_start_optimizer=true"],
-                                                   run_dir=tmp_path / "kept", env_factory=fake_factory(None))))
-    def adam_steps(state: dict) -> float:
-        return float(state["optimizer_state_dict"]["state"][0]["step"])
-
-    assert adam_steps(kept) == adam_steps(old) + adam_steps(fresh)  # Adam goes on counting from the parent's
-    assert kept["learning_rate"] == old["learning_rate"] and fresh["learning_rate"] == 1e-3
-    with pytest.raises(DroneraceError, match="warm_start_optimizer: .* the optimizer state fits the same input only"):
-        train("state", common + ["policy.warm_start_optimizer=true", "encoder.kind=flat"], run_dir=tmp_path / "wide",
-              env_factory=fake_factory(HW))
-    with pytest.raises(DroneraceError, match="warm_start_optimizer: .* the optimizer state fits the same widths only"):
-        train("state", common + ["policy.warm_start_optimizer=true", "policy.hidden_dims=[256,128,128,65]"],
-              run_dir=tmp_path / "grown", env_factory=fake_factory(None))

@@ -5,12 +5,14 @@ from __future__ import annotations
 import dataclasses
 import hashlib
 import json
+import re
 import textwrap
+from pathlib import Path
 
 import pytest
 import yaml
 
-from dronerace.cfg import to_dict
+from dronerace.cfg import RETIRED_AT_COMMIT, data_path, load_yaml, to_dict
 from dronerace.errors import ConfigError
 from dronerace.learn.config import (
     MAX_BASE_DEPTH,
@@ -57,14 +59,8 @@ def test_preset_file_errors(tmp_path) -> None:
         load_train_cfg(str(tmp_path / "missing.yaml"))
     with pytest.raises(ConfigError, match="unknown env preset 'nope'"):
         load_train_cfg("state", ["env_preset=nope"])
-    with pytest.raises(ConfigError, match="privileged_critic: needs policy.separate_critic=true"):
-        load_train_cfg("state", ["policy.privileged_critic=true"])
-    with pytest.raises(ConfigError, match="ppo.mirror_augment: a DAgger round replaces the PPO update"):
-        load_train_cfg("state", ["ppo.mirror_augment=true", "dagger.teacher=runs/t/model.pt"])
     with pytest.raises(ConfigError, match="episode.mirror: applies to mode track only"):
         load_train_cfg("state", ["env.episode.mirror=true"])
-    with pytest.raises(ConfigError, match="ppo.mirror_loss_coef: needs ppo.mirror_augment=true"):
-        load_train_cfg("state", ["ppo.mirror_loss_coef=1.0"])
     with pytest.raises(ConfigError, match="ppo.lr_min: 0.1 is above lr_max 0.01"):
         load_train_cfg("state", ["ppo.lr_min=0.1"])
     with pytest.raises(ConfigError, match="policy.activation: 'gelu' is not one of elu, relu, tanh"):
@@ -129,25 +125,87 @@ def test_every_shipped_preset_loads_and_the_close_stages_differ_from_long_only_i
     wide = cfgs["depth_union_wide"]
     assert wide.policy == dataclasses.replace(union.policy, hidden_dims=(512, 256, 128, 64))
     assert wide.run.iterations == 270 and dataclasses.replace(wide, policy=union.policy, run=union.run) == union
-    # its asymmetric-critic variant: the critic (stage 3's widths) reads the 16 nearest primitives
-    pcritic = cfgs["depth_union_wide_pcritic"]
-    assert pcritic.policy == dataclasses.replace(wide.policy, separate_critic=True, critic_geometry=True,
-                                                 critic_hidden_dims=(256, 128, 128, 64))
-    assert pcritic.env == dataclasses.replace(wide.env, obs=dataclasses.replace(wide.env.obs, geometry=16))
-    assert dataclasses.replace(pcritic, policy=wide.policy, env=wide.env) == wide
 
 
-def test_teacher_and_student_are_stage_2_with_privileged_geometry_and_dagger() -> None:
-    depth, teacher, student = (load_train_cfg(name) for name in ("depth", "teacher", "student"))
-    # the teacher: stage 2's worlds, curriculum, PPO and warm start, no camera, the privileged group
-    assert teacher.env == dataclasses.replace(depth.env, obs=dataclasses.replace(depth.env.obs, camera=False,
-                                                                                 geometry=16))
-    assert (teacher.ppo, teacher.curriculum, teacher.policy) == (depth.ppo, depth.curriculum, depth.policy)
-    assert not teacher.dagger.teacher
-    # the student: stage 2's deployable policy and worlds, trained by DAgger on the teacher's labels
-    assert student.env == dataclasses.replace(depth.env, obs=dataclasses.replace(depth.env.obs, geometry=16))
-    assert (student.encoder, student.policy, student.curriculum) == (depth.encoder, depth.policy, depth.curriculum)
-    assert student.dagger.teacher == "runs/teacher"
+# --- options retired with their lost experiments ---------------------------------------------------
+
+EXPERIMENTS = Path(__file__).resolve().parents[2] / "experiments"
+
+ASKING_FOR_RETIRED = {
+    "depth_block_opt": "policy.warm_start_optimizer", "depth_ground_opt": "policy.warm_start_optimizer",
+    "depth_union_sym": "ppo.mirror_augment", "depth_union_sym_loss": "ppo.mirror_augment",
+    "depth_union_wide_pcritic": "env.obs.geometry", "depth_union_wide_pcritic_ft": "env.obs.geometry",
+}
+"""The saved configs of lost experiments that used a retired option, and the first one they set."""
+
+
+def _retired_error(option: str) -> str:
+    return (rf": {re.escape(option)}: .*: this option was retired with the lost experiment that used it "
+            rf"\(experiments/(README|narratives)\.md, .*\); only its default .* is accepted\. Its code is at "
+            rf"commit {RETIRED_AT_COMMIT}$")
+
+
+@pytest.mark.parametrize("path", sorted(EXPERIMENTS.glob("*/*.config.yaml")), ids=lambda p: p.stem)
+def test_saved_configs_load_with_retired_options_dropped_or_refused_by_name(path: Path) -> None:
+    """A run's resolved config holds every retired option; at its default it is dropped, otherwise
+    (the experiment that used it) loading fails naming it, its record and the commit that runs it."""
+    data, name = load_yaml(path), path.name.removesuffix(".config.yaml")
+    if name in ASKING_FOR_RETIRED:
+        with pytest.raises(ConfigError, match=_retired_error(ASKING_FOR_RETIRED[name])):
+            train_cfg_from_dict(data, str(path))
+    else:
+        train_cfg_from_dict(data, str(path))
+
+
+def test_the_shipped_config_holds_no_retired_option_and_loads_as_written() -> None:
+    """shipped.config.yaml is its run's config.yaml less the retired options (at their defaults there;
+    shipped.pt's own config still holds them: tests/learn/test_checkpoint.py)."""
+    path = data_path("policies", "shipped.config.yaml")
+    data = load_yaml(path)
+    assert "dagger" not in data and not {"mirror_augment", "mirror_loss_coef"} & set(data["ppo"])
+    assert not {"critic", "geometry", "clearance_max"} & set(data["env"]["obs"])
+    saved, loaded = _leaves(data), _leaves(to_dict(train_cfg_from_dict(data, str(path))))
+    assert saved == {k: loaded[k] for k in saved}
+
+
+@pytest.mark.parametrize("override, option", [
+    ("ppo.mirror_augment=true", "ppo.mirror_augment"), ("ppo.mirror_loss_coef=1.0", "ppo.mirror_loss_coef"),
+    ("policy.warm_start_optimizer=true", "policy.warm_start_optimizer"),
+    ("policy.critic_hidden_dims=[64]", "policy.critic_hidden_dims"),
+    ("policy.privileged_critic=true", "policy.privileged_critic"), ("dagger.teacher=runs/t", "dagger"),
+    ("env.obs.geometry=16", "env.obs.geometry"),
+    ("env.rewards.weights.proximity=-0.5", "env.rewards.weights.proximity"),
+])
+def test_a_retired_option_on_the_command_line_is_refused_at_any_value_but_its_default(override: str,
+                                                                                        option: str) -> None:
+    with pytest.raises(ConfigError, match=_retired_error(option)):
+        load_train_cfg("state", [override])
+    key = override.split("=")[0]
+    assert load_train_cfg("state", [f"{key}={_default_text(key)}"]) == load_train_cfg("state")
+
+
+def _default_text(key: str) -> str:
+    """The retired option ``key``'s default as a command-line value."""
+    return {"policy.critic_hidden_dims": "[]", "dagger.teacher": "''", "env.obs.geometry": "0",
+            "ppo.mirror_loss_coef": "0.0", "env.rewards.weights.proximity": "0.0"}.get(key, "false")
+
+
+@pytest.mark.parametrize("name", ["teacher", "student", "depth_union_sym", "depth_union_wide_pcritic"])
+def test_the_lost_experiments_presets_are_records_refused_by_name(name: str) -> None:
+    path = EXPERIMENTS / "configs" / f"{name}.yaml"
+    assert path.read_text().startswith(f"# Needs the code at commit {RETIRED_AT_COMMIT}"), "its header names the commit"
+    option = {"teacher": "env.obs.geometry", "student": "env.obs.geometry", "depth_union_sym": "ppo.mirror_augment",
+              "depth_union_wide_pcritic": "env.obs.geometry"}[name]
+    with pytest.raises(ConfigError, match=_retired_error(option)):
+        load_train_cfg(str(path))
+
+
+def _leaves(tree: dict, prefix: str = "") -> dict:
+    """Dotted leaf -> value of a nested mapping."""
+    out: dict = {}
+    for key, value in tree.items():
+        out |= _leaves(value, f"{prefix}{key}.") if isinstance(value, dict) else {f"{prefix}{key}": value}
+    return out
 
 
 def test_per_rank_overrides_split_envs_and_minibatch() -> None:
@@ -286,13 +344,9 @@ PINNED = {
     "depth_mix": "f7625aadfcb4ee809cb02b30dbb73c7b17228faff20e5c813193b4a6a9174040",
     "depth_slalom": "bb2d0d5d592a83f13093957b502647e93a6fb62bacc1c33b5550845d4622f85d",
     "depth_union": "bb24de624c564961a3dcfc367cb765918d4f9ccb3a31d8889794b56cfad7c5f8",
-    "depth_union_sym": "c06d9fc3b0af267783afdbb848cd6222aa77d192fbac304213884c741b8a9437",
     "depth_union_wide": "61ce997a6e99c252526837a905e282e1a942fa56754f0a7f88fc2d9a13d08df8",
-    "depth_union_wide_pcritic": "933eadcdd1a123c5a495c6512419699a56a2fcf9d82d2372252e7be048a76529",
     "paper": "44136fa355b3678a1146ad16f7e8649e94fb4fc21fe77e8310c060f61caaff8a",
     "state": "3027f109917ab9921d368421064e7326f622c47582e7de6b6377bbab5529c9fe",
-    "student": "96bdaf41c7d6caabf781de9a920188b3a4bcf5da3d42c1fc153975b5e0715609",
-    "teacher": "c22499cc8ff0244ce27c8b58ce23637ca759ca2652b27f256c6529945f82a47d",
 }
 """sha256 of each shipped train preset's resolved config (:func:`_stated`), so that restating a preset
 (e.g. on a ``base:``) cannot change what it trains. After a deliberate change of a preset, an env

@@ -11,8 +11,10 @@ from __future__ import annotations
 import enum
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import ClassVar
 
 from dronerace.cfg import (
+    Retired,
     Validated,
     bounded,
     find_preset,
@@ -66,6 +68,10 @@ class EpisodeCfg(Validated):
     obstacle up to ~48 m/s, see docs/collision.md; fewer is faster and coarser)."""
 
 
+_PRIVILEGED_GROUPS = "experiments/README.md, rows teacher → student and `depth_union_wide_pcritic`"
+"""Where the experiments that read the retired privileged ``geometry`` group are recorded."""
+
+
 @dataclass
 class ObsCfg(Validated):
     """Observation normalization and optional groups (reference §6)."""
@@ -80,21 +86,15 @@ class ObsCfg(Validated):
     """m: gate-corner distances are divided by this, then clamped to [0, 1]."""
     camera: bool = True
     """Render the depth group (False: state-only, 56-d policy input)."""
-    critic: bool = False
-    """Add the privileged ``critic`` group (state, waypoints, last action, clearance)."""
-    clearance_max: float = bounded(5.0, 1e-3, 100.0)
-    """m: scale of the critic's exact obstacle clearance and of the ``geometry`` group's height above
-    the ground (clamped to [-1, 1])."""
-    geometry: int = bounded(0, 0, 64)
-    """Add the privileged ``geometry`` group (training only: a teacher's input): the exact geometry of
-    this many nearest primitives and the height above the ground (``observations.nearest_geometry``);
-    0 = off."""
-    geometry_range: float = bounded(10.0, 1e-3, 1e4)
-    """m: the ``geometry`` group's positions and sizes are divided by this, then clamped to [-1, 1]; a
-    primitive's features fade out linearly with its distance, to zero at this distance."""
-    geometry_lookahead: float = bounded(0.0, 0.0, 10.0)
-    """s: the ``geometry`` group ranks the primitives by their distance from the point the drone
-    reaches in this time at its current velocity (0: from the drone)."""
+
+    RETIRED_FIELDS: ClassVar[dict[str, Retired]] = {
+        "critic": Retired(False, "experiments/README.md, row `depth_union_wide_pcritic`: the asymmetric critic "
+                                 "measured there replaced this unmeasured one"),
+        "clearance_max": Retired(5.0, _PRIVILEGED_GROUPS),
+        "geometry": Retired(0, _PRIVILEGED_GROUPS),
+        "geometry_range": Retired(10.0, _PRIVILEGED_GROUPS),
+        "geometry_lookahead": Retired(0.0, _PRIVILEGED_GROUPS),
+    }
 
 
 @dataclass
@@ -117,9 +117,10 @@ class RewardWeights(Validated):
     """per episode that hits the time limit."""
     lin_vel: float = bounded(1.0, -1e3, 1e3)
     """scales the linear-velocity term (its own coefficients are in RewardCfg)."""
-    proximity: float = bounded(0.0, -1e3, 1e3)
-    """per step, scales the obstacle-proximity term (term in [0, 1]); not in the paper: a training-only
-    shaping from the exact (privileged) clearance, 0 = off (the paper) and then not computed."""
+
+    RETIRED_FIELDS: ClassVar[dict[str, Retired]] = {
+        "proximity": Retired(0.0, "experiments/narratives.md, *Every recipe we ran*, run 2"),
+    }
 
 
 @dataclass
@@ -146,8 +147,10 @@ class RewardCfg(Validated):
     """s^2/m^2, k3: coefficient of the body lateral velocity squared."""
     k_vel_backward: float = bounded(-5e-3, -1.0, 0.0)
     """s^2/m^2, k4: coefficient of the body backward velocity squared."""
-    proximity_dist: float = bounded(1.0, 1e-3, 100.0)
-    """m: the proximity term grows from 0 at this clearance to 1 at contact."""
+
+    RETIRED_FIELDS: ClassVar[dict[str, Retired]] = {
+        "proximity_dist": Retired(1.0, "experiments/narratives.md, *Every recipe we ran*, run 2"),
+    }
 
 
 @dataclass

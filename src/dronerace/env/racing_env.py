@@ -33,7 +33,6 @@ from dronerace.sim.frames import quat_rotate_inv
 from dronerace.sim.quadrotor import Quadrotor
 from dronerace.sim.state import StepTrace
 from dronerace.world.collision import NO_HIT, collides_along, out_of_bounds
-from dronerace.world.distance import drone_clearance
 from dronerace.world.world import World
 
 TIMED_SECTIONS = ("physics", "collision", "waypoints", "reward", "reset", "render", "observation")
@@ -230,15 +229,8 @@ class RacingEnv:
             target_pos_g=quat_rotate_inv(tgt_quat, pos_w - tgt_pos),
             target_width=obs.gather_waypoint(wps.width, idx), target_height=obs.gather_waypoint(wps.height, idx),
             action=act, prev_action=st.last_action, vel_b=quat_rotate_inv(quat_w, vel_w),
-            crashed=info.crashed, timed_out=info.timed_out, clearance=self._clearance(pos_w, quat_w),
+            crashed=info.crashed, timed_out=info.timed_out,
         )
-
-    def _clearance(self, pos_w: Tensor, quat_w: Tensor) -> Tensor:
-        """(N,) m exact box clearance for the proximity term; +inf (not computed) while its weight is 0."""
-        if self.cfg.rewards.weights.proximity == 0.0 or not self._solid:
-            return torch.full((self.num_envs,), float("inf"), device=self.device)
-        return drone_clearance(self.world.scene, pos_w, quat_w, box=self.cfg.drone_box,
-                               ground=True).nan_to_num(float("inf"))
 
     def _episode_log(self, ended: Tensor, code: Tensor) -> dict[str, Tensor]:
         """Per-episode reward sums and termination reasons of the envs that ended, each (K,).
@@ -306,20 +298,14 @@ class RacingEnv:
         s, wps, o, st = self.quad.state, self.world.waypoints, self.cfg.obs, self.state
         sel = slice(None) if ids is None else ids
         pos_w, quat_w, last_action = s.pos_w[sel], s.quat_w[sel], st.last_action[sel]
-        # the subset's sub-scene is gathered only for the groups that read geometry
-        scene = self.world.scene if ids is None or not (o.critic or o.geometry or self.camera is not None) \
-            else self.world.scene.select(ids)
+        # the subset's sub-scene is gathered only for the depth image
+        scene = self.world.scene if ids is None or self.camera is None else self.world.scene.select(ids)
         with self._timed("observation"):
             state = obs.drone_state(pos_w, st.spawn_pos_w[sel], quat_w, s.vel_w[sel], s.ang_vel_b[sel], o)
             waypoints = obs.observed_waypoints(pos_w, quat_w, wps.pos_w[sel], wps.quat_w[sel], self.gate_corners_w()[sel],
                                                st.target[sel], o)
             policy = torch.cat((state, waypoints, last_action), dim=-1)  # 18 + 34 + 4 = 56
             groups = {"policy": policy, "state": state, "waypoints": waypoints, "last_action": last_action.clone()}
-            if o.critic:
-                clear = drone_clearance(scene, pos_w, quat_w, box=self.cfg.drone_box, ground=True)
-                groups["critic"] = torch.cat((policy, obs.clearance(clear, o)), dim=-1)
-            if o.geometry:
-                groups[obs.GEOMETRY] = obs.nearest_geometry(scene, pos_w, quat_w, s.vel_w[sel], o)
         if self.camera is not None:
             with self._timed("render"):
                 cam_pos, cam_quat = camera_pose_w(pos_w, quat_w, st.mount_pos_b[sel], st.mount_tilt[sel])

@@ -1,5 +1,4 @@
-"""The eight reward terms of paper §III-B (reference §7) and the optional shaping term ``proximity``, each a
-pure function returning (N,) unweighted.
+"""The eight reward terms of paper §III-B (reference §7), each a pure function returning (N,) unweighted.
 
 One name in three places: the function, the weight field of :class:`RewardWeights` and the log key
 ``Episode_Reward/<name>``. Terms are functions of a :class:`RewardInputs` and a :class:`RewardCfg`.
@@ -48,9 +47,6 @@ class RewardInputs:
     """(N,) bool: collision or out of bounds this step."""
     timed_out: Tensor
     """(N,) bool: the time limit was reached this step (and no crash or finish)."""
-    clearance: Tensor
-    """(N,) m: exact drone-box clearance to the nearest obstacle or the ground after the last substep
-    (privileged); +inf where nothing is near or when the proximity term is off."""
 
 
 def progress(s: RewardInputs, cfg: RewardCfg) -> Tensor:
@@ -110,18 +106,9 @@ def lin_vel(s: RewardInputs, cfg: RewardCfg) -> Tensor:
     return cfg.k_vel_lateral * s.vel_b[:, 1].square() + cfg.k_vel_backward * s.vel_b[:, 0].clamp(max=0.0).square()
 
 
-def proximity(s: RewardInputs, cfg: RewardCfg) -> Tensor:
-    """relu(1 - clearance / proximity_dist)^2, clearance clamped at 0. Returns (N,) in [0, 1].
-
-    Not a paper term: training-only shaping (weight 0 by default) that tells the policy *where*
-    an obstacle is before it hits it; its input is privileged, the policy never reads it.
-    """
-    return (1.0 - s.clearance.clamp_min(0.0) / cfg.proximity_dist).clamp_min(0.0).square()
-
-
 TERMS: dict[str, Callable[[RewardInputs, RewardCfg], Tensor]] = {
     "progress": progress, "perception": perception, "command": command, "collision": collision,
-    "guidance": guidance, "waypoint": waypoint, "timeout": timeout, "lin_vel": lin_vel, "proximity": proximity,
+    "guidance": guidance, "waypoint": waypoint, "timeout": timeout, "lin_vel": lin_vel,
 }
 """The one list of reward terms (no registry)."""
 

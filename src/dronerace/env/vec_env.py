@@ -1,7 +1,7 @@
 """The ``rsl_rl.env.VecEnv`` adapter (rsl-rl-lib 5.5.1): the only module that imports rsl_rl.
 
 Observation groups go to rsl_rl as a TensorDict (``policy``, ``state``, ``waypoints``,
-``last_action``, ``depth``, ``critic``); the runner's ``obs_groups`` picks them. Done envs are
+``last_action``, ``depth``); the runner's ``obs_groups`` picks them. Done envs are
 reset inside :meth:`RacingEnv.step`; ``extras["time_outs"]`` marks truncations for bootstrapping.
 """
 

@@ -22,7 +22,6 @@ import torch
 from dronerace.atomic import write_atomic, write_error
 from dronerace.cfg import update
 from dronerace.env.config import EnvCfg
-from dronerace.env.observations import GEOMETRY
 from dronerace.errors import DroneraceError
 
 CHECKPOINT_DIR = "checkpoints"
@@ -113,13 +112,9 @@ def load_checkpoint(path: Path, device: str | torch.device = "cpu") -> dict:
 
 
 def checkpoint_env(state: dict, source: str) -> EnvCfg:
-    """The env config a loaded checkpoint's policy flies in (``source`` names it in errors): the one
-    it was trained with, less the privileged ``geometry`` group when the policy does not read it (a
-    DAgger student's env computed it for the teacher only)."""
-    cfg = update(EnvCfg(), state["config"]["env"], f"{source}: config.env")
-    if GEOMETRY not in state["obs_dims"]:
-        cfg.obs.geometry = 0
-    return cfg
+    """The env config a loaded checkpoint's policy flies in, the one it was trained with (``source``
+    names it in errors)."""
+    return update(EnvCfg(), state["config"]["env"], f"{source}: config.env")
 
 
 REQUIRED_KEYS = ("actor_state_dict", "config", "obs_dims", "iter")

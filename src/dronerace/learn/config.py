@@ -11,9 +11,11 @@ from __future__ import annotations
 import enum
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import ClassVar
 
 from dronerace.cfg import (
     MAX_SEED,
+    Retired,
     Validated,
     bounded,
     find_preset,
@@ -84,15 +86,6 @@ class PolicyCfg(Validated):
     """Initial state-independent log-std of every action (0 = std 1, the original)."""
     separate_critic: bool = False
     """False: the critic shares the trunk (rl_games ``separate: False``); True: own trunk of the same widths."""
-    privileged_critic: bool = False
-    """Critic reads the env's ``critic`` group instead of the actor input (needs separate_critic)."""
-    critic_geometry: bool = False
-    """Asymmetric actor-critic: the separate critic also reads the privileged ``geometry`` group (the
-    env's ``obs.geometry`` nearest obstacle primitives, training only), the actor does not (needs
-    separate_critic and obs.geometry > 0)."""
-    critic_hidden_dims: tuple[int, ...] = bounded((), 1, 4096)
-    """Trunk widths of a separate critic; empty: ``hidden_dims``. A warm start from a shared-trunk
-    checkpoint builds the critic from that trunk and its value head, so these must be at least its widths."""
     warm_start: str = ""
     """A training checkpoint whose actor (and value normalizer) start a new run: layers of equal shape are
     copied, the first layer's columns are matched by observation group and new groups' columns start at
@@ -102,10 +95,15 @@ class PolicyCfg(Validated):
     warm_start_std: bool = True
     """With warm_start: keep the old policy's action std (True) or restart it at init_log_std (False,
     more exploration than a converged policy has)."""
-    warm_start_optimizer: bool = False
-    """With warm_start: also continue the old run's Adam moments and adaptive learning rate (True; needs
-    the same observation groups and widths) instead of a fresh Adam at ppo.learning_rate, whose first
-    steps move every weight by about the learning rate (docs/learning.md)."""
+
+    RETIRED_FIELDS: ClassVar[dict[str, Retired]] = {
+        "privileged_critic": Retired(False, "experiments/README.md, row `depth_union_wide_pcritic`: the "
+                                            "asymmetric critic measured there replaced this unmeasured one"),
+        "critic_geometry": Retired(False, "experiments/README.md, row `depth_union_wide_pcritic`"),
+        "critic_hidden_dims": Retired((), "experiments/README.md, row `depth_union_wide_pcritic`"),
+        "warm_start_optimizer": Retired(False, "experiments/README.md, rows `depth_block`, optimizer continued "
+                                               "and `depth_ground`, optimizer continued"),
+    }
 
 
 @dataclass
@@ -155,48 +153,15 @@ class PPOCfg(Validated):
     bootstrap_time_outs: bool = False
     """Add gamma * V(s) to the reward of time-out steps. False as in the original: its time-out is
     penalized (timeout reward -10), i.e. treated as a failure, not as a cut."""
-    mirror_augment: bool = False
-    """Not in the paper: every minibatch also holds the left-right mirror image of each sample
-    (same advantage, return and behaviour log-prob; :mod:`dronerace.learn.symmetry`), so that a
-    skill learned on one side is learned on the other. Doubles the update's work."""
-    mirror_loss_coef: float = bounded(0.0, 0.0, 1e3)
-    """Not in the paper; with ``mirror_augment``: weight of the mirror loss, the mean squared gap
-    between the action mean on each mirrored sample and the mirrored action mean on its original
-    (the latter held fixed; rsl_rl's ``use_mirror_loss``): a direct pull toward a symmetric policy."""
+
+    RETIRED_FIELDS: ClassVar[dict[str, Retired]] = {
+        "mirror_augment": Retired(False, "experiments/README.md, row `depth_union_sym`"),
+        "mirror_loss_coef": Retired(0.0, "experiments/README.md, row mirror loss"),
+    }
 
     def check(self, source: str, prefix: str) -> None:
-        if self.mirror_loss_coef > 0.0 and not self.mirror_augment:
-            raise ConfigError(f"{source}: {prefix}mirror_loss_coef: needs ppo.mirror_augment=true (the loss "
-                              "compares each sample with its mirror image)")
         if self.lr_min > self.lr_max:
             raise ConfigError(f"{source}: {prefix}lr_min: {self.lr_min:g} is above lr_max {self.lr_max:g}")
-
-
-@dataclass
-class DaggerCfg(Validated):
-    """Distillation (DAgger) of a trained teacher into the policy; a PPO run while ``teacher`` is empty.
-
-    Every iteration a share of the envs is flown by the teacher, the rest by the policy (its mean
-    action); the teacher labels every frame of both, and the policy regresses its mean action onto
-    the labels (``ppo.num_learning_epochs`` passes of ``ppo.minibatch_size`` samples over the rollout).
-    """
-
-    teacher: str = ""
-    """A training checkpoint or run directory (its newest checkpoint) whose policy labels the frames;
-    every observation group it reads must be in the env (e.g. ``env.obs.geometry``). Empty: PPO."""
-    teacher_share: float = bounded(0.5, 0.0, 1.0)
-    """Share of the envs the teacher flies in the first iteration (behaviour cloning on its states)."""
-    share_decay: float = bounded(0.8, 0.0, 1.0)
-    """Factor on the teacher's share per iteration (DAgger's beta schedule)."""
-    share_min: float = bounded(0.0625, 0.0, 1.0)
-    """The teacher's share never falls below this (its success stays measured on the same worlds)."""
-    learning_rate: float = bounded(5e-4, 1e-8, 1.0)
-    """Adam learning rate of the regression (fixed)."""
-
-    def check(self, source: str, prefix: str) -> None:
-        if self.share_min > self.teacher_share:
-            raise ConfigError(f"{source}: {prefix}share_min: {self.share_min:g} is above teacher_share "
-                              f"{self.teacher_share:g}")
 
 
 class Backward(enum.Enum):
@@ -238,7 +203,7 @@ class AnalyticCfg(Validated):
     """
 
     enabled: bool = False
-    """True: this learner; False: PPO (or DAgger)."""
+    """True: this learner; False: PPO."""
     backward: Backward = Backward.SIMULATOR
     """The gradient's path: the real simulator's own step, or the surrogate."""
     horizon: int = bounded(32, 1, 4096)
@@ -303,10 +268,13 @@ class TrainCfg(Validated):
     """Training loop."""
     curriculum: CurriculumCfg = field(default_factory=CurriculumCfg)
     """Obstacle-density curriculum (off by default)."""
-    dagger: DaggerCfg = field(default_factory=DaggerCfg)
-    """Teacher -> student distillation instead of PPO (off by default)."""
     analytic: AnalyticCfg = field(default_factory=AnalyticCfg)
     """Analytic policy gradients instead of PPO (off by default)."""
+
+    RETIRED_FIELDS: ClassVar[dict[str, Retired]] = {
+        "dagger": Retired({"teacher": "", "teacher_share": 0.5, "share_decay": 0.8, "share_min": 0.0625,
+                           "learning_rate": 5e-4}, "experiments/README.md, row teacher → student"),
+    }
 
     def check(self, source: str, prefix: str) -> None:
         samples = self.num_envs * self.ppo.num_steps_per_env
@@ -319,24 +287,9 @@ class TrainCfg(Validated):
         if self.run.respawn and not self.run.naive:
             raise ConfigError(f"{source}: {prefix}run.respawn: only for naive runs (the default run re-spawns "
                               "every env in randomize()); set run.naive=true or drop it")
-        for flag in ("privileged_critic", "critic_geometry"):
-            if getattr(self.policy, flag) and not self.policy.separate_critic:
-                raise ConfigError(f"{source}: {prefix}policy.{flag}: needs policy.separate_critic=true")
-        if self.policy.critic_geometry and self.env.obs.geometry == 0:
-            raise ConfigError(f"{source}: {prefix}policy.critic_geometry: needs env.obs.geometry > 0 (the number of "
-                              "nearest obstacle primitives the critic reads)")
-        if self.policy.critic_geometry and self.dagger.teacher:
-            raise ConfigError(f"{source}: {prefix}policy.critic_geometry: a DAgger round trains no critic; turn one "
-                              "of them off")
-        if self.analytic.enabled and self.dagger.teacher:
-            raise ConfigError(f"{source}: {prefix}analytic.enabled: a DAgger round and the analytic learner both "
-                              "replace PPO; turn one of them off")
         if self.analytic.enabled and self.ppo.num_steps_per_env % self.analytic.horizon:
             raise ConfigError(f"{source}: {prefix}analytic.horizon: {self.analytic.horizon} does not divide "
                               f"ppo.num_steps_per_env = {self.ppo.num_steps_per_env}")
-        if self.ppo.mirror_augment and self.dagger.teacher:
-            raise ConfigError(f"{source}: {prefix}ppo.mirror_augment: a DAgger round replaces the PPO update it "
-                              "augments; turn one of them off")
 
 
 def load_train_cfg(preset: str = "paper", overrides: list[str] | None = None) -> TrainCfg:

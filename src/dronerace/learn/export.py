@@ -19,7 +19,6 @@ from torch import Tensor, nn
 
 from dronerace.atomic import atomic_path, write_atomic
 from dronerace.env.config import EnvCfg
-from dronerace.env.observations import GEOMETRY
 from dronerace.errors import DroneraceError
 from dronerace.evaluate.policies import check_finite_weights
 from dronerace.learn.checkpoint import checkpoint_env, load_checkpoint
@@ -54,17 +53,14 @@ def export_onnx(checkpoint: Path, out: Path) -> tuple[Path, Path]:
     """Write ``out`` (ONNX) and ``out`` with suffix ``.json`` (the contract). Returns both paths.
 
     Raises:
-        DroneraceError: unreadable or unsafe checkpoint, weights holding NaN or inf, a teacher's checkpoint
-            (privileged input), missing ``onnx`` package, or an unwritable output (a full disk: "no space
-            left on device writing OUT"; the writes are atomic, so no partial file is left).
+        DroneraceError: unreadable or unsafe checkpoint, weights holding NaN or inf, missing ``onnx``
+            package, or an unwritable output (a full disk: "no space left on device writing OUT"; the
+            writes are atomic, so no partial file is left).
     """
     checkpoint, out = Path(checkpoint), Path(out)
     state = load_checkpoint(checkpoint)
     policy = policy_from_state(state, str(checkpoint))
     check_finite_weights(ExportedPolicy(policy), str(checkpoint))  # a NaN graph would export silently
-    if GEOMETRY in policy.groups:
-        raise DroneraceError(f"{checkpoint}: a teacher reads the privileged '{GEOMETRY}' group, which no drone has; "
-                             "it cannot be deployed (export its DAgger student instead)")
     try:
         import onnx  # noqa: F401  (optional: pip install -e ".[export]")
     except ImportError:

@@ -5,8 +5,7 @@ critic.parameters())``; it has no shared trunk. Here the actor (:class:`TrunkMod
 trunk, the mean head, the state-independent log-std and, when shared, the value head;
 :class:`SharedValueModel` is the critic as a *view* of that actor (it registers no parameters),
 so every parameter is optimized and gradient-clipped exactly once, as in rl_games
-(``separate: False``). With ``separate_critic`` the critic is a second :class:`TrunkModel`, of
-``critic_hidden_dims`` when given.
+(``separate: False``). With ``separate_critic`` the critic is a second :class:`TrunkModel`.
 """
 
 from __future__ import annotations
@@ -46,9 +45,7 @@ class TrunkModel(MLPModel):
     """
 
     def __init__(self, obs: TensorDict, obs_groups: dict[str, list[str]], obs_set: str, output_dim: int,
-                 cfg: PolicyCfg, generator: torch.Generator, stochastic: bool, value_head: bool,
-                 hidden_dims: tuple[int, ...] | None = None) -> None:
-        """``hidden_dims``: trunk widths; None: ``cfg.hidden_dims``."""
+                 cfg: PolicyCfg, generator: torch.Generator, stochastic: bool, value_head: bool) -> None:
         nn.Module.__init__(self)
         self.obs_groups, self.obs_dim = self._get_obs_dim(obs, obs_groups, obs_set)
         self.obs_normalization = False
@@ -56,7 +53,7 @@ class TrunkModel(MLPModel):
         self.distribution = SeededGaussian(output_dim, cfg.init_log_std, generator) if stochastic else None
         layers: list[nn.Module] = []
         width = self.obs_dim
-        for hidden in cfg.hidden_dims if hidden_dims is None else hidden_dims:
+        for hidden in cfg.hidden_dims:
             layers += [nn.Linear(width, hidden), _ACTIVATIONS[cfg.activation]()]
             width = hidden
         self.mlp = nn.Sequential(nn.Sequential(*layers), nn.Linear(width, output_dim))
@@ -125,8 +122,7 @@ def build_actor_critic(obs: TensorDict, obs_groups: dict[str, list[str]], num_ac
     actor = TrunkModel(obs, obs_groups, "actor", num_actions, cfg, generator, stochastic=True, value_head=shared)
     if shared:
         return actor, SharedValueModel(actor)
-    return actor, TrunkModel(obs, obs_groups, "critic", 1, cfg, generator, stochastic=False, value_head=False,
-                             hidden_dims=cfg.critic_hidden_dims or None)
+    return actor, TrunkModel(obs, obs_groups, "critic", 1, cfg, generator, stochastic=False, value_head=False)
 
 
 def init_parameters(module: nn.Module, generator: torch.Generator) -> None:

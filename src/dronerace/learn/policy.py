@@ -22,6 +22,11 @@ from dronerace.sim.device import resolve_device
 _ENCODER_BATCH = 4096
 """Images per DCE forward pass at evaluation."""
 
+NETWORK_FIELDS = ("hidden_dims", "activation", "init_log_std", "separate_critic")
+"""The fields of a checkpoint's ``config.policy`` that build its actor. The others say how its run
+began (``warm_start``, or an option retired since: experiments/two_process/stage4opt.pt holds
+``warm_start_optimizer: true``); the trained weights do not depend on them to fly."""
+
 
 class Policy(nn.Module):
     """obs TensorDict -> (N, 4) mean action (AETR in [-1, 1] after the env's clip); DCE latent = mean,
@@ -66,7 +71,9 @@ def load_policy(checkpoint: str | Path, device: str | torch.device = "cpu") -> P
 
 def policy_from_state(state: dict, source: str, device: str | torch.device = "cpu") -> Policy:
     """:func:`load_policy` of an already loaded checkpoint (``source`` names it in errors)."""
-    cfg = update(PolicyCfg(), state["config"]["policy"], source)
+    saved = state["config"]["policy"]
+    cfg = update(PolicyCfg(), {k: saved[k] for k in NETWORK_FIELDS if k in saved} if isinstance(saved, dict) else saved,
+                 source)
     dims: dict[str, int] = state["obs_dims"]
     groups = [g for g in ACTOR_GROUPS if g in dims]
     dummy = TensorDict({g: torch.zeros(1, dims[g]) for g in groups}, batch_size=[1])

@@ -11,9 +11,7 @@ distributed plumbing. It adds what rsl_rl lacks (reference §13):
   adaptive-lr bounds [lr_min, lr_max];
 * minibatch permutations and action noise drawn from an explicit ``torch.Generator`` (rsl_rl
   uses the global RNG), so a resumed run continues bit-for-bit;
-* optional time-out bootstrapping (off by default, as in the original);
-* optional left-right mirror augmentation of every minibatch (``ppo.mirror_augment``,
-  :mod:`dronerace.learn.symmetry`; rsl_rl's own symmetry extension needs its update loop).
+* optional time-out bootstrapping (off by default, as in the original).
 """
 
 from __future__ import annotations
@@ -31,9 +29,7 @@ from torch import Tensor, nn
 
 from dronerace.errors import DroneraceError
 from dronerace.learn.config import PolicyCfg, PPOCfg, Schedule
-from dronerace.learn.depth_features import FlatDepth
 from dronerace.learn.models import SharedValueModel, build_actor_critic
-from dronerace.learn.symmetry import ObservationMirror
 
 _VALUE_EPS = 1e-5
 """Added to the running std of the returns (rl_games RunningMeanStd uses 1e-5)."""
@@ -48,11 +44,7 @@ class RacingPPO(PPO):
     """rsl_rl PPO with rl_games' reward scale, value normalization, bounds loss and seeded sampling."""
 
     def __init__(self, actor: nn.Module, critic: nn.Module, storage: RolloutStorage, cfg: PPOCfg,
-                 generator: torch.Generator, device: str = "cpu", multi_gpu_cfg: dict | None = None,
-                 mirror: ObservationMirror | None = None) -> None:
-        """``mirror``: the map of the actor's and critic's groups, with ``cfg.mirror_augment``."""
-        if cfg.mirror_augment and mirror is None:
-            raise DroneraceError("ppo.mirror_augment needs the observation mirror (construct_algorithm builds it)")
+                 generator: torch.Generator, device: str = "cpu", multi_gpu_cfg: dict | None = None) -> None:
         num_samples = storage.num_envs * storage.num_transitions_per_env
         super().__init__(
             actor, critic, storage, num_learning_epochs=cfg.num_learning_epochs,
@@ -65,7 +57,6 @@ class RacingPPO(PPO):
         self.generator = generator
         self.params = list(dict.fromkeys(p for p in (*actor.parameters(), *critic.parameters()) if p.requires_grad))
         self.value_normalizer = EmpiricalNormalization(1, eps=_VALUE_EPS).to(device)
-        self.mirror = mirror if cfg.mirror_augment else None
 
     @staticmethod
     def construct_algorithm(obs: TensorDict, env: VecEnv, cfg: dict, device: str) -> RacingPPO:
@@ -80,19 +71,28 @@ class RacingPPO(PPO):
         with torch.device(device):  # parameters are born on the generator's device
             actor, critic = build_actor_critic(obs, cfg["obs_groups"], env.num_actions, policy_cfg, generator)
         storage = RolloutStorage("rl", env.num_envs, cfg["num_steps_per_env"], obs, [env.num_actions], device)
-        mirror = None
-        if cfg["ppo"].mirror_augment:
-            groups = list(dict.fromkeys((*cfg["obs_groups"]["actor"], *cfg["obs_groups"]["critic"])))
-            features = getattr(env, "encoder", None)
-            mirror = ObservationMirror(groups, features.resolution if isinstance(features, FlatDepth) else None)
         return RacingPPO(actor.to(device), critic.to(device), storage, cfg["ppo"], generator, device,
-                         cfg["multi_gpu"], mirror)
+                         cfg["multi_gpu"])
 
     # ---- rollout ---------------------------------------------------------------------------
 
     def act(self, obs: TensorDict) -> Tensor:
-        """Sample actions (N, A); records the de-normalized values for GAE."""
-        actions = super().act(obs)
+        """Sample actions (N, A); records the de-normalized values for GAE.
+
+        A shared trunk runs once for the action and the value (rsl_rl's ``act`` runs it per head);
+        the transition is the same, bit for bit.
+        """
+        if not isinstance(self.critic, SharedValueModel):
+            actions = super().act(obs)
+        else:
+            t = self.transition
+            t.hidden_states = (None, None)
+            values = self.actor.update_distribution_and_value(obs)
+            t.actions = actions = self.actor.distribution.sample().detach()
+            t.values = values.detach()
+            t.actions_log_prob = self.actor.get_output_log_prob(actions).detach()
+            t.distribution_params = tuple(p.detach() for p in self.actor.output_distribution_params)
+            t.observations = obs
         self.transition.values = self._denormalize(self.transition.values)
         return actions
 
@@ -139,18 +139,13 @@ class RacingPPO(PPO):
         for mb in self._minibatch_indices():
             obs, actions, adv, old_logp, old_values, returns = (b_obs[mb], b_actions[mb], b_adv[mb], b_logp[mb],
                                                                 b_values[mb], b_returns[mb])
-            if self.mirror is not None:  # the mirror images after the samples; same targets
-                obs = torch.cat((obs.select(*self.mirror.groups), self.mirror.observations(obs)))
-                actions = torch.cat((actions, self.mirror.actions(actions)))
-                adv, old_logp, old_values, returns = (torch.cat((x, x)) for x in (adv, old_logp, old_values, returns))
             values = self._distribution_and_value(obs)
             logp = self.actor.get_output_log_prob(actions)
             mu = self.actor.output_mean
             entropy = self.actor.output_entropy.mean()
-            with torch.no_grad():  # the adaptive lr follows the KL on the flown samples only
+            with torch.no_grad():
                 kl = self.actor.get_kl_divergence(tuple(p[mb] for p in b_dist),
-                                                  tuple(p[: len(mb)] for p in self.actor.output_distribution_params)
-                                                  ).mean()
+                                                  self.actor.output_distribution_params).mean()
             if self.is_multi_gpu:
                 torch.distributed.all_reduce(kl, op=torch.distributed.ReduceOp.SUM)
                 kl /= self.gpu_world_size
@@ -166,10 +161,6 @@ class RacingPPO(PPO):
             bounds = bounds_loss(mu, self.cfg.bounds_soft)
             loss = (surrogate + 0.5 * self.value_loss_coef * value_loss - self.entropy_coef * entropy
                     + self.cfg.bounds_loss_coef * bounds)
-            if self.mirror is not None and self.cfg.mirror_loss_coef > 0.0:
-                n = len(mb)
-                gap = mu[n:] - self.mirror.actions(mu[:n]).detach()  # mirrored obs vs mirrored action
-                loss = loss + self.cfg.mirror_loss_coef * gap.square().mean()
 
             self.optimizer.zero_grad()
             loss.backward()

@@ -20,7 +20,6 @@ import torch
 from rsl_rl.runners import OnPolicyRunner
 from torch import Tensor
 
-from dronerace.env.observations import GEOMETRY
 from dronerace.errors import DroneraceError
 from dronerace.learn.config import TrainCfg
 from dronerace.learn.encoded_env import LATENT, EncodedEnv
@@ -31,31 +30,13 @@ FIRST_EPISODE_FINISH = "Train/first_episode_finish"
 episode ended in the rollout. Unlike ``Episode_Termination/finish`` (a share of all ended episodes),
 an env that crashes again and again counts once, so it tracks the success on fresh tracks."""
 
-TEACHER_FIRST_EPISODE_FINISH = "Teacher/first_episode_finish"
-"""Log key of a DAgger run: :data:`FIRST_EPISODE_FINISH` of the envs the teacher flew."""
-
-ACTOR_GROUPS = (LATENT, GEOMETRY, "state", "waypoints", "last_action")
-"""Policy input groups in the paper's order (latent 64 + state 18 + waypoints 34 + last action 4),
-with a teacher's privileged ``geometry`` after the depth features."""
+ACTOR_GROUPS = (LATENT, "state", "waypoints", "last_action")
+"""Policy input groups in the paper's order (latent 64 + state 18 + waypoints 34 + last action 4)."""
 
 
-def privileged_only(cfg: TrainCfg, group: str) -> bool:
-    """Whether ``group`` is, in this run, read by the teacher or the critic alone: the privileged
-    ``geometry`` of a DAgger run or of an asymmetric critic (``policy.critic_geometry``). The trained
-    policy never reads it, and its checkpoint's ``obs_dims`` do not list it."""
-    return group == GEOMETRY and (bool(cfg.dagger.teacher) or cfg.policy.critic_geometry)
-
-
-def actor_groups(cfg: TrainCfg, groups: Iterable[str]) -> list[str]:
-    """The groups the trained policy reads, in :data:`ACTOR_GROUPS` order, of the env's ``groups``."""
-    return [g for g in ACTOR_GROUPS if g in groups and not privileged_only(cfg, g)]
-
-
-def critic_groups(cfg: TrainCfg, actor: list[str]) -> list[str]:
-    """The groups the critic reads: the actor's (or the env's ``critic`` group with
-    ``policy.privileged_critic``), then ``geometry`` with ``policy.critic_geometry``."""
-    groups = ["critic"] if cfg.policy.privileged_critic else list(actor)
-    return groups + [GEOMETRY] if cfg.policy.critic_geometry else groups
+def actor_groups(groups: Iterable[str]) -> list[str]:
+    """The groups the trained policy (and its critic) reads, in :data:`ACTOR_GROUPS` order, of the env's ``groups``."""
+    return [g for g in ACTOR_GROUPS if g in groups]
 
 
 @dataclass
@@ -87,10 +68,9 @@ class RandomizingRunner(OnPolicyRunner):
             device: torch device of the models.
         """
         obs = env.get_observations()
-        actor = actor_groups(cfg, obs.keys())
-        critic = critic_groups(cfg, actor)
+        actor = actor_groups(obs.keys())
         train_cfg = {"num_steps_per_env": cfg.ppo.num_steps_per_env, "save_interval": cfg.run.save_interval,
-                     "obs_groups": {"actor": actor, "critic": critic}, "algorithm": {"class_name": RacingPPO},
+                     "obs_groups": {"actor": actor, "critic": actor}, "algorithm": {"class_name": RacingPPO},
                      "actor": {}, "critic": {}, "policy": cfg.policy, "ppo": cfg.ppo, "generator": generator}
         super().__init__(env, train_cfg, log_dir=None, device=device)
         self.naive, self.respawn = cfg.run.naive, cfg.run.respawn
@@ -153,8 +133,7 @@ class RandomizingRunner(OnPolicyRunner):
 class _EpisodeTracker:
     """Device-side sums of finished-episode returns / lengths and of the env's ``extras["log"]``.
 
-    First-episode successes are counted per pilot: the trained policy's envs and, in a DAgger run,
-    the teacher's (``restart(teacher_flies)``). With ``reduce`` (torchrun) the episode counts, returns,
+    With ``reduce`` (torchrun) the episode counts, returns,
     lengths and first-episode successes are summed over the ranks, so that every rank's curriculum
     moves on the same success and the log describes all envs; the env's ``extras["log"]`` means
     stay this rank's (their keys differ between ranks: a key appears when an episode ends with it).
@@ -169,16 +148,13 @@ class _EpisodeTracker:
         self.finished = torch.zeros(3, device=device)  # episodes, return sum, length sum
         self.first = torch.ones(num_envs, dtype=torch.bool, device=device)
         """(N,) the env's first episode of this rollout has not ended yet."""
-        self.teacher = torch.zeros(num_envs, dtype=torch.bool, device=device)
-        """(N,) the teacher flies the env in this rollout."""
-        self.first_counts = torch.zeros(2, 2, device=device)  # [policy, teacher] x [first episodes ended, finished]
+        self.first_counts = torch.zeros(2, device=device)  # first episodes ended, finished
 
-    def restart(self, teacher_flies: Tensor | None = None) -> None:
-        """randomize() starts new episodes everywhere: drop the partial ones. teacher_flies: (N,) bool."""
+    def restart(self) -> None:
+        """randomize() starts new episodes everywhere: drop the partial ones."""
         self.ret.zero_()
         self.len.zero_()
         self.first.fill_(True)
-        self.teacher = teacher_flies if teacher_flies is not None else torch.zeros_like(self.first)
 
     def add(self, rewards: Tensor, dones: Tensor, extras: dict) -> None:
         """Per step: rewards (N,) unscaled, dones (N,)."""
@@ -194,8 +170,7 @@ class _EpisodeTracker:
             finished = torch.zeros_like(done).masked_scatter(
                 ended, torch.as_tensor(finish, device=done.device, dtype=done.dtype))
             first = (self.first & ended).float()
-            pilots = torch.stack((~self.teacher, self.teacher)).float()  # (2, N): policy, teacher
-            self.first_counts += pilots @ torch.stack((first, first * finished), -1)
+            self.first_counts += torch.stack((first.sum(), (first * finished).sum()))
             self.first &= ~ended
         for key, value in extras.get("log", {}).items():
             # the env logs one value per ended episode (K,), or a scalar; weight by element
@@ -206,18 +181,17 @@ class _EpisodeTracker:
     def summary(self) -> dict[str, float]:
         """Means since the last summary, then reset the sums."""
         if self.reduce:  # one collective of fixed size, in the same order on every rank
-            totals = torch.cat((self.finished, self.first_counts.flatten()))
+            totals = torch.cat((self.finished, self.first_counts))
             torch.distributed.all_reduce(totals)
             self.finished.copy_(totals[:3])
-            self.first_counts.copy_(totals[3:].view(2, 2))
+            self.first_counts.copy_(totals[3:])
         n, ret, length = self.finished.tolist()
         out = {"Train/episodes": n}
         if n > 0:
             out |= {"Train/mean_reward": ret / n, "Train/mean_episode_length": length / n}
-        for key, (firsts, first_finished) in zip((FIRST_EPISODE_FINISH, TEACHER_FIRST_EPISODE_FINISH),
-                                                 self.first_counts.tolist()):
-            if firsts > 0:
-                out[key] = first_finished / firsts
+        firsts, first_finished = self.first_counts.tolist()
+        if firsts > 0:
+            out[FIRST_EPISODE_FINISH] = first_finished / firsts
         self.first_counts.zero_()
         for key, total in self.sums.items():
             if self.counts[key]:

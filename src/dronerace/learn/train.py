@@ -64,12 +64,11 @@ from dronerace.learn.config import (
     train_cfg_from_dict,
 )
 from dronerace.learn.curriculum import DensityCurriculum
-from dronerace.learn.dagger import DaggerRunner
 from dronerace.learn.depth_features import FlatDepth
 from dronerace.learn.encoded_env import EncodedEnv, feature_dim
 from dronerace.learn.encoder import VAE, load_dce
 from dronerace.learn.models import init_parameters
-from dronerace.learn.runner import FIRST_EPISODE_FINISH, IterationStats, RandomizingRunner, privileged_only
+from dronerace.learn.runner import FIRST_EPISODE_FINISH, IterationStats, RandomizingRunner
 from dronerace.learn.warm_start import warm_start
 from dronerace.sim.device import resolve_device
 
@@ -85,8 +84,8 @@ def train(config: str = "cpu", overrides: list[str] | None = None, resume: Path 
     """Train (or resume) a policy; returns the run directory.
 
     Args:
-        config: train preset name (``paper``, ``cpu``, ``state``, ``depth``, ``depth_long``, ``depth_close``,
-            ``depth_block``, ``depth_slalom``, ``teacher``, ``student``) or YAML path; ignored on resume
+        config: train preset name (``state``, ``depth``, ``depth_long``, ``depth_union_wide``: the shipped
+            chain; ``dronerace train --help`` lists them all) or YAML path; ignored on resume
             (the run's config.yaml; the CLI refuses ``--config`` with ``--resume``).
         overrides: ``key.sub=value`` items on top of the preset (on resume: on top of the saved
             config, only :data:`RESUMABLE_RUN_FIELDS`, e.g. ``run.iterations=2000`` to extend a run).
@@ -246,21 +245,18 @@ class _Session:
         else:
             self.vae = self._encoder(obs, state)
         features = self.flat if self.flat is not None else (self.vae.encoder.to(device) if self.vae else None)
-        # a checkpoint must not list a group only the teacher or the critic reads: loaders read the
-        # policy's input groups from obs_dims
-        widths = {("latent" if k == "depth" else k): (feature_dim(features) if k == "depth" else int(v.shape[-1]))
-                  for k, v in obs.items()}
-        self.obs_dims = {k: v for k, v in widths.items() if not privileged_only(cfg, k)}
+        self.obs_dims = {("latent" if k == "depth" else k): (feature_dim(features) if k == "depth" else int(v.shape[-1]))
+                         for k, v in obs.items()}
         self.encoded = EncodedEnv(self.env, features, cfg.encoder.sample_latent,
                                   self.generators["latent"], cfg.encoder.batch_size)
-        runner = DaggerRunner if cfg.dagger.teacher else AnalyticRunner if cfg.analytic.enabled else RandomizingRunner
+        runner = AnalyticRunner if cfg.analytic.enabled else RandomizingRunner
         self.runner = runner(self.encoded, cfg, self.generators["policy"], device)
         if state is not None:
             self._restore(state)
         else:
             if cfg.policy.warm_start:
-                warm_start(self.runner.alg, Path(cfg.policy.warm_start), widths, self.runner.cfg["obs_groups"],
-                           keep_std=cfg.policy.warm_start_std, keep_optimizer=cfg.policy.warm_start_optimizer)
+                warm_start(self.runner.alg, Path(cfg.policy.warm_start), self.obs_dims, self.runner.cfg["obs_groups"],
+                           keep_std=cfg.policy.warm_start_std)
             if self.runner.is_distributed:
                 self.runner.alg.broadcast_parameters()
         self.snapshot = self._checkpoint()

@@ -16,11 +16,6 @@ env:
     ang_vel_max: 12.0
     corner_dist_max: 20.0
     camera: true
-    critic: false
-    clearance_max: 5.0
-    geometry: 0
-    geometry_range: 10.0
-    geometry_lookahead: 0.0
   rewards:
     weights:
       progress: 1.0
@@ -31,7 +26,6 @@ env:
       waypoint: 5.0
       timeout: -10.0
       lin_vel: 1.0
-      proximity: 0.0
     k_cam: -10.0
     k_cmd_rate: -0.0004
     k_cmd_diff: -0.0002
@@ -41,7 +35,6 @@ env:
     guidance_width_back: 0.2
     k_vel_lateral: -0.001
     k_vel_backward: -0.005
-    proximity_dist: 1.0
   init:
     along_line:
     - 0.0
@@ -402,10 +395,8 @@ policy:
   activation: elu
   init_log_std: -1.2
   separate_critic: false
-  privileged_critic: false
   warm_start: policies/two_process/stage3.pt
   warm_start_std: true
-  warm_start_optimizer: false
 ppo:
   num_steps_per_env: 200
   minibatch_size: 12800
@@ -428,8 +419,6 @@ ppo:
   normalize_value: true
   normalize_advantage: true
   bootstrap_time_outs: false
-  mirror_augment: false
-  mirror_loss_coef: 0.0
 run:
   iterations: 320
   save_interval: 5
@@ -445,9 +434,3 @@ curriculum:
   step: 0.05
   up: 0.5
   down: 0.3
-dagger:
-  teacher: ''
-  teacher_share: 0.5
-  share_decay: 0.8
-  share_min: 0.0625
-  learning_rate: 0.0005

@@ -1,3 +1,5 @@
+# Needs the code at commit d7b7d38b6219 to run (`git checkout d7b7d38b6219`): ppo.mirror_augment is retired.
+# (It was src/dronerace/data/configs/train/.)
 # A stage-4 candidate, lost (docs/recipes.md, *Left and right*): `depth_union` with left-right mirror
 # augmentation (ppo.mirror_augment): every PPO minibatch also holds each sample's mirror image (the
 # previous release's policy is not mirror-symmetric: rmua without obstacles 64 %, the mirrored track

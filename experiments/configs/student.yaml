@@ -1,3 +1,5 @@
+# Needs the code at commit d7b7d38b6219 to run (`git checkout d7b7d38b6219`): dagger.* is retired.
+# (It was src/dronerace/data/configs/train/.)
 # Recipe "teacher -> student", lost (docs/recipes.md, *Teacher and student*): the deployable flat-depth
 # policy of stage 2 (`depth`: 16x9 depth image + state + waypoints + last action, warm-started from the
 # state policy, level-4 worlds under the density curriculum), trained by DAgger on the labels of a

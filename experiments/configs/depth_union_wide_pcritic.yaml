@@ -1,3 +1,5 @@
+# Needs the code at commit d7b7d38b6219 to run (`git checkout d7b7d38b6219`): policy.critic_geometry is retired.
+# (It was src/dronerace/data/configs/train/.)
 # A stage-4 candidate, lost (docs/recipes.md, *A critic that sees the obstacles*): `depth_union_wide`
 # with an asymmetric critic: a separate trunk of stage 3's widths (256-128-128-64) that reads the
 # actor's input plus the privileged `geometry` group (the 16 obstacle primitives nearest the drone,

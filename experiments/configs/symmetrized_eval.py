@@ -1,3 +1,5 @@
+# Needs the code at commit d7b7d38b6219 to run (`git checkout d7b7d38b6219`): dronerace.learn.symmetry is gone.
+# (It was scripts/symmetrized_eval.py.)
 """Diagnostic (docs/recipes.md, *A heavier crash penalty, and a symmetrized or one-sided policy at deploy time*):
 evaluate a flat-depth training checkpoint made left-right symmetric, or one-sided, at deploy time.
 

@@ -1,3 +1,5 @@
+# Needs the code at commit d7b7d38b6219 to run (`git checkout d7b7d38b6219`): env.obs.geometry is retired.
+# (It was src/dronerace/data/configs/train/.)
 # Recipe "privileged teacher", lost (docs/recipes.md, *Teacher and student*): stage 2 of the shipped
 # chain (`depth`: level-4 worlds thinned by the density curriculum, stress spawns, warm start from the
 # state policy) with the camera off and the privileged `geometry` group on: the exact pose, shape and

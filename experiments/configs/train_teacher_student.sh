@@ -1,4 +1,6 @@
 #!/usr/bin/env bash
+# Needs the code at commit d7b7d38b6219 to run (`git checkout d7b7d38b6219`): dagger.* is retired.
+# (It was scripts/train_teacher_student.sh.)
 # The teacher -> student recipe end to end (docs/recipes.md, *Teacher and student*; not the shipped
 # policy's recipe):
 #   stage 1: `state` preset, seed 0  -> the state policy (policies/state_obstacle_free.pt), ~26 min
