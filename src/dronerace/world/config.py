@@ -1,5 +1,6 @@
 """Configuration tree of the world: ``WorldCfg`` (waypoint generator, obstacle manager, trees,
-virtual walls) and the drone's collision box.
+virtual walls) and the drone's collision box; the generator's structured segment kinds are in
+:mod:`dronerace.world.kind_config`.
 
 Defaults are the paper's training run (original §2.4), which is also level 1. Field docstrings
 give unit and meaning; each range is in its ``bounded(...)`` call (see :mod:`dronerace.cfg`).
@@ -14,6 +15,7 @@ from typing import ClassVar
 
 from dronerace.cfg import Validated, bounded, check_ordered
 from dronerace.errors import ConfigError
+from dronerace.world.kind_config import SegmentKindsCfg
 
 PI = math.pi
 
@@ -75,6 +77,8 @@ class WaypointGenCfg(Validated):
     """m, world frame: where waypoint ``anchor_id`` is placed (the centre of the 40 m env cube)."""
     mix: SegmentMixCfg = field(default_factory=SegmentMixCfg)
     """tight segments drawn instead for a share of the envs."""
+    kinds: SegmentKindsCfg = field(default_factory=SegmentKindsCfg)
+    """structured segment kinds drawn instead of the paper's for a share of the envs."""
 
     def check(self, source: str, prefix: str) -> None:
         for name in ("size_range", "init_roll_range", "init_pitch_range", "init_yaw_range", "psi_range",
@@ -83,6 +87,9 @@ class WaypointGenCfg(Validated):
         if self.anchor_id >= self.num_waypoints:
             raise ConfigError(f"{source}: {prefix}anchor_id: {self.anchor_id} must be below num_waypoints "
                               f"({self.num_waypoints})")
+        if any(self.kinds.shares()) and self.num_waypoints < 3:
+            raise ConfigError(f"{source}: {prefix}kinds: the structured kinds need at least 3 waypoints, "
+                              f"num_waypoints is {self.num_waypoints}")
 
 
 @dataclass

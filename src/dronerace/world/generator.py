@@ -7,7 +7,9 @@ previous one by five relative parameters (ψ, θ, r, α, γ) in the body-fixed f
     p_j   = p_i + r · Q_dir x̂
     Q_j   = Q_dir ⊗ Rx(α) ⊗ Ry(γ)          # the normal tilts by γ toward azimuth α
 
-and the whole chain is translated so that waypoint ``anchor_id`` sits at ``anchor_pos``.
+and the whole chain is translated so that waypoint ``anchor_id`` sits at ``anchor_pos``. With
+``kinds`` (not in the paper) a share of the envs draws a structured chain instead
+(:mod:`dronerace.world.kinds`), anchored the same way.
 """
 
 from __future__ import annotations
@@ -19,7 +21,9 @@ from torch import Tensor
 
 from dronerace.sim.frames import quat_from_euler, quat_mul, quat_rotate, rot_x, rot_y, rot_z
 from dronerace.world.config import WaypointGenCfg
-from dronerace.world.sampling import uniform
+from dronerace.world.kind_config import SegmentKind
+from dronerace.world.kinds import GEOMETRY_KINDS, Chain, draw_kinds, relative_params, structure
+from dronerace.world.sampling import uniform, uniform_raised
 from dronerace.world.waypoints import Waypoints
 
 def clearance_radius(width: Tensor, height: Tensor, gate: Tensor, bar_width: float) -> Tensor:
@@ -56,8 +60,11 @@ def generate_waypoints(cfg: WaypointGenCfg, num_envs: int, generator: torch.Gene
 
     Returns:
         The waypoints, and the sampled relative parameters ``psi``, ``theta``, ``alpha``, ``gamma``
-        (rad) and ``r`` (m), each (N, G-1), for the obstacle manager. ``gate`` is the sampled flag of
-        every waypoint (it sets r's lower bound); which waypoints get bars is the obstacle manager's call.
+        (rad) and ``r`` (m), each (N, G-1), for the obstacle manager (measured on the chains of the
+        geometry kinds, :func:`~dronerace.world.kinds.relative_params`), with ``kind`` (N,) long, each
+        env's :class:`SegmentKind`, and ``vertical`` (N, G) bool, the vertical kind's gates. ``gate``
+        is the sampled flag of every waypoint (it sets r's lower bound); which waypoints get bars is the
+        obstacle manager's call.
     """
     n, g = num_envs, cfg.num_waypoints
     width = uniform(generator, (n, g), *cfg.size_range, device)
@@ -87,12 +94,21 @@ def generate_waypoints(cfg: WaypointGenCfg, num_envs: int, generator: torch.Gene
         r_min = torch.where(tight, cfg.mix.r_range[0], r_min)
         r_max = torch.where(tight, cfg.mix.r_range[1], r_max)
     rho = clearance_radius(width, height, gate, gate_bar_width)
-    r_lo = torch.maximum(rho[:, :-1] + rho[:, 1:], r_min)  # consecutive gates never overlap
-    r_hi = torch.maximum(r_lo, r_max)
-    params["r"] = uniform(generator, seg, r_lo, r_hi, device)
+    least = rho[:, :-1] + rho[:, 1:]  # consecutive gates never overlap
+    params["r"] = uniform_raised(generator, least, r_min, r_max, device)
 
     pos, quat = chain_poses(torch.zeros(n, 3, device=device), quat_from_euler(roll, pitch, yaw),
                             params["psi"], params["theta"], params["r"], params["alpha"], params["gamma"])
+    chain = Chain(pos_w=pos, quat_w=quat, width=width, height=height,
+                  vertical=torch.zeros((n, g), dtype=torch.bool, device=device))
+    kind = torch.full((n,), int(SegmentKind.PAPER), device=device)
+    if any(cfg.kinds.shares()):  # no draws when off: the worlds of every existing config stay as they were
+        kind = draw_kinds(cfg.kinds, n, generator, device)
+        chain, kind = structure(cfg.kinds, kind, chain, rho, yaw, generator)
+        measured = relative_params(chain.pos_w, chain.quat_w)
+        geometry = torch.isin(kind, torch.tensor(GEOMETRY_KINDS, device=device)).unsqueeze(-1)
+        params = {name: torch.where(geometry, measured[name], value) for name, value in params.items()}
     anchor = torch.tensor(cfg.anchor_pos, dtype=pos.dtype, device=device)
-    pos = pos - pos[:, cfg.anchor_id : cfg.anchor_id + 1] + anchor
-    return Waypoints(pos_w=pos, quat_w=quat, width=width, height=height, gate=gate), params
+    pos = chain.pos_w - chain.pos_w[:, cfg.anchor_id : cfg.anchor_id + 1] + anchor
+    params.update(kind=kind, vertical=chain.vertical)
+    return Waypoints(pos_w=pos, quat_w=chain.quat_w, width=chain.width, height=chain.height, gate=gate), params

@@ -15,7 +15,10 @@ import torch
 from dronerace.cfg import data_path, load_yaml, update
 from dronerace.errors import DroneraceError
 from dronerace.world.config import WorldCfg
+from dronerace.world.gate_box import gate_half_extents, keep_free_boxes
 from dronerace.world.generator import generate_waypoints
+from dronerace.world.kind_config import SegmentKind
+from dronerace.world.kind_obstacles import close_in
 from dronerace.world.obstacles import place_obstacles
 from dronerace.world.sampling import uniform
 from dronerace.world.world import World
@@ -43,10 +46,12 @@ def random_world(cfg: WorldCfg, num_envs: int, generator: torch.Generator,
     """One random track segment with obstacles per env.
 
     ``waypoints.gate`` is True exactly where bars were placed (waypoints 1..G-2 whose flag was drawn).
+    The envs of the ``low`` segment kind get their ground, side walls and ceiling closed in last.
     """
     waypoints, params = generate_waypoints(cfg.generator, num_envs, generator, device,
                                            gate_bar_width=cfg.obstacles.gate_bar_width)
-    scene, rho = place_obstacles(cfg.obstacles, waypoints, params, generator)
+    kinds = cfg.generator.kinds
+    scene, rho = place_obstacles(cfg.obstacles, waypoints, params, generator, kinds)
     has_bars = torch.zeros_like(waypoints.gate)
     has_bars[:, 1:-1] = True
     waypoints.gate = waypoints.gate & has_bars
@@ -57,4 +62,9 @@ def random_world(cfg: WorldCfg, num_envs: int, generator: torch.Generator,
         margin = uniform(generator, (num_envs, 2, 2), *cfg.bounds_margin, device)  # (N, lo/hi, x/y)
         lo[:, :2] = torch.maximum(lo[:, :2], xy.min(1).values - margin[:, 0])
         hi[:, :2] = torch.minimum(hi[:, :2], xy.max(1).values + margin[:, 1])
+    if kinds.low.share > 0:
+        boxes = keep_free_boxes(waypoints.pos_w, waypoints.quat_w,
+                                gate_half_extents(waypoints.width, waypoints.height, cfg.obstacles), kinds.approach)
+        scene.ground_z, lo, hi = close_in(kinds.low, boxes, params["kind"] == SegmentKind.LOW, scene.ground_z, lo, hi,
+                                          cfg.obstacles.ground, generator)
     return World(waypoints=waypoints, scene=scene, bounds_lo_w=lo, bounds_hi_w=hi, obstacle_free_radius=rho)

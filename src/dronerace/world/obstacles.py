@@ -14,7 +14,9 @@ Blockers (``blocker_share > 0``, not in the paper) are one wall slot per flown s
 across the straight line between the segment's waypoints: the obstacle-free spheres above keep
 every paper obstacle 3-4 m from a gate, while hand-made tracks put walls 1.75 m behind theirs.
 Cages and poles (``dressing``, not in the paper either) go right at the gates of waypoints 1..G-2:
-a wireframe around the gate, a cylinder behind it.
+a wireframe around the gate, a cylinder behind it. The structured segment kinds (``kinds``, not in
+the paper) add their envs' cages and blockers to these, and their own poles across the line and walls
+round the gates (:mod:`dronerace.world.kind_obstacles`).
 """
 
 from __future__ import annotations
@@ -25,9 +27,12 @@ from dataclasses import dataclass
 import torch
 from torch import Tensor
 
-from dronerace.sim.frames import quat_from_euler, quat_mul, quat_normalize, quat_rotate, quat_to_rotmat, rot_x
+from dronerace.sim.frames import quat_from_euler, quat_mul, quat_normalize, quat_rotate, rot_x
 from dronerace.world import shapes
 from dronerace.world.config import ObstacleCfg, ShapeSizeCfg
+from dronerace.world.gate_box import gate_half_extents, gate_reach, keep_free_boxes
+from dronerace.world.kind_config import SegmentKind, SegmentKindsCfg
+from dronerace.world.kind_obstacles import place_frames, place_line_poles
 from dronerace.world.sampling import normal, uniform
 from dronerace.world.scene import Scene, Tag
 from dronerace.world.shapes import Prims
@@ -50,15 +55,33 @@ def orbit_pools(cfg: ObstacleCfg) -> dict[str, int]:
     return {name: getattr(cfg.num_orbit, name) for name in ORBIT_SHAPES}
 
 
-def num_prims(cfg: ObstacleCfg, num_waypoints: int) -> int:
-    """P of the scenes that :func:`place_obstacles` returns for this config."""
+def num_prims(cfg: ObstacleCfg, num_waypoints: int, kinds: SegmentKindsCfg | None = None) -> int:
+    """P of the scenes that :func:`place_obstacles` returns for this config (and these segment kinds)."""
     orbit = sum(n * _PRIMS_PER_SHAPE[s] for s, n in orbit_pools(cfg).items())
-    n_gate, d = num_waypoints - 2, cfg.dressing
-    blockers = n_gate if cfg.blocker_share > 0 else 0
-    cages = n_gate * shapes.PRIMS_PER_WIREFRAME if d.cage_share > 0 else 0
-    poles = n_gate if d.pole_share > 0 else 0
+    n_gate = num_waypoints - 2  # also the number of flown segments
+    per_group = {"blockers": 1, "cages": shapes.PRIMS_PER_WIREFRAME, "poles": 1, "line_poles": 1,
+                 "frames": shapes.PRIMS_PER_HOLLOW_CUBOID}
+    extra = sum(per_group[name] for name, on in _groups(cfg, kinds).items() if on)
     return (shapes.PRIMS_PER_GATE * n_gate + shapes.PRIMS_PER_TREE * cfg.num_trees
-            + cfg.num_walls + orbit + blockers + cages + poles)
+            + cfg.num_walls + orbit + n_gate * extra)
+
+
+def _groups(cfg: ObstacleCfg, kinds: SegmentKindsCfg | None) -> dict[str, bool]:
+    """Which of the optional slot groups (one slot set per gate or flown segment) a scene holds, in slot order."""
+    k = kinds or SegmentKindsCfg()
+    return {"blockers": cfg.blocker_share > 0 or k.walls.share > 0,
+            "cages": cfg.dressing.cage_share > 0 or k.cages.share > 0,
+            "poles": cfg.dressing.pole_share > 0,
+            "line_poles": k.line_poles.share > 0,
+            "frames": k.frames.share > 0 or (k.vertical.share > 0 and k.vertical.floor_share > 0)}
+
+
+def _share(base: float, kind: Tensor | None, of: SegmentKind) -> float | Tensor:
+    """Per-env probability of an optional obstacle: 1 in the envs of kind ``of``, else ``base``.
+
+    kind: (N,) long, or None when no kind is drawn (then ``base`` itself). Returns a float or (N, 1).
+    """
+    return base if kind is None else torch.where(kind == of, 1.0, base).unsqueeze(-1)
 
 
 def free_radius(waypoints: Waypoints, extra_clearance: float) -> Tensor:
@@ -158,20 +181,23 @@ class _Segments:
 
 
 def place_obstacles(cfg: ObstacleCfg, waypoints: Waypoints, rel_params: dict[str, Tensor],
-                    generator: torch.Generator) -> tuple[Scene, Tensor]:
+                    generator: torch.Generator, kinds: SegmentKindsCfg | None = None) -> tuple[Scene, Tensor]:
     """Gate bars and obstacles around generated waypoints, and the ground.
 
     Args:
         cfg: pools, densities and ranges.
         waypoints: (N, G >= 3) from :func:`~dronerace.world.generator.generate_waypoints`.
-        rel_params: its ``r``, ``psi``, ``theta``: (N, G-1) m / rad.
+        rel_params: its ``r``, ``psi``, ``theta``: (N, G-1) m / rad; with ``kinds`` on, also ``kind``
+            (N,) and ``vertical`` (N, G).
         generator: all random draws (the fixed blueprints use their own seed).
+        kinds: the segment kinds the generator drew from (None: none).
 
     Returns:
         The scene (P = :func:`num_prims` slots, order: gate bars of waypoints 1..G-2, trees, walls,
-        orbit obstacles by :data:`ORBIT_SHAPES`, blockers of segments 0..G-3, cages, then poles of
-        waypoints 1..G-2), and the obstacle-free radius (N, G) m. Cage and pole sizes are drawn per
-        env even with ``fixed_blueprints`` (a cage is sized to its gate).
+        orbit obstacles by :data:`ORBIT_SHAPES`, blockers of segments 0..G-3, cages, poles of
+        waypoints 1..G-2, line poles of segments 0..G-3, then frames of waypoints 1..G-2), and the
+        obstacle-free radius (N, G) m. Cage, pole, line-pole and frame sizes are drawn per env even
+        with ``fixed_blueprints`` (a cage or frame is sized to its gate).
     """
     wp, dev = waypoints, waypoints.device
     n, g = wp.num_envs, wp.num_waypoints
@@ -187,6 +213,8 @@ def place_obstacles(cfg: ObstacleCfg, waypoints: Waypoints, rel_params: dict[str
     seg = _Segments(pos_w=wp.pos_w[:, :n_seg], quat_w=q_seg, x_w=x_seg, r=r, r_min=r_min, r_max=r_max)
     lo, hi = cfg.density_scale
     scale = 1.0 if lo == hi == 1.0 else uniform(generator, (n,), lo, hi, dev)
+    groups = _groups(cfg, kinds)
+    kind = rel_params["kind"].to(dev) if kinds is not None and any(kinds.shares()) else None
     counts = obstacle_counts(cfg, r_min, r_max, r, scale)
     # sizes: from the blueprint seed (the same in every env and call) or fresh per env
     blueprints = torch.Generator(device=generator.device).manual_seed(cfg.blueprint_seed)
@@ -215,15 +243,33 @@ def place_obstacles(cfg: ObstacleCfg, waypoints: Waypoints, rel_params: dict[str
             cols = slice(start, start + k)
             parts.append(_scene(local.transform(origin[:, cols], quat[:, cols]), active[:, cols], Tag.ORBIT))
             start += k
-    if cfg.blocker_share > 0:
-        local = _wall_prims(cfg.sizes, shape_lead + (n_seg,), shape_gen, dev)
+    if groups["blockers"] or groups["line_poles"]:
         reach = gate_reach(wp.quat_w[:, : n_seg + 1], wp.width[:, : n_seg + 1], wp.height[:, : n_seg + 1],
                            cfg, seg.x_w)
+    if groups["blockers"]:
+        local = _wall_prims(cfg.sizes, shape_lead + (n_seg,), shape_gen, dev)
         half = local.size[..., 0, :].expand(n, n_seg, 3)
-        origin, active = _place_blockers(cfg, seg, reach, half, scale, generator)
+        origin, active = _place_blockers(cfg, seg, reach, half, _share(cfg.blocker_share, kind, SegmentKind.WALLS),
+                                         scale, generator)
         parts.append(_scene(local.transform(origin, seg.quat_w), active, Tag.WALL))
-    if cfg.dressing.cage_share > 0 or cfg.dressing.pole_share > 0:
-        parts += _dress_gates(cfg, wp, scale, generator)
+    if groups["cages"] or groups["poles"]:
+        cage_share = _share(cfg.dressing.cage_share, kind, SegmentKind.CAGES) if groups["cages"] else None
+        parts += _dress_gates(cfg, wp, cage_share, scale, generator)
+    u = torch.as_tensor(scale, dtype=wp.pos_w.dtype, device=dev).reshape(-1, 1).clamp(max=1.0)  # (N or 1, 1)
+    if groups["line_poles"]:
+        prob = torch.where((kind == SegmentKind.LINE_POLES).unsqueeze(-1), u, 0.0).expand(n, n_seg)
+        poles, active = place_line_poles(kinds.line_poles, seg.pos_w, seg.quat_w, reach[..., 0] + cfg.blocker_margin,
+                                         seg.r - reach[..., 1] - cfg.blocker_margin, prob, generator)
+        parts.append(_scene(poles, active, Tag.WALL))
+    if groups["frames"]:
+        half = gate_half_extents(wp.width, wp.height, cfg)
+        boxes = keep_free_boxes(wp.pos_w, wp.quat_w, half, kinds.approach)
+        floor = (kind == SegmentKind.VERTICAL).unsqueeze(-1) & rel_params["vertical"][:, gate_ids].to(dev)
+        prob = (torch.where((kind == SegmentKind.FRAMES).unsqueeze(-1), u, 0.0)
+                + torch.where(floor, kinds.vertical.floor_share * u, 0.0))
+        frames, active = place_frames(kinds.frames, wp.pos_w[:, gate_ids], wp.quat_w[:, gate_ids], half[:, gate_ids],
+                                      torch.arange(1, g - 1, device=dev), boxes, prob, generator)
+        parts.append(_scene(frames, active & wp.gate[:, gate_ids], Tag.WALL))
 
     scene = Scene.cat(parts)
     if cfg.ground:
@@ -293,42 +339,17 @@ def _place_orbit(m: int, count: Tensor, seg: _Segments, std_scale: float,
     return origin, quat, rank < count.unsqueeze(-1)
 
 
-def gate_half_extents(width: Tensor, height: Tensor, cfg: ObstacleCfg) -> Tensor:
-    """Half extents of a waypoint's gate box, bars included, in its frame (x normal, y width, z height).
-
-    width, height: (...) m. Returns (..., 3) m.
-    """
-    half_bar = 0.5 * cfg.gate_bar_length
-    return torch.stack((torch.full_like(width, 0.5 * cfg.gate_depth),
-                        (0.5 * width + cfg.gate_bar_width).clamp_min(half_bar),
-                        (0.5 * height + cfg.gate_bar_width).clamp_min(half_bar)), -1)
-
-
-def gate_reach(quat_w: Tensor, width: Tensor, height: Tensor, cfg: ObstacleCfg, x_seg: Tensor) -> Tensor:
-    """Extent of each waypoint's gate box (bars included) along the segment axes that start and end there.
-
-    quat_w: (N, S+1, 4) waypoints 0..S; width, height: (N, S+1) m; x_seg: (N, S, 3) unit segment axes.
-    Returns (N, S, 2) m: the support of waypoint j's gate box along x_seg_j and of waypoint j+1's along it.
-    """
-    half = gate_half_extents(width, height, cfg)
-    axes = quat_to_rotmat(quat_w)  # (N, S+1, 3, 3), columns = gate axes in world
-
-    def support(k: slice) -> Tensor:  # sum_i |axis_i . x| * half_i
-        return ((axes[:, k] * x_seg.unsqueeze(-1)).sum(-2).abs() * half[:, k]).sum(-1)
-
-    return torch.stack((support(slice(0, -1)), support(slice(1, None))), -1)
-
-
-def _place_blockers(cfg: ObstacleCfg, seg: _Segments, reach: Tensor, half: Tensor, scale: Tensor | float,
-                    gen: torch.Generator) -> tuple[Tensor, Tensor]:
+def _place_blockers(cfg: ObstacleCfg, seg: _Segments, reach: Tensor, half: Tensor, share: float | Tensor,
+                    scale: Tensor | float, gen: torch.Generator) -> tuple[Tensor, Tensor]:
     """One blocker per segment across its straight line, uniformly along the gap between the gate boxes.
 
     The wall faces along the segment, so its extent along the axis is its half thickness, and disjoint
     slabs on that axis (``blocker_margin`` apart) separate it from both gates.
 
     reach: (N, S, 2) m from :func:`gate_reach`; half: (N, S, 3) m, the wall's half extents (thickness,
-    width, height). Returns origin (N, S, 3) m, world frame, and active (N, S): drawn with probability
-    ``blocker_share`` times the density scale, where the gap holds the wall.
+    width, height); share: the probability per env (float or (N, 1)) before the density scale. Returns
+    origin (N, S, 3) m, world frame, and active (N, S): drawn with probability share times the density
+    scale, where the gap holds the wall.
     """
     n, s_count, dev = seg.r.shape[0], seg.r.shape[1], seg.r.device
     lo = reach[..., 0] + cfg.blocker_margin + half[..., 0]
@@ -337,20 +358,22 @@ def _place_blockers(cfg: ObstacleCfg, seg: _Segments, reach: Tensor, half: Tenso
     # lateral shift below the half width / height: the straight line meets the wall off its centre
     side = uniform(gen, (n, s_count, 2), -cfg.blocker_offset, cfg.blocker_offset, dev) * half[..., 1:]
     local = torch.cat((x.unsqueeze(-1), side), -1)
-    share = (cfg.blocker_share * torch.as_tensor(scale, dtype=x.dtype, device=dev)).clamp(max=1.0).reshape(-1, 1)
+    share = (share * torch.as_tensor(scale, dtype=x.dtype, device=dev).reshape(-1, 1)).clamp(max=1.0)
     drawn = uniform(gen, (n, s_count), 0.0, 1.0, dev) < share
     return seg.pos_w + quat_rotate(seg.quat_w, local), drawn & (hi >= lo)
 
 
-def _dress_gates(cfg: ObstacleCfg, wp: Waypoints, scale: Tensor | float, gen: torch.Generator) -> list[Scene]:
-    """Cages around, and poles behind, the gates of waypoints 1..G-2 (``cfg.dressing``).
+def _dress_gates(cfg: ObstacleCfg, wp: Waypoints, cage_share: float | Tensor | None, scale: Tensor | float,
+                 gen: torch.Generator) -> list[Scene]:
+    """Cages around, and poles behind, the gates of waypoints 1..G-2 (``cfg.dressing``; cages with
+    probability ``cage_share``, a float or (N, 1), None: no cage slots).
 
     A cage is a wireframe centred on the gate, in its frame: ``cage_length`` along the normal and, in the
     gate plane, the gate box plus ``cage_gap`` plus the bar on each side, so every bar lies beside the
     gate box and the faces along the normal stay open. A pole is a cylinder whose axis lies in a plane
     parallel to the gate, ``pole_dist`` behind it. Either is dropped where its bounding sphere would
     meet the bounding sphere of another waypoint's gate box (so neither touches another gate).
-    Returns the cage scene (if ``cage_share > 0``), then the pole scene (if ``pole_share > 0``).
+    Returns the cage scene (if ``cage_share`` is given), then the pole scene (if ``pole_share > 0``).
     """
     d, n, g, dev = cfg.dressing, wp.num_envs, wp.num_waypoints, wp.device
     ids, lead = slice(1, g - 1), (n, g - 2)
@@ -360,7 +383,7 @@ def _dress_gates(cfg: ObstacleCfg, wp: Waypoints, scale: Tensor | float, gen: to
     other[torch.arange(g - 2), torch.arange(1, g - 1)] = False  # waypoint k is not "another" gate of k
     share = torch.as_tensor(scale, dtype=pos.dtype, device=dev).reshape(-1, 1).expand(lead)
 
-    def keep(p: float, centre: Tensor, radius: Tensor) -> Tensor:
+    def keep(p: float | Tensor, centre: Tensor, radius: Tensor) -> Tensor:
         """centre: (N, G-2, 3) m, radius: (N, G-2) m of the obstacles. Returns active (N, G-2)."""
         dist = (centre.unsqueeze(2) - wp.pos_w.unsqueeze(1)).norm(dim=-1)  # (N, G-2, G)
         touches = (dist <= radius.unsqueeze(-1) + gate_r.unsqueeze(1)) & other
@@ -368,13 +391,13 @@ def _dress_gates(cfg: ObstacleCfg, wp: Waypoints, scale: Tensor | float, gen: to
         return wp.gate[:, ids] & drawn & ~touches.any(-1)
 
     parts = []
-    if d.cage_share > 0:
+    if cage_share is not None:
         bar = uniform(gen, lead, *d.cage_bar, dev)
         inner = (gate_half_extents(wp.width[:, ids], wp.height[:, ids], cfg)[..., 1:]
                  + uniform(gen, lead + (2,), *d.cage_gap, dev))  # (N, G-2, 2) m, half opening
         size = torch.cat((uniform(gen, lead + (1,), *d.cage_length, dev), 2.0 * (inner + bar.unsqueeze(-1))), -1)
         cage = shapes.wireframe(size, bar).transform(pos, quat)
-        parts.append(_scene(cage, keep(d.cage_share, pos, 0.5 * size.norm(dim=-1)), Tag.WALL))
+        parts.append(_scene(cage, keep(cage_share, pos, 0.5 * size.norm(dim=-1)), Tag.WALL))
     if d.pole_share > 0:
         radius, length = uniform(gen, lead, *d.pole_radius, dev), uniform(gen, lead, *d.pole_length, dev)
         local = torch.cat((uniform(gen, lead + (1,), *d.pole_dist, dev),

@@ -22,3 +22,12 @@ def normal(generator: torch.Generator, shape: tuple[int, ...], mean: Tensor, std
     """N(mean, std^2) samples of ``shape``; mean, std broadcast against it."""
     return mean + std * torch.randn(shape, generator=generator, device=generator.device).to(device)
 
+
+
+def uniform_raised(generator: torch.Generator, least: Tensor, lo: float | Tensor, hi: float | Tensor,
+                   device: torch.device | str) -> Tensor:
+    """U(a, max(a, hi)) with a = max(least, lo), of ``least``'s shape: a range raised to a floor (the
+    distance between consecutive waypoints, raised so that their gates never overlap)."""
+    lo, hi = (torch.as_tensor(x, dtype=least.dtype, device=least.device) for x in (lo, hi))
+    raised = torch.maximum(least, lo)
+    return uniform(generator, tuple(least.shape), raised, torch.maximum(raised, hi), device)
