@@ -23,7 +23,6 @@ def normal(generator: torch.Generator, shape: tuple[int, ...], mean: Tensor, std
     return mean + std * torch.randn(shape, generator=generator, device=generator.device).to(device)
 
 
-
 def uniform_raised(generator: torch.Generator, least: Tensor, lo: float | Tensor, hi: float | Tensor,
                    device: torch.device | str) -> Tensor:
     """U(a, max(a, hi)) with a = max(least, lo), of ``least``'s shape: a range raised to a floor (the
