@@ -201,7 +201,7 @@ def build_parser() -> argparse.ArgumentParser:
     exp.set_defaults(func=_cmd_export)
 
     ev = sub.add_parser("eval", help="run the paper's evaluation suites and write a report")
-    ev.add_argument("--suite", default="all", help="levels, tracks, hard or all (default all)")
+    ev.add_argument("--suite", default="all", help="levels, tracks, hard, structured or all (default all)")
     ev.add_argument("--policy", default=None,
                     help="shipped (the policy that ships in the package), scripted, a checkpoint or "
                          "TorchScript .pt, or module:function (default: shipped)")
@@ -214,13 +214,14 @@ def build_parser() -> argparse.ArgumentParser:
     ev.add_argument("--track", default=None, help="evaluate one track file or shipped track name")
     ev.add_argument("--level", type=int, default=None, help="evaluate random tracks of one level (1-4)")
     ev.add_argument("--without-obstacles", action="store_true",
-                    help="fly --suite hard or --track with gates only, the track file's obstacles left out")
+                    help="fly --suite hard or structured, or --track, with gates only, the track files' "
+                         "obstacles left out")
     ev.add_argument("--ablate", action="store_true",
                     help="fly --track with gates only, with each of its obstacles alone (file order, from 0) "
                          "and with all: which obstacle fails the policy")
     ev.add_argument("--mirror", action="store_true",
-                    help="fly the named tracks' mirror images (y -> -y; --suite tracks or hard, or --track): "
-                         "does the policy fly a left turn as it flies a right one?")
+                    help="fly the named tracks' mirror images (y -> -y; --suite tracks, hard or structured, or "
+                         "--track): does the policy fly a left turn as it flies a right one?")
     ev.add_argument("--episodes", type=int, default=None, help="episodes per track")
     ev.add_argument("--tracks-per-level", type=int, default=None, help="random tracks per level")
     ev.add_argument("--device", default="cpu")

@@ -115,7 +115,8 @@ def test_cli_eval(tiny_track: Path, tmp_path: Path, capsys) -> None:
     assert "unknown suite 'nope'" in err and "Traceback" not in err
     assert main(["eval", "--suite", "levels", "--without-obstacles", "--out", str(tmp_path)]) == 2
     err = capsys.readouterr().err
-    assert "--without-obstacles applies to --suite hard or --track only" in err and "Traceback" not in err
+    assert "--without-obstacles applies to --suite hard or structured, or --track only" in err
+    assert "Traceback" not in err
 
 
 def test_without_obstacles_leaves_the_track_files_obstacles_out(blocked_track: Path, tmp_path: Path,

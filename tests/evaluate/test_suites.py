@@ -21,7 +21,23 @@ def test_tracks_and_hard_follow_the_track_tags() -> None:
     assert all(c.episodes == 100 and c.episodes_per_env == 1 for c in tracks.values())
     hard = build_cases("hard", FULL, seed=0)
     assert {c.name for c in hard} == {"multistory", "rmua", "walls", "wavy_eight_obstacles"}
-    assert len(build_cases("all", QUICK, seed=0)) == 4 + len(tracks) + len(hard)
+    structured = build_cases("structured", FULL, seed=0)
+    assert len(build_cases("all", QUICK, seed=0)) == 4 + len(tracks) + len(hard) + len(structured) == 25
+
+
+def test_structured_lists_its_hand_made_tracks_with_obstacles_and_all_includes_them() -> None:
+    structured = build_cases("structured", FULL, seed=5)
+    assert [c.name for c in structured] == ["low_tunnel", "s_bends", "sharp_entry", "slalom", "small_gates",
+                                            "spiral_climb", "split_s", "wall_windows"]
+    assert all((c.suite, c.track, c.obstacles, c.seed, c.episodes, c.level)
+               == ("structured", c.name, True, 5, 100, None) for c in structured)
+    in_all = [c for c in build_cases("all", QUICK, seed=5) if c.suite == "structured"]
+    assert [(c.name, c.episodes) for c in in_all] == [(c.name, 4) for c in structured]
+    gates = build_cases("structured", QUICK, seed=0, without_obstacles=True)
+    assert [c.name for c in gates] == [f"{c.name}-gates-only" for c in structured]
+    assert not any(c.obstacles for c in gates)
+    mirrored = build_cases("structured", QUICK, seed=0, mirror=True)
+    assert all(c.mirror and c.name.endswith("-mirror") for c in mirrored) and len(mirrored) == len(structured)
 
 
 def test_overrides_and_single_cases() -> None:
@@ -55,7 +71,7 @@ def test_without_obstacles_flies_the_hard_tracks_and_a_track_with_gates_only() -
 @pytest.mark.parametrize("kwargs", [{"suite": "levels"}, {"suite": "tracks"}, {"suite": "all"},
                                     {"suite": "hard", "level": 2}])
 def test_without_obstacles_refuses_cases_it_does_not_apply_to(kwargs: dict) -> None:
-    with pytest.raises(DroneraceError, match="--without-obstacles applies to --suite hard or --track only"):
+    with pytest.raises(DroneraceError, match="--without-obstacles applies to --suite hard or structured, or --track "):
         build_cases(size=QUICK, seed=0, without_obstacles=True, **kwargs)
 
 

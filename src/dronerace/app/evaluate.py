@@ -49,15 +49,16 @@ def evaluate(suite: str = "all", policy: str | None = None, out_dir: Path | None
     """Evaluate a policy on a suite and write the run directory.
 
     Args:
-        suite: ``levels``, ``tracks``, ``hard`` or ``all`` (see :mod:`dronerace.evaluate.suites`);
-            ignored when ``level`` or ``track`` is given.
+        suite: ``levels``, ``tracks``, ``hard``, ``structured`` or ``all`` (see
+            :mod:`dronerace.evaluate.suites`); ignored when ``level`` or ``track`` is given.
         policy: ``shipped`` (the package's shipped policy), ``scripted``, a checkpoint /
             TorchScript path, or ``module:function``; None = ``shipped``.
         out_dir: run directory (created); default ``runs/eval-<suite>[-quick]-<policy>-seed<seed>``.
         quick: a few tracks and episodes per case (minutes on a CPU).
         device: torch device, e.g. ``cpu`` or ``cuda``.
         seed: base seed of tracks and spawns.
-        episodes: episodes per random track (levels) or per named track (tracks, hard, --track).
+        episodes: episodes per random track (levels) or per named track (tracks, hard, structured,
+            --track).
         tracks_per_level: random tracks per difficulty level.
         level: evaluate only this difficulty level (1-4) with ``seed``.
         track: evaluate only this shipped track name or track YAML file.
@@ -66,8 +67,8 @@ def evaluate(suite: str = "all", policy: str | None = None, out_dir: Path | None
         progress: show a tqdm progress bar.
         record: episodes per case to keep for ``dronerace replay`` (``replays/<id>.npz`` and a
             viewer ``replays/<id>.html`` each, linked from the report); 0 = none.
-        without_obstacles: fly the hard tracks or ``track`` with gates only, the file's obstacles
-            left out (a diagnosis: geometry or obstacles?).
+        without_obstacles: fly the hard or structured tracks or ``track`` with gates only, the
+            files' obstacles left out (a diagnosis: geometry or obstacles?).
         ablate: fly ``track`` with gates only, with each of its obstacles alone and with all of them
             (a diagnosis: which obstacle?).
         mirror: fly the track cases' mirror images (y -> -y), names ending in ``-mirror`` (a

@@ -10,11 +10,15 @@ Suites (paper §IV, reference §14):
 * ``tracks``: every shipped track tagged ``no_obstacles`` (flown without its obstacles) and
   every one tagged ``obstacles`` (flown with them), 100 episodes each.
 * ``hard``: the shipped tracks tagged ``hard``, with obstacles, 100 episodes each.
-* ``all``: levels, tracks and hard.
+* ``structured``: the shipped tracks tagged ``structured``, with obstacles, 100 episodes each:
+  hand-made kinds of gate sequence the random levels never draw (issue 34: a slalom round
+  trunks, S-bends through walls, windows in walls, a low tunnel, a spiral climb, split-S, small
+  gates, sharp entries), never used in training.
+* ``all``: levels, tracks, hard and structured.
 * ``--track FILE|NAME`` or ``--level N --seed S`` replace the suite by that single case.
-* ``without_obstacles`` (``--without-obstacles``) flies the hard tracks or ``--track`` with their
-  gates and bars only, the file's obstacles left out: it separates a track's gate geometry from its
-  obstacles when a policy fails there (case names get ``-gates-only``).
+* ``without_obstacles`` (``--without-obstacles``) flies the hard or structured tracks or ``--track``
+  with their gates and bars only, the file's obstacles left out: it separates a track's gate
+  geometry from its obstacles when a policy fails there (case names get ``-gates-only``).
 * ``ablate`` (``--ablate``) flies ``--track`` once with gates only, once with each of the file's
   obstacles alone (``-only-<i>``, file order from 0) and once with all of them: which obstacle a
   policy fails on.
@@ -27,11 +31,13 @@ from pathlib import Path
 
 from dronerace.errors import DroneraceError
 
-SUITES = ("levels", "tracks", "hard", "all")
+SUITES = ("levels", "tracks", "hard", "structured", "all")
 MAX_COUNT = 10_000
 """Largest --episodes and --tracks-per-level: 10,000 envs of one case fit in a few GB, while
 10^8 ran out of memory with a raw traceback."""
 LEVELS = (1, 2, 3, 4)
+TAGGED_SUITES = ("hard", "structured")
+"""Suites of the shipped tracks that carry the suite's name as a tag, each flown with its obstacles."""
 
 
 @dataclass(frozen=True)
@@ -63,7 +69,7 @@ class Case:
     name: str
     """row label: ``level-1``, ``kebab``, ``kebab+obstacles``."""
     suite: str
-    """levels, tracks, hard or custom."""
+    """levels, tracks, hard, structured or custom."""
     level: int | None
     """difficulty level of random tracks, None for a track file."""
     track: str | None
@@ -106,15 +112,17 @@ def build_cases(suite: str, size: SuiteSize, seed: int, episodes: int | None = N
             cases use ``seed``.
         episodes: overrides the episodes per random track (levels) or per named track.
         tracks_per_level: overrides the random tracks per level.
-        without_obstacles: fly the track cases without their files' obstacles (``hard`` or ``track`` only).
+        without_obstacles: fly the track cases without their files' obstacles (``hard``,
+            ``structured`` or ``track`` only).
         ablate: ``track`` with gates only, with each of its obstacles alone, and with all of them.
-        mirror: every case flies its track's mirror image (``tracks``, ``hard`` or ``track`` only).
+        mirror: every case flies its track's mirror image (``tracks``, ``hard``, ``structured`` or
+            ``track`` only).
 
     Raises:
         DroneraceError: unknown suite or level, both ``level`` and ``track``, a bad count, or
-            ``without_obstacles`` with random levels or a suite other than ``hard``, ``ablate``
-            without ``track``, with ``without_obstacles``, or on a track without obstacles, or
-            ``mirror`` with random levels.
+            ``without_obstacles`` with random levels or a suite other than ``hard`` or
+            ``structured``, ``ablate`` without ``track``, with ``without_obstacles``, or on a
+            track without obstacles, or ``mirror`` with random levels.
     """
     for name, value in (("episodes", episodes), ("tracks_per_level", tracks_per_level)):
         if value is not None and not 1 <= value <= MAX_COUNT:
@@ -122,15 +130,16 @@ def build_cases(suite: str, size: SuiteSize, seed: int, episodes: int | None = N
                                  "batch; split a larger evaluation over several seeds)")
     if level is not None and track is not None:
         raise DroneraceError("give either --level or --track, not both")
-    if without_obstacles and (level is not None or (track is None and suite != "hard")):
-        raise DroneraceError("--without-obstacles applies to --suite hard or --track only (random levels draw "
-                             "their own obstacles; --suite tracks already flies the obstacle-free named tracks)")
+    if without_obstacles and (level is not None or (track is None and suite not in TAGGED_SUITES)):
+        raise DroneraceError("--without-obstacles applies to --suite hard or structured, or --track only (random "
+                             "levels draw their own obstacles; --suite tracks already flies the obstacle-free "
+                             "named tracks)")
     if ablate and (track is None or without_obstacles):
         raise DroneraceError("--ablate applies to --track only, without --without-obstacles (it flies the "
                              "gates-only case itself)")
-    if mirror and (level is not None or (track is None and suite not in ("tracks", "hard"))):
-        raise DroneraceError("--mirror applies to named tracks only (--suite tracks or hard, or --track): random "
-                             "levels are left-right symmetric in distribution already")
+    if mirror and (level is not None or (track is None and suite not in ("tracks", *TAGGED_SUITES))):
+        raise DroneraceError("--mirror applies to named tracks only (--suite tracks, hard or structured, or "
+                             "--track): random levels are left-right symmetric in distribution already")
     cases = _cases(suite, size, seed, episodes, tracks_per_level, level, track)
     if ablate:
         cases = _ablation(cases[0])
@@ -166,9 +175,10 @@ def _cases(suite: str, size: SuiteSize, seed: int, episodes: int | None, tracks_
             if "obstacles" in tags:
                 cases.append(Case(f"{name}+obstacles" if both else name, "tracks", None, name, True,
                                   per_named, 1, seed, size.track_timeout_s))
-    if suite in ("hard", "all"):
-        cases += [Case(name, "hard", None, name, True, per_named, 1, seed, size.track_timeout_s)
-                  for name, tags in _shipped_tracks() if "hard" in tags]
+    for tagged in TAGGED_SUITES:
+        if suite in (tagged, "all"):
+            cases += [Case(name, tagged, None, name, True, per_named, 1, seed, size.track_timeout_s)
+                      for name, tags in _shipped_tracks() if tagged in tags]
     if not cases:
         raise DroneraceError(f"suite {suite!r} has no case: no shipped track is tagged for it")
     return cases

@@ -23,7 +23,7 @@ WAYPOINT_SIZE = (0.1, 20.0)
 """m: allowed waypoint width and height."""
 OBSTACLE_SIZE = (0.001, 200.0)
 """m: allowed obstacle dimensions."""
-SUITES = ("no_obstacles", "obstacles", "hard")
+SUITES = ("no_obstacles", "obstacles", "hard", "structured")
 """Track collections a file may declare it belongs to."""
 
 SHAPE_FIELDS: dict[str, dict[str, int]] = {

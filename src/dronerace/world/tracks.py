@@ -51,7 +51,7 @@ class TrackSpec:
     name: str
     description: str
     suite: tuple[str, ...]
-    """collections the track belongs to (no_obstacles, obstacles, hard)."""
+    """collections the track belongs to (no_obstacles, obstacles, hard, structured)."""
     path: Path
     waypoints: list[WaypointSpec]
     obstacles: list[ObstacleSpec]
