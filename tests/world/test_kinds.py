@@ -29,7 +29,8 @@ from dronerace.world.scene import Scene
 NAMES = tuple(k.name.lower() for k in SegmentKind if k != SegmentKind.PAPER)
 BAR = ObstacleCfg().gate_bar_width
 BOX = DroneBox()
-PROPERTY = settings(max_examples=4, deadline=None, phases=(Phase.explicit, Phase.generate))
+PROPERTY = settings(max_examples=4, deadline=None, derandomize=True, phases=(Phase.explicit, Phase.generate))
+"""Hypothesis on fixed seeds (derandomized): the same examples every run."""
 
 
 def _world_cfg(g: int, shares: dict[str, float], kinds: dict | None = None, size: float | None = None,
@@ -288,7 +289,7 @@ def _blocked(world, scene: Scene, k: int, local: torch.Tensor) -> torch.Tensor:
     return drone_box_collides(scene, p, q, BOX) | out_of_bounds(p, world.bounds_lo_w, world.bounds_hi_w)
 
 
-@settings(max_examples=3, deadline=None, phases=(Phase.explicit, Phase.generate))
+@settings(max_examples=3, deadline=None, derandomize=True, phases=(Phase.explicit, Phase.generate))
 @given(seed=st.integers(0, 2**31 - 1), g=st.sampled_from([4, 6]))
 def test_every_kind_leaves_each_pass_region_and_straight_approach_free(seed, g):
     """All kinds in equal shares: in front of every flown gate the drone box fits along the gate's axis
