@@ -86,3 +86,15 @@ def test_colliding_spawns_are_redrawn_then_fall_back():
     state, fallback = safe_init(p0, q0, p1, cfg, gen(), lambda pos, quat: torch.ones(len(pos), dtype=torch.bool))
     assert fallback.all()
     assert_close(state.pos_w, p0)
+
+
+def test_the_first_safe_try_is_kept():
+    """All first tries collide, every second one is safe: each env gets its second try (rows K..2K-1
+    of the try-major batch), and no env falls back."""
+    p0, q0, p1 = segment()
+    k, cfg = len(p0), replace(InitCfg(), spawn_tries=3)
+    rows = torch.arange(3 * k)
+    state, fallback = safe_init(p0, q0, p1, cfg, gen(2), lambda pos, quat: rows < k)
+    drawn = sample_init(p0.repeat(3, 1), q0.repeat(3, 1), p1.repeat(3, 1), cfg, gen(2))
+    assert not fallback.any()
+    assert torch.equal(state.pos_w, drawn.pos_w[k:2 * k]) and torch.equal(state.action, drawn.action[k:2 * k])

@@ -5,7 +5,7 @@ from __future__ import annotations
 import torch
 from tensordict import TensorDict
 
-from dronerace.learn.config import PolicyCfg
+from dronerace.learn.config import PolicyCfg, Precision
 from dronerace.learn.models import SharedValueModel, TrunkModel, build_actor_critic
 
 GROUPS = {"actor": ["latent", "state", "waypoints", "last_action"],
@@ -81,3 +81,26 @@ def test_separate_critic_has_its_own_trunk() -> None:
     actor_ids = {id(p) for p in actor.parameters()}
     assert not actor_ids & {id(p) for p in critic.parameters()}
     assert critic(_obs()).shape == (5, 1)
+
+
+def test_a_bfloat16_trunk_computes_close_to_float32_and_keeps_float32_weights_and_outputs() -> None:
+    """train_precision=bfloat16: the trunk's products in bfloat16 (8-bit mantissa: ~0.4 % per product),
+    its outputs, the heads and every parameter float32, the state-dict keys those of float32."""
+    obs = _obs(64)
+    cfg = PolicyCfg(train_precision=Precision.BFLOAT16)
+    exact, _ = build_actor_critic(obs, GROUPS, 4, PolicyCfg(), torch.Generator().manual_seed(0))
+    fast, _ = build_actor_critic(obs, GROUPS, 4, cfg, torch.Generator().manual_seed(0))
+    assert list(fast.state_dict()) == list(exact.state_dict())
+    assert all(p.dtype == torch.float32 for p in fast.parameters())
+    value = fast.update_distribution_and_value(obs)
+    mean = fast.distribution.mean
+    assert value.dtype == mean.dtype == torch.float32
+    ref_value = exact.update_distribution_and_value(obs)
+    torch.testing.assert_close(mean, exact.distribution.mean, atol=0.02, rtol=0.02)
+    torch.testing.assert_close(value, ref_value, atol=0.02, rtol=0.02)
+    assert not torch.equal(mean, exact.distribution.mean)  # bfloat16 did run
+    # a model built for loading (eval, export) runs float32 whatever the config says
+    loaded = TrunkModel(obs, GROUPS, "actor", 4, cfg, torch.Generator().manual_seed(0), stochastic=True,
+                        value_head=True)
+    loaded.load_state_dict(exact.state_dict())
+    assert torch.equal(loaded(obs), exact(obs))

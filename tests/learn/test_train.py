@@ -213,10 +213,13 @@ def test_torchrun_environment(monkeypatch: pytest.MonkeyPatch) -> None:
 
 
 @pytest.mark.slow
-def test_ppo_learns_the_toy_task(tmp_path: Path) -> None:
-    """Not only plumbing: 8 iterations take the toy drone from wandering (~40 steps) to reaching its goal."""
+@pytest.mark.parametrize("precision", ["float32", "bfloat16"])
+def test_ppo_learns_the_toy_task(tmp_path: Path, precision: str) -> None:
+    """Not only plumbing: 8 iterations take the toy drone from wandering (~40 steps) to reaching its goal,
+    with the trunk in float32 or in bfloat16 (``policy.train_precision``)."""
     overrides = ["num_envs=64", "ppo.num_steps_per_env=40", "ppo.minibatch_size=640", "ppo.num_learning_epochs=5",
-                 "run.iterations=8", "run.progress_bar=false", "policy.init_log_std=0.0"]
+                 "run.iterations=8", "run.progress_bar=false", "policy.init_log_std=0.0",
+                 f"policy.train_precision={precision}"]
     run = _run(tmp_path, "learn", overrides)
     lines = [json.loads(ln) for ln in (run / "progress.jsonl").read_text().splitlines()]
     assert lines[0]["Train/mean_episode_length"] > 35.0

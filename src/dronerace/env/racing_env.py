@@ -275,8 +275,9 @@ class RacingEnv:
             return
         wps = self.world.waypoints
         p0, q0, p1 = wps.pos_w[ids, 0], wps.quat_w[ids, 0], wps.pos_w[ids, 1]
-        scene = self.world.scene.select(ids)
-        lo, hi = self.world.bounds_lo_w[ids], self.world.bounds_hi_w[ids]
+        rows = ids.repeat(self.cfg.init.spawn_tries)  # safe_init's tries, try-major
+        scene = self.world.scene.select(rows)
+        lo, hi = self.world.bounds_lo_w[rows], self.world.bounds_hi_w[rows]
 
         def unsafe(pos: Tensor, quat: Tensor) -> Tensor:
             if not self._solid:

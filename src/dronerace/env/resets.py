@@ -1,9 +1,9 @@
 """Random agent initialization (paper §III-C, reference §11), without the original's spawn bug.
 
 The spawn lies on the segment waypoint 0 -> 1, a random fraction along it, offset sideways by a
-random distance in a uniformly random direction around the line. A spawn that collides or lies
-out of bounds is re-drawn (a fixed number of vectorized tries, no sync) and finally falls back
-to waypoint 0's centre, which the obstacle manager keeps free.
+random distance in a uniformly random direction around the line. A fixed number of spawns is drawn
+per env in one batch (no sync); the first that neither collides nor lies out of bounds is kept,
+and an env with none falls back to waypoint 0's centre, which the obstacle manager keeps free.
 """
 
 from __future__ import annotations
@@ -86,27 +86,35 @@ def sample_init(wp0_pos_w: Tensor, wp0_quat_w: Tensor, wp1_pos_w: Tensor, cfg: I
 
 def safe_init(wp0_pos_w: Tensor, wp0_quat_w: Tensor, wp1_pos_w: Tensor, cfg: InitCfg,
               generator: torch.Generator, unsafe: Callable[[Tensor, Tensor], Tensor]) -> tuple[InitState, Tensor]:
-    """:func:`sample_init` with spawns that collide re-drawn ``cfg.spawn_tries`` times, then a fallback.
+    """:func:`sample_init` drawn ``cfg.spawn_tries`` times per env; the first try that does not collide
+    is kept, and an env whose every try collides gets the fallback.
+
+    The tries are drawn and checked in one batch (one collision query, not one per try).
 
     Args:
-        unsafe: (pos_w (K, 3), quat_w (K, 4)) -> (K,) bool, True where the drone box collides or
-            lies out of bounds.
+        unsafe: (pos_w (T*K, 3), quat_w (T*K, 4)) -> (T*K,) bool, True where the drone box collides or
+            lies out of bounds; the rows are the K envs' tries, try-major (row t*K + i: env i's try t).
 
     Returns:
         the states and (K,) bool: True where the fallback (waypoint 0's centre, line attitude) was used.
     """
-    state = sample_init(wp0_pos_w, wp0_quat_w, wp1_pos_w, cfg, generator)
-    bad = unsafe(state.pos_w, state.quat_w)
-    for _ in range(cfg.spawn_tries - 1):
-        cand = sample_init(wp0_pos_w, wp0_quat_w, wp1_pos_w, cfg, generator)
-        state = _select(bad, cand, state)
-        bad = bad & unsafe(state.pos_w, state.quat_w)
+    tries, k = cfg.spawn_tries, wp0_pos_w.shape[0]
+    cand = sample_init(wp0_pos_w.repeat(tries, 1), wp0_quat_w.repeat(tries, 1), wp1_pos_w.repeat(tries, 1), cfg,
+                       generator)
+    bad = unsafe(cand.pos_w, cand.quat_w).view(tries, k)
+    failed = bad.all(0)
+    # the first safe try, or the last one (its velocities and command go with the fallback)
+    first = torch.where(failed, tries - 1, (~bad).int().argmax(0))
+    rows = first * k + torch.arange(k, device=first.device)
+    state = InitState(*(getattr(cand, f)[rows] for f in _FIELDS))
     fallback = InitState(pos_w=wp0_pos_w, quat_w=line_frame(wp0_pos_w, wp0_quat_w, wp1_pos_w),
                          vel_w=state.vel_w, ang_vel_b=state.ang_vel_b, action=state.action)
-    return _select(bad, fallback, state), bad
+    return _select(failed, fallback, state), failed
+
+
+_FIELDS = ("pos_w", "quat_w", "vel_w", "ang_vel_b", "action")
 
 
 def _select(mask: Tensor, a: InitState, b: InitState) -> InitState:
     m = mask.unsqueeze(-1)
-    return InitState(*(torch.where(m, getattr(a, f), getattr(b, f))
-                       for f in ("pos_w", "quat_w", "vel_w", "ang_vel_b", "action")))
+    return InitState(*(torch.where(m, getattr(a, f), getattr(b, f)) for f in _FIELDS))

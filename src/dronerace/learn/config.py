@@ -74,6 +74,17 @@ class EncoderCfg(Validated):
     """Images per encoder forward pass (bounds memory at 270x480)."""
 
 
+class Precision(enum.Enum):
+    """Number format of the policy trunk's matrix products while training."""
+
+    FLOAT32 = "float32"
+    """Every product in float32 (the paper; the shipped policy was trained so)."""
+    BFLOAT16 = "bfloat16"
+    """The trunk's Linear layers under ``torch.autocast`` in bfloat16 (float32 weights, optimizer and
+    heads): 4-5x the float32 matmul rate on CPUs with AVX512-BF16 or AMX and on recent GPUs, slower
+    where bfloat16 is emulated (docs/learning.md, *Precision*)."""
+
+
 @dataclass
 class PolicyCfg(Validated):
     """Actor-critic MLP (reference §12.2)."""
@@ -84,6 +95,9 @@ class PolicyCfg(Validated):
     """Trunk activation: elu (paper), relu or tanh."""
     init_log_std: float = bounded(0.0, -5.0, 2.0)
     """Initial state-independent log-std of every action (0 = std 1, the original)."""
+    train_precision: Precision = Precision.FLOAT32
+    """The trunk's matmul format in training (rollout and update); a loaded policy (eval, fly,
+    export, the Gymnasium env) always runs float32."""
     separate_critic: bool = False
     """False: the critic shares the trunk (rl_games ``separate: False``); True: own trunk of the same widths."""
     warm_start: str = ""

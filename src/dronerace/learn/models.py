@@ -18,7 +18,7 @@ from rsl_rl.modules.distribution import GaussianDistribution
 from tensordict import TensorDict
 from torch import Tensor, nn
 
-from dronerace.learn.config import Activation, PolicyCfg
+from dronerace.learn.config import Activation, PolicyCfg, Precision
 
 _ACTIVATIONS = {Activation.ELU: nn.ELU, Activation.RELU: nn.ReLU, Activation.TANH: nn.Tanh}
 
@@ -37,6 +37,26 @@ class SeededGaussian(GaussianDistribution):
         return mean + std * eps
 
 
+class Trunk(nn.Sequential):
+    """The hidden layers (Linear + activation each), optionally under bfloat16 autocast.
+
+    ``compute_dtype`` None runs float32; torch.bfloat16 runs the layers' products in bfloat16 and
+    returns float32 features, so the heads, the distribution and the losses stay float32. The
+    state-dict keys are those of a plain Sequential (checkpoints do not record the format).
+    """
+
+    def __init__(self, *layers: nn.Module, compute_dtype: torch.dtype | None = None) -> None:
+        super().__init__(*layers)
+        self.compute_dtype = compute_dtype
+
+    def forward(self, x: Tensor) -> Tensor:
+        """(B, I) inputs -> (B, H) float32 features."""
+        if self.compute_dtype is None:
+            return super().forward(x)
+        with torch.autocast(x.device.type, dtype=self.compute_dtype):
+            return super().forward(x).float()
+
+
 class TrunkModel(MLPModel):
     """Concatenated 1-D observation groups -> trunk (Linear + activation per layer) -> linear head.
 
@@ -45,7 +65,10 @@ class TrunkModel(MLPModel):
     """
 
     def __init__(self, obs: TensorDict, obs_groups: dict[str, list[str]], obs_set: str, output_dim: int,
-                 cfg: PolicyCfg, generator: torch.Generator, stochastic: bool, value_head: bool) -> None:
+                 cfg: PolicyCfg, generator: torch.Generator, stochastic: bool, value_head: bool,
+                 train: bool = False) -> None:
+        """``train``: the trunk computes in ``cfg.train_precision`` (a loaded policy is built with False:
+        float32)."""
         nn.Module.__init__(self)
         self.obs_groups, self.obs_dim = self._get_obs_dim(obs, obs_groups, obs_set)
         self.obs_normalization = False
@@ -56,7 +79,9 @@ class TrunkModel(MLPModel):
         for hidden in cfg.hidden_dims:
             layers += [nn.Linear(width, hidden), _ACTIVATIONS[cfg.activation]()]
             width = hidden
-        self.mlp = nn.Sequential(nn.Sequential(*layers), nn.Linear(width, output_dim))
+        bf16 = train and cfg.train_precision is Precision.BFLOAT16
+        self.mlp = nn.Sequential(Trunk(*layers, compute_dtype=torch.bfloat16 if bf16 else None),
+                                 nn.Linear(width, output_dim))
         self.value_head = nn.Linear(width, 1) if value_head else None
         init_parameters(self, generator)
 
@@ -119,10 +144,12 @@ def build_actor_critic(obs: TensorDict, obs_groups: dict[str, list[str]], num_ac
         generator: draws the initial weights and, later, the action noise.
     """
     shared = not cfg.separate_critic
-    actor = TrunkModel(obs, obs_groups, "actor", num_actions, cfg, generator, stochastic=True, value_head=shared)
+    actor = TrunkModel(obs, obs_groups, "actor", num_actions, cfg, generator, stochastic=True, value_head=shared,
+                       train=True)
     if shared:
         return actor, SharedValueModel(actor)
-    return actor, TrunkModel(obs, obs_groups, "critic", 1, cfg, generator, stochastic=False, value_head=False)
+    return actor, TrunkModel(obs, obs_groups, "critic", 1, cfg, generator, stochastic=False, value_head=False,
+                             train=True)
 
 
 def init_parameters(module: nn.Module, generator: torch.Generator) -> None:
