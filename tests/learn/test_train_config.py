@@ -128,13 +128,15 @@ def test_every_shipped_preset_loads_and_the_close_stages_differ_from_long_only_i
     assert wide.run.iterations == 270 and dataclasses.replace(wide, policy=union.policy, run=union.run) == union
 
 
-def test_the_structured_preset_is_depth_with_half_its_envs_on_the_structured_kinds() -> None:
+def test_the_structured_preset_is_depth_with_half_its_envs_on_the_structured_kinds_and_a_4x_camera() -> None:
     depth, structured = load_train_cfg("depth"), load_train_cfg("depth_structured")
     shares = structured.env.world.generator.kinds.shares()
     assert sum(shares) == pytest.approx(0.5) and min(shares) > 0.0  # every kind, half the envs in all
+    assert (structured.env.camera.supersample, depth.env.camera.supersample) == (4, 2)
     world = structured.env.world
     paper = dataclasses.replace(world, generator=dataclasses.replace(world.generator, kinds=SegmentKindsCfg()))
-    assert dataclasses.replace(structured, env=dataclasses.replace(structured.env, world=paper)) == depth
+    env = dataclasses.replace(structured.env, world=paper, camera=depth.env.camera)
+    assert dataclasses.replace(structured, env=env) == depth
 
 
 # --- options retired with their lost experiments ---------------------------------------------------
@@ -353,7 +355,7 @@ PINNED = {
     "depth_long": "27f08fd0a5c28bd94ee9e76e95b7d38423e4e4eb6c54283f1f60923103d36f7a",
     "depth_mix": "f7625aadfcb4ee809cb02b30dbb73c7b17228faff20e5c813193b4a6a9174040",
     "depth_slalom": "bb2d0d5d592a83f13093957b502647e93a6fb62bacc1c33b5550845d4622f85d",
-    "depth_structured": "ad913cf234a52fb782ae91127017fef489c59300a6c12d352d8b19b70e2fca48",
+    "depth_structured": "b3892ec303d0857a725c8b13708e4faf60d87ebea5cf5724a3c27d36b45676fb",
     "depth_union": "bb24de624c564961a3dcfc367cb765918d4f9ccb3a31d8889794b56cfad7c5f8",
     "depth_union_wide": "61ce997a6e99c252526837a905e282e1a942fa56754f0a7f88fc2d9a13d08df8",
     "paper": "44136fa355b3678a1146ad16f7e8649e94fb4fc21fe77e8310c060f61caaff8a",
