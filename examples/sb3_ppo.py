@@ -1,12 +1,12 @@
 """Train Stable-Baselines3 PPO on the batched dronerace env (the obstacle-free ``state`` task).
 
     pip install -e ".[sb3]"
-    python examples/sb3_ppo.py --minutes 30 --num-envs 256 --compile --out runs/sb3-state
+    OMP_NUM_THREADS=1 python examples/sb3_ppo.py --steps 12500000 --num-envs 256 --compile --out runs/sb3-state
 
 All N envs step together in one :class:`~dronerace.env.gym_vector.RacingVectorEnv` (one process),
 seen by SB3 through :class:`~dronerace.env.sb3_vec_env.Sb3VecEnv`; every episode flies a fresh
-random segment. Training stops after ``--minutes`` of wall time (or ``--steps`` env steps); the
-model is saved to ``OUT/model.zip`` and the deterministic policy then flies one episode on each
+random segment. Training stops after ``--steps`` env steps (without it, after ``--minutes`` of wall
+time), logging one line per rollout to ``OUT/curve.jsonl`` (:class:`LearningCurve`); the model is saved to ``OUT/model.zip`` and the deterministic policy then flies one episode on each
 of ``--eval-episodes`` fresh segments (a seed training never drew), the first-episode outcome that
 ``benchmarks/train.py`` reports as success.
 
@@ -20,6 +20,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import os
 import time
 from pathlib import Path
 
@@ -179,6 +180,43 @@ class WallClock(BaseCallback):
         return time.monotonic() < self.deadline
 
 
+class LearningCurve(BaseCallback):
+    """Appends one JSON line per rollout to ``path``: the env steps so far, the wall seconds, the
+    machine's 1-minute load average, and the episodes that ended during the rollout (the stochastic
+    policy): their count, finish share, mean return (unscaled, from ``VecMonitor``) and mean length
+    in steps. ``scripts/sb3_curves.py`` turns three runs' logs into docs/gymnasium.md's table."""
+
+    def __init__(self, path: Path):
+        super().__init__()
+        self.path, self.start = path, time.monotonic()
+        self.returns: list[float] = []
+        self.lengths: list[int] = []
+        self.successes: list[bool] = []
+
+    def _on_training_start(self) -> None:
+        self.path.parent.mkdir(parents=True, exist_ok=True)
+        self.path.write_text("")
+
+    def _on_step(self) -> bool:
+        for info in self.locals["infos"]:
+            if "episode" in info:
+                self.returns.append(info["episode"]["r"])
+                self.lengths.append(info["episode"]["l"])
+                self.successes.append(info["is_success"])
+        return True
+
+    def _on_rollout_end(self) -> None:
+        n = len(self.returns)
+        row = {"env_steps": int(self.num_timesteps), "wall_s": round(time.monotonic() - self.start, 1),
+               "load_1min": round(os.getloadavg()[0], 2), "episodes": n,
+               "success": float(np.mean(self.successes)) if n else None,
+               "return_mean": float(np.mean(self.returns)) if n else None,
+               "length_mean": float(np.mean(self.lengths)) if n else None}
+        with self.path.open("a") as f:
+            f.write(json.dumps(row) + "\n")
+        self.returns, self.lengths, self.successes = [], [], []
+
+
 def success_on_fresh_segments(model: PPO, cfg, episodes: int) -> dict[str, float]:
     """Shares of first episodes (one per fresh segment, ``dronerace.app.fly.fly``) that finish, crash or time out."""
     space = observation_space(cfg)
@@ -196,7 +234,9 @@ def success_on_fresh_segments(model: PPO, cfg, episodes: int) -> dict[str, float
 def main(argv: list[str] | None = None) -> dict:
     parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     parser.add_argument("--minutes", type=float, default=30.0, help="wall-clock training budget")
-    parser.add_argument("--steps", type=int, default=None, help="stop after this many env steps instead")
+    parser.add_argument("--steps", type=int, default=None,
+                        help="stop after this many env steps instead (no wall-clock limit: the result then does "
+                             "not depend on the machine's load)")
     parser.add_argument("--num-envs", type=int, default=256, help="envs stepped together")
     parser.add_argument("--n-steps", type=int, default=160, help="PPO rollout length per env")
     parser.add_argument("--lr", type=float, default=1e-3, help="initial Adam learning rate (then KL-adaptive)")
@@ -224,16 +264,18 @@ def main(argv: list[str] | None = None) -> dict:
         max_grad_norm=1.0,                    # one global gradient-norm clip at 1
         policy_kwargs={"features_extractor_class": SharedTrunk,  # shared 256-128-128-64 ELU trunk
                        "net_arch": [],                           # heads straight on the trunk
-                       "log_std_init": -1.0},                    # std 0.37 at start (std 1 only hovers)
+                       "log_std_init": -1.0,                     # std 0.37 at start (std 1 only hovers)
+                       "ortho_init": False},                     # PyTorch's default init, as the recipe
         seed=args.seed, device="cpu", verbose=1)  # gamma 0.99, lambda 0.95, clip 0.2, ent_coef 0: SB3's defaults
     start = time.monotonic()
-    model.learn(total_timesteps=args.steps or 10**12, callback=WallClock(args.minutes * 60), progress_bar=False)
+    callbacks = [LearningCurve(args.out / "curve.jsonl")] + ([] if args.steps else [WallClock(args.minutes * 60)])
+    model.learn(total_timesteps=args.steps or 10**12, callback=callbacks, progress_bar=False)
     train_s = time.monotonic() - start
-    args.out.mkdir(parents=True, exist_ok=True)
     model.save(args.out / "model.zip")
     envs.close()
-    result = {"env_steps": int(model.num_timesteps), "train_minutes": round(train_s / 60, 2),
-              "num_envs": args.num_envs, "eval_episodes": args.eval_episodes,
+    result = {"seed": args.seed, "env_steps": int(model.num_timesteps), "train_minutes": round(train_s / 60, 2),
+              "torch_threads": torch.get_num_threads(), "num_envs": args.num_envs,
+              "eval_episodes": args.eval_episodes,
               **success_on_fresh_segments(model, env_cfg("state"), args.eval_episodes)}  # eager: no recompile
     (args.out / "result.json").write_text(json.dumps(result, indent=2) + "\n")
     print(json.dumps(result))

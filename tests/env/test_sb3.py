@@ -88,3 +88,37 @@ def test_example_trains_saves_and_reports_success_in_miniature(tmp_path):
     assert json.loads((tmp_path / "result.json").read_text()) == result
     assert result["env_steps"] >= 256 and 0.0 <= result["success"] <= 1.0
     assert result["success"] + result["crash"] + result["timeout"] == pytest.approx(1.0)
+
+
+
+LEARNING_STEPS = 6 * 256 * 160
+"""Six PPO updates of the example's own configuration (256 envs x 160 steps, eager physics)."""
+MIN_LATE_RETURN = -31.4
+"""Mean episode return of the 5th and 6th rollouts (seed 0) that learning must reach (see the test)."""
+
+
+def test_example_learns_in_its_first_updates(tmp_path):
+    """A regression guard on learning itself, sized for CI: six updates (246k env steps, about 65 s
+    measured on 2 shared cores at load ~10) of examples/sb3_ppo.py from seed 0 on one thread.
+
+    The threshold comes from the curve logs (``curve.jsonl``) of the first six rollouts of three
+    seeds of the example (issue 38; experiments/sb3/): the mean return of the episodes ended in
+    rollouts 5-6 was -30.45 (seed 0, equal to the 12.5 M-step acceptance run's first rows), -30.9
+    (seed 1) and -30.0 (seed 2), while the same run with the policy frozen (``--lr 0``, seed 0) got
+    -32.4. :data:`MIN_LATE_RETURN` = -31.4 sits 0.95 below seed 0's value and 1.0 above the frozen
+    policy's, so a change to the env, the adapters or the example that stops learning fails here.
+    """
+    spec = importlib.util.spec_from_file_location("sb3_ppo", EXAMPLE)
+    example = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(example)
+    threads = torch.get_num_threads()
+    torch.set_num_threads(1)  # the logs the threshold comes from used one thread
+    try:
+        example.main(["--steps", str(LEARNING_STEPS), "--seed", "0", "--eval-episodes", "4", "--out", str(tmp_path)])
+    finally:
+        torch.set_num_threads(threads)
+    rows = [json.loads(line) for line in (tmp_path / "curve.jsonl").read_text().splitlines()]
+    assert [r["env_steps"] for r in rows] == [256 * 160 * (i + 1) for i in range(6)]
+    late = rows[-2:]
+    late_return = sum(r["return_mean"] * r["episodes"] for r in late) / sum(r["episodes"] for r in late)
+    assert late_return >= MIN_LATE_RETURN, f"mean episode return {late_return:.2f} after {LEARNING_STEPS} env steps"
