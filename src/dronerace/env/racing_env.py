@@ -11,7 +11,7 @@ from __future__ import annotations
 
 import time
 from contextlib import contextmanager
-from dataclasses import replace
+from dataclasses import fields, replace
 import torch
 from tensordict import TensorDict
 from torch import Tensor
@@ -31,7 +31,7 @@ from dronerace.sensors.pinhole import camera_pose_w, sample_mounts
 from dronerace.sim.device import resolve_device
 from dronerace.sim.frames import quat_rotate_inv
 from dronerace.sim.quadrotor import Quadrotor
-from dronerace.sim.state import StepTrace
+from dronerace.sim.state import QuadState, StepTrace
 from dronerace.world.collision import NO_HIT, collides_along, out_of_bounds
 from dronerace.world.world import World
 
@@ -171,6 +171,33 @@ class RacingEnv:
         ids = self._check_ids(env_ids)
         self._draw_worlds(ids)
         return self.reset(ids)
+
+    @torch.no_grad()
+    def keep(self, env_ids: Tensor) -> None:
+        """Drop every env but ``env_ids`` ((K,) long, in the order given): the env goes on as K envs.
+
+        The kept envs' drones, worlds, episode state and current observations are carried over
+        unchanged (each tensor keeps its memory layout), the generator is shared, so their later
+        steps are the ones they would have flown in the larger batch; the evaluation drops the envs
+        that have flown their quota this way.
+        """
+        ids = self._check_ids(env_ids)
+        if not ids.numel():
+            raise DroneraceError("RacingEnv.keep: keep at least one env")
+        k = ids.numel()
+        quad = Quadrotor(self.cfg.sim, k, self.device, self.generator)
+        quad.state = QuadState(*(_take_rows(x, ids) for x in self.quad.state.as_tuple()))
+        for dst, src in zip(quad.params.as_tuple(), self.quad.params.as_tuple()):
+            dst.copy_(src[ids])  # in place: a Warp step reads the buffers it adopted
+        st = self.state
+        self.state = EnvState(**{f.name: {n: _take_rows(v, ids) for n, v in st.episode_sums.items()}
+                                 if f.name == "episode_sums" else _take_rows(getattr(st, f.name), ids)
+                                 for f in fields(EnvState)})
+        self.quad, self.num_envs, self._all = quad, k, torch.arange(k, device=self.device)
+        self.world = self.world.select(ids)  # a new scene object: the camera re-packs it on its next render
+        self._corners_w = self._corners_w[ids]
+        self._corners_version = self.world.waypoints.edits.version
+        self._obs = self._obs[ids]  # the solid flag stays: a subset has no more solids than the whole
 
     def set_obstacle_density(self, density_scale: tuple[float, float]) -> None:
         """Thin the obstacle counts of the worlds drawn by later ``randomize()`` calls by u ~ U(lo, hi) per env.
@@ -350,6 +377,14 @@ class RacingEnv:
         if ids.unique().numel() != ids.numel():
             raise DroneraceError("RacingEnv: env_ids must not repeat")
         return ids
+
+
+def _take_rows(x: Tensor, ids: Tensor) -> Tensor:
+    """``x[ids]`` with the memory layout of ``x`` (its dims ordered by stride as in ``x``): a
+    (N, C) column-major state field stays column-major, so its later steps round as before."""
+    order = sorted(range(x.dim()), key=lambda d: -x.stride(d))
+    taken = x.permute(order).index_select(order.index(0), ids)  # contiguous in x's stride order
+    return taken.permute([order.index(d) for d in range(x.dim())])
 
 
 def _has_solids(world: World) -> bool:
