@@ -258,8 +258,11 @@ class RunCfg(Validated):
     """Seed of the env, policy-noise, latent-noise and minibatch generators."""
     progress_bar: bool = True
     """Show a tqdm bar with the iteration ETA."""
-    torch_threads: int = bounded(0, 0, 1024)
-    """CPU threads of torch for this process (0 = leave torch's default)."""
+    torch_threads: int = bounded(1, 0, 1024)
+    """CPU threads of torch for this process (0 = torch's default, one per core). One by default: a
+    second thread buys little on the env's small ops, and OpenMP threads spin-waiting beside another
+    busy process collapse (docs/learning.md, *Threads beside a busy machine*); a second process
+    (torchrun) uses a second core instead."""
 
 
 @dataclass

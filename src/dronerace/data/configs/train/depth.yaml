@@ -27,4 +27,3 @@ run:
   iterations: 356            # stage 2 of the shipped policy ended here (then stage 3, `depth_long`)
   save_interval: 5
   keep_checkpoints: 1000       # every checkpoint stays: benchmarks/train.py --curve reads them all
-  torch_threads: 1
