@@ -69,6 +69,9 @@ MAX_INT_DIGITS = 4300
 """Most digits of an integer in a YAML file or override (Python's own limit for reading one)."""
 MAX_SHOWN = 200
 """Most characters of a value quoted in an error message."""
+MAX_YAML_DEPTH = 50
+"""Most levels of nesting in a YAML file or override (the project's deepest config nests 5; YAML
+nested some 200 deep ended in a RecursionError of the composer)."""
 
 
 def show(value: Any, limit: int = MAX_SHOWN) -> str:
@@ -98,12 +101,15 @@ class _Refused(Exception):
 class _StrictLoader(yaml.SafeLoader):
     """The loader of every YAML the project reads (config presets, track files, levels, overrides).
 
-    ``yaml.SafeLoader`` plus four rules: anchors and aliases are refused (an alias tree of 386
+    ``yaml.SafeLoader`` plus five rules: anchors and aliases are refused (an alias tree of 386
     bytes grew to 6.5 GB), so are merge keys (``<<``) and a key given twice in one mapping (the
     second silently replaced the first), an integer of more than :data:`MAX_INT_DIGITS` digits is
-    refused instead of raising a bare ``ValueError``, and the exponent forms YAML 1.1 reads as
+    refused instead of raising a bare ``ValueError``, so is nesting deeper than
+    :data:`MAX_YAML_DEPTH` (not a ``RecursionError``), and the exponent forms YAML 1.1 reads as
     strings (``3e-4``, ``1.5e0``) are numbers.
     """
+
+    _depth = 0
 
     def compose_node(self, parent: Any, index: Any) -> Any:
         event = self.peek_event()
@@ -111,7 +117,13 @@ class _StrictLoader(yaml.SafeLoader):
             mark = "*" if isinstance(event, yaml.AliasEvent) else "&"
             raise _Refused(event.start_mark.line + 1, f"YAML anchors and aliases are not accepted "
                            f"(found {clip(mark + str(event.anchor), 60)}); write the value out")
-        return super().compose_node(parent, index)
+        if self._depth > MAX_YAML_DEPTH:
+            raise _Refused(event.start_mark.line + 1, f"YAML nested more than {MAX_YAML_DEPTH} deep")
+        self._depth += 1
+        try:
+            return super().compose_node(parent, index)
+        finally:
+            self._depth -= 1
 
     def construct_mapping(self, node: Any, deep: bool = False) -> Any:
         if isinstance(node, yaml.MappingNode):
@@ -180,9 +192,12 @@ def load_yaml(path: str | Path) -> dict:
     """Read a YAML mapping (safe types only; no anchors, aliases or duplicate keys, see
     :class:`_StrictLoader`); an empty file is ``{}``."""
     path = Path(path)
-    if not path.is_file():
-        raise ConfigError(f"{path}: file not found")
-    size = path.stat().st_size
+    try:
+        if not path.is_file():
+            raise ConfigError(f"{path}: file not found")
+        size = path.stat().st_size
+    except OSError as exc:  # a name no file system holds (ENAMETOOLONG), a folder it cannot search, ...
+        raise ConfigError(f"{clip(str(path))}: cannot read it ({exc.strerror or exc})") from None
     if size > MAX_YAML_BYTES:
         raise ConfigError(f"{path}: {size / 2**20:.1f} MiB is too large for a config or track file "
                           f"(at most {MAX_YAML_BYTES // 2**20} MiB)")
@@ -215,7 +230,11 @@ def find_preset(kind: str, preset: str, what: str, also: tuple[str, ...] = ()) -
     if path.suffix in (".yaml", ".yml"):
         return path
     path = _preset_dir(kind) / f"{preset}.yaml"
-    if not path.is_file():
+    try:
+        found = path.is_file()
+    except OSError:  # a name no file system holds (ENAMETOOLONG): no preset either
+        found = False
+    if not found:
         raise ConfigError(f"unknown {what} {show(preset)}; shipped: {', '.join([*also, *shipped_presets(kind)])}")
     return path
 

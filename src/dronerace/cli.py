@@ -1,18 +1,21 @@
 """The ``dronerace`` command. Each subcommand parses its arguments here and calls one function of
 the command layer (:mod:`dronerace.app`) or the library.
 
-User errors (:class:`dronerace.errors.DroneraceError`) are printed as one line and exit with 2.
+User errors (:class:`dronerace.errors.DroneraceError`, and an ``OSError`` of a path the system
+refuses, e.g. a name over 255 bytes) are printed as one line and exit with 2.
 """
 
 from __future__ import annotations
 
 import argparse
+import signal
 import sys
+import threading
 from collections.abc import Callable
 from pathlib import Path
 
 from dronerace import __version__
-from dronerace.cfg import MAX_SEED, shipped_presets
+from dronerace.cfg import MAX_SEED, clip, show, shipped_presets
 from dronerace.errors import DroneraceError
 
 
@@ -122,12 +125,12 @@ def _int_in(lo: int, hi: int | None) -> Callable[[str], int]:
     def parse(text: str) -> int:
         try:
             value = int(text)
-        except ValueError:
-            raise argparse.ArgumentTypeError(f"not an integer: {text!r}") from None
+        except ValueError:  # also one of more than 4300 digits
+            raise argparse.ArgumentTypeError(f"not an integer: {show(text, 60)}") from None
         if value < lo or (hi is not None and value > hi):
             top = "2^62" if hi == MAX_SEED else hi
-            raise argparse.ArgumentTypeError(f"{value} is below {lo}" if hi is None
-                                             else f"{value} is out of range [{lo}, {top}]")
+            raise argparse.ArgumentTypeError(f"{show(value, 60)} is below {lo}" if hi is None
+                                             else f"{show(value, 60)} is out of range [{lo}, {top}]")
         return value
     return parse
 
@@ -242,20 +245,39 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
+def _interrupt_once(signum: int, frame: object) -> None:
+    """The command's SIGINT handler: the first Ctrl-C raises KeyboardInterrupt, the ones after it are
+    ignored (a second Ctrl-C while the first unwound, or while "interrupted" was printed, escaped as
+    a traceback). ``dronerace train`` holds its own handler while it trains (it saves first)."""
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+    raise KeyboardInterrupt
+
+
 def main(argv: list[str] | None = None) -> int:
-    parser = build_parser()
-    args = parser.parse_args(argv)
-    if not hasattr(args, "func"):
-        parser.print_help()
-        return 0
+    ours = threading.current_thread() is threading.main_thread() and \
+        signal.getsignal(signal.SIGINT) is signal.default_int_handler
+    previous = signal.signal(signal.SIGINT, _interrupt_once) if ours else None
     try:
+        parser = build_parser()
+        args = parser.parse_args(argv)
+        if not hasattr(args, "func"):
+            parser.print_help()
+            return 0
         args.func(args)
     except DroneraceError as exc:
         print(f"dronerace: error: {exc}", file=sys.stderr)
         return 2
+    except OSError as exc:  # a path the user gave that the system refuses (too long, no permission, ...)
+        print(f"dronerace: error: {clip(str(exc), 400)}", file=sys.stderr)
+        return 2
     except KeyboardInterrupt:
+        if ours:  # also when a command raised it itself, or train's handler did
+            signal.signal(signal.SIGINT, signal.SIG_IGN)
         print("dronerace: interrupted", file=sys.stderr)
         return 130
+    finally:
+        if ours:
+            signal.signal(signal.SIGINT, previous)
     return 0
 
 

@@ -87,8 +87,9 @@ def test_exported_torchscript_policy(tiny_track: Path, tmp_path: Path) -> None:
 
 
 def test_unreadable_policy_file(tmp_path: Path) -> None:
+    """A file that is no zip archive is no TorchScript policy either: the checkpoint loader's diagnosis."""
     (tmp_path / "junk.pt").write_bytes(b"not a model")
-    with pytest.raises(DroneraceError, match="neither a dronerace training checkpoint nor a TorchScript"):
+    with pytest.raises(DroneraceError, match=r"junk.pt: not a readable checkpoint \(UnpicklingError"):
         evaluate(policy=str(tmp_path / "junk.pt"), out_dir=tmp_path / "run", quick=True, episodes=1,
                  track="kebab", progress=False)
 

@@ -372,3 +372,71 @@ def test_a_string_that_reads_as_a_number_survives_the_saved_config(tmp_path: Pat
     assert "weights: '1e5'" in (run / "config.yaml").read_text()
     train("state", ["run.iterations=2"], resume=run, env_factory=fake_factory())
     assert load_checkpoint(list_checkpoints(run)[-1])["config"]["encoder"]["weights"] == "1e5"
+
+
+# ---- 8. memory ----------------------------------------------------------------------------------
+
+@pytest.mark.parametrize("overrides, what", [
+    (["num_envs=1048576"], r"training with 1048576 envs x 160 steps needs about 17\d\.\d GiB"),
+    (["env.camera.width=4096", "env.camera.height=4096"], r"training with 64 envs x 160 steps, 4096x4096 camera "
+                                                           r"needs about 16\.0 GiB"),
+])
+def test_a_run_larger_than_the_memory_limit_is_refused_before_its_env_exists(
+        tmp_path: Path, monkeypatch, capsys, overrides: list[str], what: str) -> None:
+    """`train num_envs=1048576` (the allowed maximum) ended in an allocation traceback (issue)."""
+    from dronerace.env import memory
+
+    monkeypatch.setattr(memory, "machine_memory", lambda: 4 * 2**30)  # a 4 GiB machine: the limit is 3 GiB
+    built = []
+    monkeypatch.setattr(train_module, "make_env", lambda *a: built.append(a))
+    preset = "state" if "num_envs=1048576" in overrides else "cpu"
+    assert main(["train", "--config", preset, *overrides, "--run-dir", str(tmp_path / "run")]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and re.search(what, err), err
+    assert "more than the limit of 3.0 GiB (75% of this machine's 4.0 GiB of RAM)" in err
+    assert not built and not (tmp_path / "run").exists()
+
+
+def test_a_resume_is_checked_too(tmp_path: Path, tiny: list[str], monkeypatch) -> None:
+    from dronerace.env import memory
+
+    run = _run(tmp_path, "r", tiny + ["run.iterations=1"])
+    monkeypatch.setattr(memory, "machine_memory", lambda: 2**16)  # 64 KiB: less than 4 envs' rollout
+    with pytest.raises(DroneraceError, match=r"training with 4 envs x 8 steps needs about 0 MiB of memory"):
+        train("state", ["run.iterations=2"], resume=run, env_factory=fake_factory())
+    assert [p.name for p in list_checkpoints(run)] == ["model_000001.pt"]
+
+
+# ---- 9. found by the fuzzer (benchmarks/robustness.py) -----------------------------------------
+
+DEEP_JSON = "[" * 100_000 + "]" * 100_000
+
+
+def test_deeply_nested_json_in_the_run_files_is_a_clear_error(tmp_path: Path, tiny: list[str], capsys) -> None:
+    """Found by the fuzzer: a progress.jsonl line or a meta.json nested 100,000 deep: RecursionError
+    tracebacks on `train --resume`."""
+    run = _run(tmp_path, "run", tiny + ["run.iterations=1"])
+    good = (run / "progress.jsonl").read_text()
+    (run / "progress.jsonl").write_text(DEEP_JSON + "\n" + good)
+    with pytest.raises(DroneraceError, match=r"progress.jsonl: line 1 is not a progress line \(JSON nested too "
+                                             r"deeply\)"):
+        train("state", ["run.iterations=2"], resume=run, env_factory=fake_factory())
+    (run / "progress.jsonl").write_text(good)
+    (run / "meta.json").write_text(DEEP_JSON)
+    train("state", ["run.iterations=2"], resume=run, env_factory=fake_factory())
+    assert "meta.json was damaged (JSON nested too deeply)" in capsys.readouterr().err
+    assert [p.name for p in list_checkpoints(run)][-1] == "model_000002.pt"
+
+
+@pytest.mark.parametrize("edit", [lambda s: s.pop("generator_states"), lambda s: s.update(generator_states=[]),
+                                  lambda s: s["optimizer_state_dict"].update(state=1)])
+def test_a_damaged_training_state_is_a_clear_error_on_resume(tmp_path: Path, tiny: list[str], edit) -> None:
+    """Found by the fuzzer: a checkpoint without generator_states (or with a list there): KeyError / TypeError
+    tracebacks from `train --resume`."""
+    run = _run(tmp_path, "run", tiny + ["run.iterations=1"])
+    path = run / "checkpoints" / "model_000001.pt"
+    state = torch.load(path, weights_only=True)
+    edit(state)
+    torch.save(state, path)
+    with pytest.raises(DroneraceError, match=r"model_000001.pt: its training state is damaged and cannot resume"):
+        train("state", ["run.iterations=2"], resume=run, env_factory=fake_factory())

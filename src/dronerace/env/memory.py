@@ -2,9 +2,11 @@
 
 A batch of N envs holds per env the scene's primitives, the physics and observation buffers and,
 with the camera, the depth images; an evaluation also records every env step until the last
-episode ends. Asking for more than the machine has used to end in an allocation traceback minutes
-in (``eval --track T --episodes 10000`` on a large track, a vector env of 1,048,576 envs); these
-estimates refuse it up front with the size and the limit. They are upper bounds measured on the
+episode ends, and a training run stores one rollout of every env. Asking for more than the
+machine has used to end in an allocation traceback minutes in (``eval --track T --episodes
+10000`` on a large track, a vector env or a training run of 1,048,576 envs); these estimates
+refuse it up front with the size and the limit (the machine's RAM, or less where the process runs
+under ``ulimit -v`` or in a container with a memory limit). They are upper bounds measured on the
 CPU (peak RSS of ``RacingEnv`` builds and steps; an evaluation counted as if every episode ran
 to its time limit), not exact.
 """
@@ -12,12 +14,17 @@ to its time limit), not exact.
 from __future__ import annotations
 
 import os
+import resource
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import torch
 
 from dronerace.env.config import EnvCfg, Mode
 from dronerace.errors import DroneraceError
+
+if TYPE_CHECKING:
+    from dronerace.learn.config import TrainCfg
 
 MEMORY_FRACTION = 0.75
 """Share of the machine's RAM (and of a GPU's memory) one env batch may plan to use."""
@@ -46,14 +53,51 @@ def machine_memory() -> int:
     return 0
 
 
+def process_headroom() -> tuple[int, str]:
+    """Bytes this process may still allocate under its own limits, and which limit that is: its
+    address-space limit (``ulimit -v``, RLIMIT_AS) less its current address space, or its cgroup's
+    ``memory.max`` (a container's limit) less ``memory.current``, whichever is smaller; (0, "") when
+    neither is set."""
+    found: list[tuple[int, str]] = []
+    soft, _ = resource.getrlimit(resource.RLIMIT_AS)
+    if soft != resource.RLIM_INFINITY:
+        found.append((max(soft - _status_bytes("VmSize"), 0), "address-space limit (ulimit -v)"))
+    try:
+        group = Path("/proc/self/cgroup").read_text().splitlines()[0].split("::", 1)[1]
+        folder = Path("/sys/fs/cgroup") / group.lstrip("/")
+        top = (folder / "memory.max").read_text().strip()
+        if top != "max":
+            used = int((folder / "memory.current").read_text())
+            found.append((max(int(top) - used, 0), "container's memory limit (cgroup memory.max)"))
+    except (OSError, IndexError, ValueError):
+        pass
+    return min(found) if found else (0, "")
+
+
+def _status_bytes(field: str) -> int:
+    """A ``/proc/self/status`` size field (``VmSize``, ``VmRSS``) in bytes; 0 when unknown."""
+    try:
+        for line in Path("/proc/self/status").read_text().splitlines():
+            if line.startswith(f"{field}:"):
+                return int(line.split()[1]) * 1024
+    except (OSError, ValueError, IndexError):
+        pass
+    return 0
+
+
 def memory_limit(device: str | torch.device) -> tuple[int, str]:
     """The bytes one env batch may plan to use and where the limit comes from (for messages): a
-    :data:`MEMORY_FRACTION` of the RAM, and of the GPU's memory for a CUDA device (the env's tensors
-    and an evaluation's record live there). 0 = unknown (no check)."""
+    :data:`MEMORY_FRACTION` of the RAM, of what the process's own limits leave it
+    (:func:`process_headroom`) and of the GPU's memory for a CUDA device (the env's tensors and an
+    evaluation's record live there), the smallest of these. 0 = unknown (no check)."""
     limit, source = 0, "unknown"
     ram = machine_memory()
     if ram:
         limit, source = int(MEMORY_FRACTION * ram), f"{MEMORY_FRACTION:.0%} of this machine's {gib(ram)} of RAM"
+    headroom, which = process_headroom()
+    if headroom and (not limit or MEMORY_FRACTION * headroom < limit):
+        limit = int(MEMORY_FRACTION * headroom)
+        source = f"{MEMORY_FRACTION:.0%} of the {gib(headroom)} this process's {which} leaves"
     dev = torch.device(device)
     if dev.type == "cuda" and torch.cuda.is_available():
         total = torch.cuda.get_device_properties(dev).total_memory
@@ -91,6 +135,35 @@ def record_bytes(substeps: int, num_envs: int, steps: int, replayed: int = 0, de
     substep); ``replayed`` envs also keep their actions and ``depth_px`` depth bytes per step."""
     per_step = 2 * (40 * substeps + 61) + 60 * substeps
     return num_envs * steps * per_step + replayed * steps * 2 * (16 + depth_px)
+
+
+BYTES_PER_SAMPLE = 1024
+"""Per sample of a training rollout (num_envs x ppo.num_steps_per_env): rsl_rl's storage of the
+observation groups, actions, rewards, values and the policy's distribution (measured from its
+tensors: 485 B on the state preset, 741 B with the 36x64 camera's DCE latent)."""
+
+
+def train_bytes(cfg: TrainCfg) -> int:
+    """Estimated bytes of a training run of ``cfg``: its env batch and one rollout's storage (with the
+    flat-depth encoder, a feature per camera pixel per sample at most)."""
+    from dronerace.learn.config import EncoderKind
+
+    per_sample = BYTES_PER_SAMPLE
+    if cfg.env.obs.camera and cfg.encoder.kind is EncoderKind.FLAT:
+        per_sample += 4 * cfg.env.camera.width * cfg.env.camera.height
+    samples = cfg.num_envs * cfg.ppo.num_steps_per_env
+    return env_bytes(cfg.env, cfg.num_envs, scene_prims(cfg.env)) + samples * per_sample
+
+
+def check_train_memory(cfg: TrainCfg, device: str | torch.device) -> None:
+    """Refuse a training run whose :func:`train_bytes` exceed the machine's limit, before its env exists.
+
+    Raises:
+        DroneraceError: naming the envs, the camera, the estimate and the limit.
+    """
+    camera = f", {cfg.env.camera.width}x{cfg.env.camera.height} camera" if cfg.env.obs.camera else ""
+    check_memory(train_bytes(cfg), f"training with {cfg.num_envs} envs x {cfg.ppo.num_steps_per_env} steps"
+                                   f"{camera}", device, "lower num_envs, ppo.num_steps_per_env or the camera's size")
 
 
 def check_memory(need: int, what: str, device: str | torch.device, hint: str) -> None:

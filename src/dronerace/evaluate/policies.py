@@ -30,6 +30,7 @@ from __future__ import annotations
 import difflib
 import importlib
 import warnings
+import zipfile
 from pathlib import Path
 
 import torch
@@ -154,12 +155,14 @@ def check_policy(policy: Policy, obs, num_envs: int) -> None:
 
 
 def _training_state(path: Path) -> dict | None:
-    """The contents of a dronerace training checkpoint; None if ``path`` is another kind of file.
+    """The contents of a dronerace training checkpoint; None if ``path`` may be a TorchScript policy
+    (a zip archive that is no training checkpoint).
 
     Raises:
-        DroneraceError: the file is missing, or it is an unsafe pickle (Python objects beyond
-            tensors and plain containers: ``load_checkpoint`` refuses it as "unsafe", and it is no
-            TorchScript archive either, so that is the diagnosis to report).
+        DroneraceError: the file is missing; or ``load_checkpoint``'s diagnosis of a file that cannot
+            be TorchScript either: an unsafe pickle (Python objects beyond tensors and plain
+            containers), a damaged training checkpoint, a file that is no zip archive (a raw pickle,
+            a truncated file).
     """
     from dronerace.learn.checkpoint import load_checkpoint
 
@@ -169,8 +172,8 @@ def _training_state(path: Path) -> dict | None:
         with warnings.catch_warnings():  # torch.load notes a TorchScript archive; we load those next
             warnings.simplefilter("ignore", UserWarning)
             return load_checkpoint(path)
-    except DroneraceError as exc:
-        if "unsafe checkpoint" in str(exc):  # load_checkpoint's wording for a pickle it refuses
+    except DroneraceError as exc:  # load_checkpoint's wording of an unsafe pickle and of a damaged checkpoint
+        if "unsafe checkpoint" in str(exc) or "a damaged one" in str(exc) or not zipfile.is_zipfile(path):
             raise
         return None
 

@@ -22,6 +22,7 @@ from dronerace.cfg import (
     load_yaml,
     parse_overrides,
     shipped_presets,
+    show,
     update_layers,
 )
 from dronerace.env.config import EnvCfg, env_preset_path, load_env_cfg
@@ -400,7 +401,7 @@ def train_cfg_from_dict(data: dict, source: str, overrides: dict | None = None) 
                           "(load_train_cfg, load_train_preset); this mapping must be resolved already")
     env_preset = overrides.get("env_preset", data.get("env_preset", TrainCfg.env_preset))
     if not isinstance(env_preset, str):
-        raise ConfigError(f"{source}: env_preset: expected a preset name, got {env_preset!r}")
+        raise ConfigError(f"{source}: env_preset: expected a preset name, got {show(env_preset)}")
     return update_layers(TrainCfg(env=load_env_cfg(env_preset)), [(data, source), (overrides, "command line")])
 
 

@@ -8,7 +8,7 @@ import torch
 from tensordict import TensorDict
 from torch import Tensor, nn
 
-from dronerace.cfg import update
+from dronerace.cfg import clip, update
 from dronerace.errors import DroneraceError
 from dronerace.learn.checkpoint import load_checkpoint
 from dronerace.learn.config import PolicyCfg
@@ -76,18 +76,20 @@ def policy_from_state(state: dict, source: str, device: str | torch.device = "cp
                  source)
     dims: dict[str, int] = state["obs_dims"]
     groups = [g for g in ACTOR_GROUPS if g in dims]
-    dummy = TensorDict({g: torch.zeros(1, dims[g]) for g in groups}, batch_size=[1])
-    generator = torch.Generator().manual_seed(0)  # only initializes weights that the state dict overwrites
-    actor = TrunkModel(dummy, {"actor": groups}, "actor", int(state["actor_state_dict"]["mlp.1.bias"].numel()),
-                       cfg, generator, stochastic=True, value_head=not cfg.separate_critic)
-    try:
+    try:  # a hand-edited or damaged checkpoint: weights that do not fit the sizes it declares
+        dummy = TensorDict({g: torch.zeros(1, dims[g]) for g in groups}, batch_size=[1])
+        generator = torch.Generator().manual_seed(0)  # only initializes weights that the state dict overwrites
+        actor = TrunkModel(dummy, {"actor": groups}, "actor", int(state["actor_state_dict"]["mlp.1.bias"].numel()),
+                           cfg, generator, stochastic=True, value_head=not cfg.separate_critic)
         actor.load_state_dict(state["actor_state_dict"], strict=True)
-    except RuntimeError as exc:
-        raise DroneraceError(f"{source}: actor weights do not match the saved config ({exc})") from None
-    encoder = None
-    if "depth_features" in state:
-        encoder = FlatDepth.from_spec(state["depth_features"])
-    elif "encoder_state_dict" in state:
-        encoder = VAE(*state["encoder_resolution"]).encoder
-        encoder.load_state_dict(state["encoder_state_dict"], strict=True)
+        encoder = None
+        if "depth_features" in state:
+            encoder = FlatDepth.from_spec(state["depth_features"])
+        elif "encoder_state_dict" in state:
+            encoder = VAE(*state["encoder_resolution"]).encoder
+            encoder.load_state_dict(state["encoder_state_dict"], strict=True)
+    except (RuntimeError, KeyError, TypeError, ValueError, IndexError) as exc:
+        first = str(exc).splitlines()[0] if str(exc) else ""
+        raise DroneraceError(f"{source}: the policy's weights do not match the sizes and config saved with them "
+                             f"({type(exc).__name__}: {clip(first, 200)})") from None
     return Policy(actor, encoder, groups).to(resolve_device(device))

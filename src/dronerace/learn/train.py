@@ -44,7 +44,8 @@ from tensordict import TensorDict
 from tqdm import tqdm
 
 from dronerace.atomic import WriteError, append_line, write_atomic, write_error
-from dronerace.cfg import dump_yaml, parse_overrides, to_dict, update
+from dronerace.cfg import clip, dump_yaml, parse_overrides, to_dict, update
+from dronerace.env.memory import check_train_memory
 from dronerace.errors import ConfigError, DroneraceError
 from dronerace.learn.checkpoint import (
     atomic_save,
@@ -109,6 +110,7 @@ def train(config: str = "cpu", overrides: list[str] | None = None, resume: Path 
         cfg = load_train_cfg(config, overrides)  # before the run directory exists: a refused config makes none
         if seed is not None:
             cfg = update(cfg, {"run": {"seed": seed}}, "--seed")
+        check_train_memory(cfg, device)
     else:
         run_dir = Path(resume)
         if not (run_dir / "config.yaml").is_file():
@@ -117,6 +119,7 @@ def train(config: str = "cpu", overrides: list[str] | None = None, resume: Path 
         remove_partial_saves(run_dir)
         if resume is not None:
             cfg = _load_run_cfg(run_dir, overrides)
+            check_train_memory(cfg, device)
             _progress_lines(run_dir / "progress.jsonl")  # a damaged file is refused before the env is built
             path = latest_checkpoint(run_dir)
             state = load_checkpoint(path, device)
@@ -399,18 +402,26 @@ class _Session:
             raise DroneraceError(f"{self.run_dir}: the checkpoint's observation sizes {saved} differ from the env's "
                                  f"{self.obs_dims} (was config.yaml edited, or the code changed?); it cannot resume. "
                                  "Start a new run from it with policy.warm_start=CHECKPOINT")
-        runner.alg.load(state, None, strict=True)
-        runner.current_learning_iteration = int(state["iter"])
-        own = _rank_state(state, _rank(), runner.gpu_world_size, self.run_dir)
-        gens = own["generator_states"]
-        if self.cfg.run.naive:
-            # the fixed tracks of a naive run: regenerate them from the saved pre-track state
-            self.track_state = own["track_generator_state"]
-            self.generators["env"].set_state(self.track_state.cpu())
-            with torch.inference_mode():
-                self.env.randomize()
-        for name, gen in self.generators.items():
-            gen.set_state(gens[name].cpu())  # generator states are CPU byte tensors, even for CUDA
+        try:  # a damaged or hand-edited checkpoint: a training state that does not fit this run
+            runner.alg.load(state, None, strict=True)
+            runner.current_learning_iteration = int(state["iter"])
+            own = _rank_state(state, _rank(), runner.gpu_world_size, self.run_dir)
+            gens = own["generator_states"]
+            if self.cfg.run.naive:
+                # the fixed tracks of a naive run: regenerate them from the saved pre-track state
+                self.track_state = own["track_generator_state"]
+                self.generators["env"].set_state(self.track_state.cpu())
+                with torch.inference_mode():
+                    self.env.randomize()
+            for name, gen in self.generators.items():
+                gen.set_state(gens[name].cpu())  # generator states are CPU byte tensors, even for CUDA
+        except (KeyError, TypeError, ValueError, RuntimeError, IndexError, AttributeError) as exc:
+            first = str(exc).splitlines()[0] if str(exc) else ""
+            raise DroneraceError(
+                f"{latest_checkpoint(self.run_dir)}: its training state is damaged and cannot resume "
+                f"({type(exc).__name__}: {clip(first, 200)}); resume "
+                "from an older checkpoint (move this one away) or start a new run from it with "
+                "policy.warm_start=CHECKPOINT") from None
 
 
 class _RunLog:
@@ -696,7 +707,9 @@ def _progress_line(raw: bytes) -> tuple[dict | None, str]:
     try:
         line = json.loads(raw)
     except ValueError as exc:  # JSONDecodeError, UnicodeDecodeError
-        return None, f"not JSON: {exc}"
+        return None, f"not JSON: {clip(str(exc), 200)}"
+    except RecursionError:
+        return None, "JSON nested too deeply"
     if not isinstance(line, dict):
         return None, f"a JSON {type(line).__name__}, not an object"
     for key, kinds in (("iteration", int), ("wall_s", (int, float))):
@@ -715,7 +728,9 @@ def _read_meta(path: Path) -> dict:
         meta = json.loads(path.read_bytes())
         problem = "" if isinstance(meta, dict) and isinstance(meta.get("starts"), list) else "no list of starts"
     except ValueError as exc:  # JSONDecodeError, UnicodeDecodeError
-        problem = f"not JSON: {exc}"
+        problem = f"not JSON: {clip(str(exc), 200)}"
+    except RecursionError:
+        problem = "JSON nested too deeply"
     except OSError as exc:
         problem = f"unreadable: {exc.strerror or exc}"
     if not problem:
