@@ -1,67 +1,159 @@
-"""Robustness: hostile inputs (mutated track files, malformed config overrides, odd CLI arguments)
-must be accepted or refused with a clear DroneraceError / usage error, never a traceback.
+"""Robustness: a property-based fuzzer (hypothesis) over every file format and interface the project
+reads, run through the real entry points, with an oracle beyond "no traceback".
 
-Each case derives its input from a shipped track or a valid config by random edits
-(tests/fuzz_cases.py; the test suite runs the same generators in miniature). Counts per kind:
-accepted, refused, defects (any other exception; the first traceback of each kind is printed).
+Formats (tests/fuzz/formats.py): track YAML, env and train presets, ``key=value`` overrides,
+replay ``.npz`` files, checkpoints (``.pt``), run directories (config.yaml, meta.json,
+progress.jsonl, checkpoints) on ``train --resume``, command lines of every command, the
+Gymnasium envs, and two faults: a full disk (a file-size limit) and a double Ctrl-C. Inputs are
+raw text and bytes: duplicate keys, anchors and aliases (billion laughs), merge keys, integers
+of thousands of digits, NaN and inf, hostile names (absolute paths, ``../``, NUL, very long),
+wrong types, deep nesting, tens of thousands of obstacles, truncated and flipped bytes,
+decompression bombs, hostile pickles.
 
-    .venv/bin/python benchmarks/robustness.py [--cases 10000] [--seed 0]
+Each case runs in a worker process (tests/fuzz/harness.py) under a memory cap (+2 GiB of address
+space) and is judged a defect when it (a) raises anything but a DroneraceError or argparse's
+usage exit, (b) is accepted although it breaks a documented rule (tests/fuzz/rules.py: YAML
+rules, track schema, config bounds, replay format, finite checkpoints, ...) or refused although
+it is valid by construction, (c) runs over its time bound (10 s for a loader, 30 s for a
+command), prints an error message over 2,000 characters or more than 1 MiB of output, (d)
+writes outside the places it may write (the filesystem of the sandbox is compared before and
+after), changes an input file, leaves a partial output file; or runs a pickle's payload.
 
-The 1e9-step physics soak is `benchmarks/soak.py` (its own BENCHMARKS.md section).
+    nice -n 10 .venv/bin/python benchmarks/robustness.py [--cases 10000] [--budget-min 15] [--formats a,b]
+
+``--against LABEL`` with ``PYTHONPATH=<checkout>/src`` judges another checkout (the oracle's
+validation: the code before the fixes of the issue's 20 defects); each run is kept under its
+label in benchmarks/results/robustness.json and the BENCHMARKS.md section shows all of them.
+The 1e9-step physics soak is `benchmarks/soak.py` (its own section).
 """
 
 from __future__ import annotations
 
 import argparse
-import contextlib
-import io
-import random
+import json
+import os
+import shutil
 import sys
 import tempfile
 import time
+from importlib import metadata
 from pathlib import Path
 
 HERE = Path(__file__).resolve().parent
 sys.path.insert(0, str(HERE))
 sys.path.insert(0, str(HERE.parent / "tests"))
-from _common import machine_info, write_results  # noqa: E402
-from fuzz_cases import run_case  # noqa: E402
+from _common import RESULTS, machine_info, write_results  # noqa: E402
+from fuzz import formats  # noqa: E402
+from fuzz.campaign import Tally, campaign  # noqa: E402
+from fuzz.harness import Case, Runner, Verdict  # noqa: E402
+from fuzz.issue36 import CLASSES, classify  # noqa: E402
 
-KINDS = {"track": 0.4, "override": 0.4, "cli": 0.2}
-"""Share of the cases per kind."""
+TODAY = "today"
 
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--cases", type=int, default=10_000)
+    parser.add_argument("--cases", type=int, default=10_000, help="cases per format (default 10000)")
+    parser.add_argument("--budget-min", type=float, default=15.0, help="wall minutes per format at most (default 15)")
+    parser.add_argument("--formats", default=",".join(formats.FORMATS), help="comma-separated formats")
     parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument("--against", default=TODAY, help="label of the checkout under test (default: today)")
     args = parser.parse_args()
-    rows, first = [], {}
-    t0 = time.perf_counter()
-    with tempfile.TemporaryDirectory() as tmp:
-        for kind, share in KINDS.items():
-            rng = random.Random(f"{args.seed}-{kind}")
-            n = round(args.cases * share)
-            defects = 0
-            for _ in range(n):
-                with contextlib.redirect_stderr(io.StringIO()), contextlib.redirect_stdout(io.StringIO()):
-                    failure = run_case(kind, rng, Path(tmp))
-                if failure is not None:
-                    defects += 1
-                    first.setdefault(kind, failure)
-            rows.append({"kind": kind, "cases": n, "defects": defects})
-            print(rows[-1], flush=True)
-    for kind, tb in first.items():
-        print(f"--- first defect of kind {kind}:\n{tb}")
-    wall = time.perf_counter() - t0
+    import dronerace
+
+    source = str(Path(dronerace.__file__).resolve().parent.parent)
+    root = Path(tempfile.mkdtemp(prefix="drfuzz-"))
+    (root / "canary").mkdir()
+    (root / "canary" / "victim.png").write_bytes(b"not to be overwritten")
+    (root / "canary" / "victim.yaml").write_text("name: victim\n")
+    runner = Runner(root)
+    load0 = os.getloadavg()[0]
+    state, answer = runner.call("templates", None, 600)
+    if state != "ok":
+        raise SystemExit(f"the worker could not make the templates ({state}: {answer})")
+    templates = formats.Templates(root=str(root), **answer)
+    rows = []
+    try:
+        for fmt in args.formats.split(","):
+            found: dict[int, str] = {}
+
+            def on_case(tally: Tally, case: Case, verdict: Verdict, fmt: str = fmt, found: dict = found) -> None:
+                for c in (classify(case, verdict) or [0]) if verdict.defects else []:
+                    found.setdefault(c, verdict.detail[:1500])
+                if tally.cases % 500 == 0:
+                    print(f"  {fmt}: {tally.cases} cases, {tally.defective} defective", flush=True)
+
+            strategy = formats.FORMATS[fmt](templates)
+            tally = campaign(fmt, strategy, runner, args.cases, args.seed, args.budget_min * 60, on_case)
+            rows.append(_row(tally, found))
+            print(json.dumps({k: v for k, v in rows[-1].items() if k != "first"}), flush=True)
+    finally:
+        runner.close()
+        shutil.rmtree(root, ignore_errors=True)
+    path = RESULTS / "robustness.json"
+    payload = {"runs": (json.loads(path.read_text()) if path.exists() else {}).get("runs", {})}
+    kept = [r for r in payload["runs"].get(args.against, {}).get("formats", [])
+            if r["format"] not in {row["format"] for row in rows}]  # a run of some formats keeps the others
+    rows = sorted(kept + rows, key=lambda r: list(formats.FORMATS).index(r["format"]))
+    payload["runs"][args.against] = {
+        "label": args.against, "source": source, "machine": machine_info("cpu"), "load_1min_before": load0,
+        "load_1min_after": os.getloadavg()[0], "seed": args.seed, "cases_per_format": args.cases,
+        "budget_min_per_format": args.budget_min, "hypothesis": metadata.version("hypothesis"),
+        "wall_s": sum(r["wall_s"] for r in rows), "formats": rows,
+        "issue_classes_found": sorted({c for r in rows for c in r["issue_classes"]}),
+        "new_defects": next((r["new_defect"] for r in rows if r.get("new_defect")), None)}
+    print(write_results("robustness", payload, markdown(payload)))
+
+
+def _row(tally: Tally, found: dict[int, str]) -> dict:
+    return {"format": tally.format, "cases": tally.cases, "accepted": tally.status["accepted"],
+            "refused": tally.status["refused"], "defective_cases": tally.defective, "defects": dict(tally.defects),
+            "entries": dict(tally.entries), "wall_s": round(tally.wall_s, 1), "case_s": round(tally.case_s, 1),
+            "stopped": tally.stopped, "issue_classes": sorted(c for c in found if c),
+            "new_defect": found.get(0), "first": tally.first}
+
+
+def markdown(payload: dict) -> str:
+    """The BENCHMARKS.md section, from the result file."""
     lines = ["## robustness", "",
-             f"`benchmarks/robustness.py --cases {args.cases} --seed {args.seed}`: {sum(r['cases'] for r in rows)} "
-             f"generated hostile inputs in {wall:.0f} s; a defect is any exception other than a DroneraceError "
-             "(ConfigError included) or argparse's usage exit. The physics soak: section soak (benchmarks/soak.py).", "",
-             "| kind | cases | defects |", "|---|---|---|"]
-    lines += [f"| {r['kind']} | {r['cases']} | {r['defects']} |" for r in rows]
-    print(write_results("robustness", {"machine": machine_info("cpu"), "seed": args.seed, "wall_s": wall,
-                                       "rows": rows}, "\n".join(lines)))
+             "`benchmarks/robustness.py` (hypothesis; tests/fuzz/): hostile raw inputs for every format the project "
+             "reads, through the real entry points (loaders, and for a sample the commands `track show`, `eval "
+             "--quick`, `export`, `replay`, `train` for one tiny iteration, `train --resume`), each case in a worker "
+             "under a memory cap (+2 GiB). A **defect** is (a) any exception but a DroneraceError or a usage exit, "
+             "(b) an accepted input that breaks a documented rule (YAML: no duplicate keys, anchors, aliases, merge "
+             "keys or integers over 4300 digits; the track schema; config bounds; the replay format; finite "
+             "checkpoints; `--config`/`--run-dir` refused with `--resume`, ...) or a refusal of an input valid by "
+             "construction, (c) over 10 s (loader) or 30 s (command), an error message over 2,000 characters or "
+             "over 1 MiB of output, (d) a write outside the named output, a changed input file, a partial output "
+             "file (a full disk), a pickle's payload that ran. The physics soak: section soak (benchmarks/soak.py).",
+             ""]
+    for label, run in payload["runs"].items():
+        m = run["machine"]
+        title = "today's code" if label == TODAY else f"`{label}` (PYTHONPATH={run['source']})"
+        lines += [f"**{title}**: {sum(r['cases'] for r in run['formats'])} cases in {run['wall_s'] / 60:.0f} min on "
+                  f"{m['cpu']} ({m['cores']} cores, shared; 1-min load {run['load_1min_before']:.2f} before, "
+                  f"{run['load_1min_after']:.2f} after), torch {m['torch']}, python {m['python']}, hypothesis "
+                  f"{run['hypothesis']}, {m['date']}; seed {run['seed']}, at most {run['cases_per_format']} cases or "
+                  f"{run['budget_min_per_format']:g} min per format.", "",
+                  "| format | cases | accepted | refused | defective cases | defect kinds | cases/s | note |",
+                  "|---|---|---|---|---|---|---|---|"]
+        for r in run["formats"]:
+            kinds = ", ".join(f"{k} {n}" for k, n in sorted(r["defects"].items())) or "-"
+            rate = r["cases"] / r["wall_s"] if r["wall_s"] else 0
+            note = "" if r["stopped"] == "all cases ran" else r["stopped"]
+            lines.append(f"| {r['format']} | {r['cases']} | {r['accepted']} | {r['refused']} | {r['defective_cases']} | "
+                         f"{kinds} | {rate:.1f} | {note} |")
+        found = run["issue_classes_found"]
+        if label != TODAY or found:
+            lines += ["", f"Defect classes of the issue found: **{len(found)} of {len(CLASSES)}**"
+                      + (": " + "; ".join(f"{c}. {CLASSES[c]}" for c in found) if found else "") + "."]
+            missed = [c for c in CLASSES if c not in found]
+            if missed:
+                lines.append("Not found: " + "; ".join(f"{c}. {CLASSES[c]}" for c in missed) + ".")
+        if run.get("new_defects"):
+            lines.append(f"Defects outside the issue's classes, first one: `{run['new_defects'][:300]}`")
+        lines.append("")
+    return "\n".join(lines)
 
 
 if __name__ == "__main__":

@@ -1,18 +1,82 @@
-"""Hostile input in miniature (benchmarks/robustness.py runs >= 10,000 cases): mutated track files,
-malformed config overrides and odd CLI arguments are accepted or refused with a clear error, never
-a traceback."""
+"""The fuzzer in miniature (benchmarks/robustness.py runs >= 10,000 cases per format): a few
+derandomized hypothesis cases of every format through the real entry points, judged by the same
+oracle, must show no defect; and the oracle flags planted defects of each kind it looks for."""
 
 from __future__ import annotations
 
-import random
+import os
+import time
+from pathlib import Path
 
 import pytest
-from fuzz_cases import run_case
+from fuzz import entries, formats, harness
+from fuzz.campaign import campaign
+from fuzz.harness import Case, Outcome, Runner
+
+SLICE = {"track": 25, "env_config": 25, "train_config": 25, "override": 25, "replay": 15, "checkpoint": 12,
+         "run_dir": 6, "cli": 8, "gym": 25, "disk": 3, "interrupt": 2}
+"""Cases per format in the test suite (the whole file runs in about 30 s on 2 shared cores)."""
 
 
-@pytest.mark.parametrize("kind", ["track", "override", "cli"])
-def test_hostile_inputs_never_raise_a_traceback(kind, tmp_path, capsys):
-    rng = random.Random(f"robustness-{kind}")
-    failures = [f for f in (run_case(kind, rng, tmp_path) for _ in range(120)) if f is not None]
-    capsys.readouterr()
-    assert not failures, failures[0]
+@pytest.fixture(scope="module")
+def sandbox(tmp_path_factory) -> tuple[Runner, formats.Templates]:
+    root = tmp_path_factory.mktemp("fuzz")
+    (root / "canary").mkdir()
+    (root / "canary" / "victim.png").write_bytes(b"not to be overwritten")
+    runner = Runner(root)
+    state, answer = runner.call("templates", None, 300)
+    assert state == "ok", answer
+    yield runner, formats.Templates(root=str(root), **answer)
+    runner.close()
+
+
+@pytest.mark.parametrize("fmt", list(SLICE))
+def test_no_defect_in_a_slice_of_every_format(sandbox, fmt: str) -> None:
+    runner, templates = sandbox
+    tally = campaign(fmt, formats.FORMATS[fmt](templates), runner, SLICE[fmt], 0, derandomize=True)
+    assert tally.cases == SLICE[fmt]
+    assert not tally.defective, "\n\n".join(tally.first.values())
+
+
+# ------------------------------------------------------------------ the oracle flags what it must
+
+
+def _planted(case: Case, where: Path) -> Outcome:
+    """An entry point with the defect ``case.args["plant"]``."""
+    plant = case.args["plant"]
+    if plant == "traceback":
+        raise ValueError("a raw error")
+    if plant == "slow":
+        time.sleep(case.limit_s + 0.05)
+    if plant == "long message":
+        return Outcome("refused", "x" * 3000)
+    if plant == "write outside":
+        (where / "escaped.png").write_bytes(b"\x89PNG")
+    if plant == "input modified":
+        (where / "in" / "track.yaml").write_text("changed: true\n")
+    if plant == "partial output":
+        (where / "out" / "report.html").write_text("<html><body>cut sho")
+    if plant == "code executed":
+        (where.parent / harness.MARKER).mkdir()
+    if plant == "output flood":
+        os.write(1, b"x" * (harness.MAX_OUTPUT + 1))
+    return Outcome("refused" if plant in ("false refusal", "bad refusal") else "accepted", "refused")
+
+
+@pytest.mark.parametrize("plant, case_kw", [
+    ("traceback", {}), ("slow", {"limit_s": 0.05}), ("long message", {}), ("write outside", {}),
+    ("input modified", {}), ("partial output", {}), ("code executed", {}), ("output flood", {}),
+    ("false refusal", {"must_accept": True}), ("bad refusal", {"refusal_says": ("unsafe",)}),
+    ("silent accept", {"must_refuse": ("a rule",)}),
+    ("silent accept", {"yaml_inputs": ("in/track.yaml",)}),
+])
+def test_the_oracle_flags_each_kind_of_defect(tmp_path: Path, monkeypatch, plant: str, case_kw: dict) -> None:
+    """Each kind of defect, planted in a fake entry point, is judged a defect of that kind (the YAML
+    rules: a duplicate key in an accepted file)."""
+    monkeypatch.setitem(entries.ENTRIES, "planted", _planted)
+    files = {"in/track.yaml": b"name: a\nname: b\nwaypoints: []\n"}
+    case = Case("test", "planted", files, {"plant": plant}, **case_kw)
+    verdict = harness.execute(case, tmp_path)
+    assert plant in verdict.defects, verdict
+    clean = harness.execute(Case("test", "planted", {"in/track.yaml": b"name: a\n"}, {"plant": "none"}), tmp_path)
+    assert clean.defects == [], clean
