@@ -57,3 +57,32 @@ def test_pretrain_flags_set_the_config_fields(monkeypatch, capsys, tmp_path):
     assert (out_dir, device) == (tmp_path, "cpu")
     assert main(["pretrain-encoder", "robot_radius=9"]) == 2
     assert "command line: robot_radius: 9.0 is out of range [0, 5]" in capsys.readouterr().err
+
+
+
+def test_eval_and_fly_step_the_env_on_one_torch_thread_unless_told(monkeypatch, capsys):
+    """eval and fly set torch's threads before they step the env: 1 by default, --threads N on request;
+    0 is a usage error (the commands' work is stubbed: only the thread setting is under test)."""
+    from pathlib import Path
+
+    import torch
+
+    import dronerace.app.evaluate as app_eval
+    import dronerace.app.manoeuvre as app_manoeuvre
+
+    seen: list[int] = []
+    monkeypatch.setattr(app_eval, "evaluate", lambda **kw: seen.append(torch.get_num_threads()) or Path("x"))
+    monkeypatch.setattr(app_manoeuvre, "fly_manoeuvre", lambda **kw: seen.append(torch.get_num_threads()))
+    monkeypatch.setattr(app_manoeuvre, "format_summary", lambda summary: "")
+    before = torch.get_num_threads()
+    try:
+        for command in (["eval", "--quick"], ["fly"]):
+            torch.set_num_threads(2)
+            assert main(command) == 0 and seen[-1] == 1
+            torch.set_num_threads(1)
+            assert main(command + ["--threads", "2"]) == 0 and seen[-1] == 2
+            with pytest.raises(SystemExit) as exc:
+                main(command + ["--threads", "0"])
+            assert exc.value.code == 2 and "--threads" in capsys.readouterr().err
+    finally:
+        torch.set_num_threads(before)

@@ -19,7 +19,17 @@ from dronerace.cfg import MAX_SEED, clip, show, shipped_presets
 from dronerace.errors import DroneraceError
 
 
+def _threads(args: argparse.Namespace) -> None:
+    """torch's CPU threads for a command that steps the env (``--threads``, default 1): two OpenMP
+    threads spin-wait and collapse beside another busy process (docs/learning.md, *Threads beside a
+    busy machine*), and the env's small ops gain little from a second one on an idle machine."""
+    import torch
+
+    torch.set_num_threads(args.threads)
+
+
 def _cmd_fly(args: argparse.Namespace) -> None:
+    _threads(args)
     if args.track is None:
         from dronerace.app.manoeuvre import fly_manoeuvre, format_summary
 
@@ -93,6 +103,7 @@ def _cmd_export(args: argparse.Namespace) -> None:
 
 
 def _cmd_eval(args: argparse.Namespace) -> None:
+    _threads(args)
     from dronerace.app.evaluate import evaluate
 
     run_dir = evaluate(suite=args.suite, policy=args.policy, out_dir=args.out, quick=args.quick,
@@ -160,6 +171,8 @@ def build_parser() -> argparse.ArgumentParser:
     fly.add_argument("--seed", type=_seed, default=0)
     fly.add_argument("--without-obstacles", action="store_true",
                      help="fly --track with its gates only, the track file's obstacles left out")
+    fly.add_argument("--threads", type=_int_in(1, 1024), default=1,
+                     help="torch CPU threads (default 1: a second spin-waits beside any other busy process)")
     fly.set_defaults(func=_cmd_fly)
 
     track = sub.add_parser("track", help="inspect tracks")
@@ -231,6 +244,8 @@ def build_parser() -> argparse.ArgumentParser:
     ev.add_argument("--seed", type=_seed, default=0)
     ev.add_argument("--record", type=_count, default=0, metavar="N",
                     help="keep N episodes per case for `dronerace replay` (RUN/replays/; default 0)")
+    ev.add_argument("--threads", type=_int_in(1, 1024), default=1,
+                    help="torch CPU threads (default 1: a second spin-waits beside any other busy process)")
     ev.set_defaults(func=_cmd_eval)
 
     rp = sub.add_parser("replay", help="write a recorded episode (eval --record) as a self-contained HTML viewer")
