@@ -245,8 +245,14 @@ def main(argv: list[str] | None = None) -> dict:
                              "up to ~2 min with a cold cache)")
     parser.add_argument("--eval-episodes", type=int, default=256, help="fresh segments flown at the end")
     parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument("--threads", type=int, default=1,
+                        help="torch CPU threads (default 1: a second spin-waits and collapses beside any other busy "
+                             "process; docs/gymnasium.md, *Threads*)")
     parser.add_argument("--out", type=Path, default=Path("runs/sb3-state"), help="run directory")
     args = parser.parse_args(argv)
+    if args.threads < 1:
+        parser.error(f"--threads must be >= 1, got {args.threads}")
+    torch.set_num_threads(args.threads)
 
     cfg = env_cfg("state", **{"sim.compile": args.compile})
     envs = TimeOutsAsFailures(ScaledReward(VecMonitor(Sb3VecEnv(RacingVectorEnv(cfg, args.num_envs, seed=args.seed))),
