@@ -33,6 +33,7 @@ SOURCES = {
     "shipped_hard_mirror": "policies/eval/shipped-hard-mirror.json",
     "shipped_hard_gates_only": "policies/eval/shipped-hard-gates-only.json",
     "shipped_hard_gates_only_mirror": "policies/eval/shipped-hard-gates-only-mirror.json",
+    **{f"shipped_structured_seed{s}": f"policies/eval/shipped-structured-seed{s}.json" for s in (0, 1, 2)},
 }
 """Name -> repo-relative result file."""
 STAGES = (  # stage, preset, what it learns, progress log (None: stage 1, see SOURCES["stage1"]), processes
@@ -64,6 +65,7 @@ GOALS = {  # the project's goals (must, stretch); None: no goal
     "obstacles": (None, 0.5),  # each named track with obstacles: reported / stretch
     "speed": (50.0, 70.0),  # km/h on a successful lap
     "compute": (180.0, 90.0),  # minutes, at most
+    "structured": (0.80, 0.95),  # each structured track, pooled over spawn seeds 0-2 (issue 34)
 }
 FREE_TRACKS = ("circle", "kebab", "simple_stick", "turns", "wavy_eight")
 
@@ -136,6 +138,7 @@ def results_table() -> str:
     rows.append(("named tracks with obstacles", PAPER["obstacles"],
                  ", ".join(f"{t} {r:.2f}" for t, r in zip(obst, rates)), _range([sc_rate[t] for t in obst]),
                  f"reported / ≥ {stretch} each — met on {sum(r >= stretch for r in rates)} of {len(rates)}"))
+    rows.append(structured_row())
     speeds = [c["top_speed_kmh"] for c in tr.values()]
     rows.append(("top speed: the fastest moment of any episode, crashes included", PAPER["speed"],
                  f"level 1: {lv['level-1']['top_speed_kmh']:.0f} km/h; named tracks: "
@@ -154,6 +157,20 @@ def results_table() -> str:
                  f"stretch {_met(total <= stretch)}"))
     head = ("benchmark", "paper's policy", "**dronerace shipped**", "scripted baseline", "goal (must / stretch)")
     return _markdown(head, rows)
+
+
+def structured_row() -> tuple[str, ...]:
+    """The structured suite's tracks, each pooled over the spawn seeds 0, 1 and 2."""
+    runs = [cases(load(f"shipped_structured_seed{s}")) for s in (0, 1, 2)]
+    pooled = {t: (sum(r[t]["success"]["successes"] for r in runs), sum(r[t]["success"]["trials"] for r in runs))
+              for t in runs[0]}
+    must, stretch = GOALS["structured"]
+    rates = {t: k / n for t, (k, n) in pooled.items()}
+    per = runs[0][next(iter(runs[0]))]["success"]["trials"]
+    return (f"structured tracks ({per} episodes x spawn seeds 0-2 each)", "—",
+            ", ".join(f"{t} {r:.2f}" for t, r in rates.items()), "not measured",
+            f"≥ {must:.2f} each / ≥ {stretch:.2f} — must met on {sum(r >= must for r in rates.values())} of "
+            f"{len(rates)}, stretch on {sum(r >= stretch for r in rates.values())}")
 
 
 def compute_table() -> str:
