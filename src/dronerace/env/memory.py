@@ -115,7 +115,7 @@ def scene_prims(cfg: EnvCfg) -> int:
         return len(flown_track(cfg).part_labels())
     from dronerace.world.obstacles import num_prims
 
-    return num_prims(cfg.world.obstacles, cfg.world.generator.num_waypoints)
+    return num_prims(cfg.world.obstacles, cfg.world.generator.num_waypoints, cfg.world.generator.kinds)
 
 
 def env_bytes(cfg: EnvCfg, num_envs: int, prims: int) -> int:
