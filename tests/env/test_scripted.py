@@ -93,4 +93,4 @@ def test_cli_fly_rejects_a_policy_that_is_not_a_checkpoint(tmp_path, capsys):
     bad = tmp_path / "not_a_checkpoint.pt"
     bad.write_bytes(b"junk")
     assert main(["fly", "--track", "kebab", "--policy", str(bad)]) == 2
-    assert "training checkpoint" in capsys.readouterr().err
+    assert "not a readable checkpoint" in capsys.readouterr().err
