@@ -1,11 +1,19 @@
-"""Evaluation wall time: ``dronerace eval`` end to end, per case, with the scripted baseline.
+"""Evaluation wall time: ``dronerace eval`` end to end, per case, and the env-steps each case pays for.
 
-Run:  python benchmarks/eval.py [--device cuda] [--quick]
+Run:  python benchmarks/eval.py [--policy shipped|scripted] [--device cuda] [--quick]
+                                [--baseline OLD_CHECKOUT/src]
 
 Full: the whole ``all`` suite at paper size (4 levels x 100 tracks x 10 episodes, 100 episodes
-on each shipped track), the number behind "the full suite in under an hour". ``--quick``: the
-``--quick`` suite (minutes). The scripted pilot flies state-only; a camera policy adds the
-depth rendering and the encoder to every step.
+on each shipped track, tagged hard and structured tracks included). ``--quick``: the ``--quick``
+suite (minutes; checks the script, writes nothing). ``--baseline``: first run the same suite
+with the dronerace sources at that path (e.g. a ``git worktree`` of an older commit) in its own
+process, then this checkout's, and tabulate both side by side (the same machine, one after the
+other).
+
+Per case it counts the env-steps stepped (the batch size of every ``RacingEnv.step`` call,
+summed) and the useful ones (the steps of the kept episodes, the episode table's ``steps``), and
+each env's finishing step (the step its last kept episode ended: the sum of its episodes'
+steps), whose maximum sets the case's length when every env is stepped to the end.
 """
 
 from __future__ import annotations
@@ -13,65 +21,155 @@ from __future__ import annotations
 import argparse
 import json
 import os
+import subprocess
 import sys
 import tempfile
 import time
 from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
-from _common import machine_info, write_results  # noqa: E402
+from _common import ROOT, machine_info, write_results  # noqa: E402
 
-from dronerace.app.evaluate import evaluate  # noqa: E402
-from dronerace.evaluate import rollout  # noqa: E402
+
+def worker(suite: str, policy: str, device: str, quick: bool, out: Path, run_dir: Path | None) -> None:
+    """Run the suite with the dronerace on ``sys.path`` and write its per-case numbers to ``out``;
+    the eval's run directory goes to ``run_dir`` (kept) or a temporary folder."""
+    import torch
+
+    import dronerace
+    import dronerace.app.evaluate as run_mod
+    from dronerace.env.racing_env import RacingEnv
+
+    stepped = [0]  # env-steps stepped by the case being flown
+    calls = [0]
+    step = RacingEnv.step
+
+    def counted_step(self, actions):
+        stepped[0] += actions.shape[0]
+        calls[0] += 1
+        return step(self, actions)
+
+    RacingEnv.step = counted_step
+    per_case: list[dict] = []
+    fly = run_mod.fly_case
+
+    def timed(case, *a, **k):  # wall and CPU time of each case's rollout and post-processing (no figures)
+        stepped[0] = calls[0] = 0
+        t0, c0 = time.perf_counter(), time.process_time()
+        out_case = fly(case, *a, **k)
+        wall, cpu = time.perf_counter() - t0, time.process_time() - c0
+        table = out_case.table
+        finish = torch.zeros(case.num_envs, dtype=torch.long).scatter_add(0, table.env, table.steps).float()
+        row = {"case": case.name, "episodes": case.episodes, "num_envs": case.num_envs,
+               "episodes_per_env": case.episodes_per_env, "rollout_s": wall, "cpu_s": cpu,
+               "step_calls": calls[0], "env_steps": stepped[0], "useful_env_steps": int(table.steps.sum()),
+               "finish_step_p50": float(finish.quantile(0.5)), "finish_step_p90": float(finish.quantile(0.9)),
+               "finish_step_max": float(finish.max()), "load": os.getloadavg()[0]}
+        per_case.append(row)
+        print(f"{case.name}: {case.episodes} episodes, {wall:.1f} s wall, {cpu:.1f} s CPU, "
+              f"{row['env_steps']} env-steps stepped, {row['useful_env_steps']} useful, "
+              f"load {row['load']:.1f}", flush=True)
+        return out_case
+
+    run_mod.fly_case = timed
+    load_before = os.getloadavg()[0]
+    with tempfile.TemporaryDirectory() as tmp:
+        t0, c0 = time.perf_counter(), time.process_time()
+        run_dir = run_mod.evaluate(suite, policy, run_dir or Path(tmp) / "run", quick=quick, device=device,
+                                   progress=False)
+        total, cpu = time.perf_counter() - t0, time.process_time() - c0
+        summary = json.loads((run_dir / "summary.json").read_text())
+    source = Path(dronerace.__file__).resolve().parent.parent
+    commit = subprocess.run(["git", "-C", str(source), "describe", "--always", "--dirty"], capture_output=True,
+                            text=True).stdout.strip()
+    out.write_text(json.dumps({
+        "source": str(source), "commit": commit, "total_s": total, "cpu_s": cpu,
+        "episodes": sum(c["episodes"] for c in per_case), "cases": per_case,
+        "load_before": load_before, "load_after": os.getloadavg()[0],
+        "success": {c["case"]: c["success"]["rate"] for c in summary["cases"]}}, indent=2))
+
+
+def run_variant(src: Path, args: argparse.Namespace, run_dir: Path | None = None) -> dict:
+    """One suite run in a child process with ``src`` first on its path (its eval's run directory
+    kept in ``run_dir`` if given); its worker's numbers."""
+    with tempfile.NamedTemporaryFile(suffix=".json", delete=False) as f:
+        out = Path(f.name)
+    env = dict(os.environ, PYTHONPATH=str(src))
+    cmd = [sys.executable, __file__, "--worker", str(out), "--policy", args.policy, "--device", args.device,
+           "--suite", args.suite] + (["--quick"] if args.quick else []) + (
+               ["--run-dir", str(run_dir)] if run_dir is not None else [])
+    subprocess.run(cmd, env=env, check=True)
+    result = json.loads(out.read_text())
+    out.unlink()
+    return result
+
+
+def _waste(r: dict) -> str:
+    return f"{1 - r['useful_env_steps'] / r['env_steps']:.0%}"
 
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--policy", default="shipped")
+    parser.add_argument("--suite", default="all")
     parser.add_argument("--device", default="cpu")
     parser.add_argument("--quick", action="store_true")
+    parser.add_argument("--baseline", type=Path, default=None,
+                        help="dronerace sources (the folder holding the dronerace package) to time first")
+    parser.add_argument("--baseline-result", type=Path, default=None,
+                        help="instead of running --baseline: a JSON an earlier --worker run of it wrote")
+    parser.add_argument("--worker", type=Path, default=None,
+                        help="run the suite with the dronerace on the path and write its numbers to this JSON")
+    parser.add_argument("--run-dir", type=Path, default=None,
+                        help="keep the eval's run directory (of this checkout) here")
     args = parser.parse_args()
+    if args.worker is not None:
+        worker(args.suite, args.policy, args.device, args.quick, args.worker, args.run_dir)
+        return
 
-    per_case: list[tuple[str, int, float, float]] = []
-    fly = rollout.fly_case
-
-    def timed(case, *a, **k):  # wall and CPU time of each case's rollout (figures excluded)
-        t0, c0 = time.perf_counter(), time.process_time()
-        out = fly(case, *a, **k)
-        per_case.append((case.name, case.episodes, time.perf_counter() - t0, time.process_time() - c0))
-        print(f"{case.name}: {case.episodes} episodes, {per_case[-1][2]:.1f} s wall, "
-              f"{per_case[-1][3]:.1f} s CPU, load {os.getloadavg()[0]:.1f}", flush=True)
-        return out
-
-    load_before = os.getloadavg()[0]
-    with tempfile.TemporaryDirectory() as tmp:
-        import dronerace.app.evaluate as run_mod
-
-        run_mod.fly_case = timed
-        t0, c0 = time.perf_counter(), time.process_time()
-        run_dir = evaluate("all", "scripted", Path(tmp) / "run", quick=args.quick, device=args.device,
-                           progress=False)
-        total, cpu = time.perf_counter() - t0, time.process_time() - c0
-        summary = json.loads((run_dir / "summary.json").read_text())
-    load_after = os.getloadavg()[0]
-
+    runs = {}
+    if args.baseline_result is not None:
+        runs["before"] = json.loads(args.baseline_result.read_text())
+    elif args.baseline is not None:
+        runs["before"] = run_variant(args.baseline.resolve(), args)
+    runs["after" if "before" in runs else "this"] = run_variant(ROOT / "src", args, args.run_dir)
     info = machine_info(args.device)
-    episodes = sum(n for _, n, _, _ in per_case)
-    payload = {"machine": info, "quick": args.quick, "total_s": total, "cpu_s": cpu, "episodes": episodes,
-               "cases": [{"case": c, "episodes": n, "rollout_s": s, "cpu_s": u} for c, n, s, u in per_case],
-               "load_before": load_before, "load_after": load_after,
-               "success": {c["case"]: c["success"]["rate"] for c in summary["cases"]}}
-    rows = "\n".join(f"| {c} | {n} | {s:.1f} | {u:.1f} | {n / s:.1f} |" for c, n, s, u in per_case)
-    loaded = max(load_before, load_after) > 1.5
-    md = (f"## eval\n\n`python benchmarks/eval.py{' --quick' if args.quick else ''}`: `dronerace eval "
-          f"--suite all{' --quick' if args.quick else ''} --policy scripted` end to end, "
-          f"**{total / 60:.1f} min** wall ({cpu / 60:.1f} min CPU of this process) for {episodes} "
-          "episodes (rollouts, exact clearances, figures, report); a case flown by two suites runs "
-          "once.\n\n"
-          "| case | episodes | rollout wall s | rollout CPU s | episodes/s (wall) |\n|---|---|---|---|---|\n"
-          + rows +
+    payload = {"machine": info, "policy": args.policy, "suite": args.suite, "quick": args.quick, "runs": runs}
+
+    names = list(runs)
+    head = " | ".join(f"{n} s | {n} env-steps | {n} waste" for n in names)
+    rows = []
+    for i, c in enumerate(runs[names[-1]]["cases"]):
+        cells = " | ".join(f"{runs[n]['cases'][i]['rollout_s']:.1f} | {runs[n]['cases'][i]['env_steps']:,} | "
+                           f"{_waste(runs[n]['cases'][i])}" for n in names)
+        rows.append(f"| {c['case']} | {c['episodes']} | {c['num_envs']} x {c['episodes_per_env']} | "
+                    f"{c['finish_step_p50']:.0f} / {c['finish_step_p90']:.0f} / {c['finish_step_max']:.0f} | "
+                    f"{cells} |")
+    totals = "; ".join(f"{n}: **{r['total_s'] / 60:.1f} min** wall ({r['cpu_s'] / 60:.1f} min CPU), "
+                       f"{sum(c['env_steps'] for c in r['cases']):,} env-steps stepped for "
+                       f"{sum(c['useful_env_steps'] for c in r['cases']):,} useful, 1-min load "
+                       f"{r['load_before']:.2f} before / {r['load_after']:.2f} after"
+                       + (" (**loaded**: other processes shared the cores)"
+                          if max(r["load_before"], r["load_after"]) > 1.5 else "")
+                       for n, r in runs.items())
+    baseline = (f" `before`: the sources at `{runs['before']['source']}` (commit "
+                f"{runs['before'].get('commit', '?')}), `after`: this checkout (commit "
+                f"{runs[names[-1]].get('commit', '?')}), each in its own process, one after the other."
+                if "before" in runs else "")
+    cmd = "python benchmarks/eval.py" + (" --quick" if args.quick else "") + (
+        f" --policy {args.policy}" if args.policy != "shipped" else "") + (
+        " --baseline OLD/src" if "before" in runs else "")
+    md = (f"## eval\n\n`{cmd}`: `dronerace eval --suite {args.suite}"
+          f"{' --quick' if args.quick else ''} --policy {args.policy}` end to end (rollouts, exact "
+          f"clearances, figures, report; a case flown by two suites runs once).{baseline} {totals}.\n\n"
+          "Per case: the rollout and its post-processing (figures excluded); finishing step: the env "
+          "step at which an env's last kept episode ended (median / p90 / max over the case's envs); "
+          "env-steps: envs stepped, summed over the case's steps; waste: the share of them after an "
+          "env's last kept episode.\n\n"
+          f"| case | episodes | envs x episodes | finishing step p50 / p90 / max | {head} |\n"
+          f"|---|---|---|---|{'---|---|---|' * len(names)}\n" + "\n".join(rows) +
           f"\n\nMachine: {info['cpu']}, {info['cores']} cores, torch {info['torch']} "
-          f"({info['torch_threads']} threads), device {args.device}, {info['date']}; 1-min load average "
-          f"{load_before:.2f} before / {load_after:.2f} after" + (" (taken under load: rerun)." if loaded else "."))
+          f"({info['torch_threads']} threads), device {args.device}, {info['date']}.")
     print(md)
     if not args.quick:  # --quick only checks the script
         write_results("eval", payload, md)

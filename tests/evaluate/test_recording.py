@@ -14,13 +14,14 @@ TERM = torch.tensor([[0, 1, 0, 0, 2], [0, 0, 2, 0, 1]])
 
 
 def _finish(rec: Recorder):
-    out = rec.finish()
+    out = rec.finish(N)
     out.clearance_body = out.clearance - 1
     return out
 
 
 def _record() -> Recorder:
     rec = Recorder()
+    envs = torch.arange(N)
     for t in range(T):
         speed = torch.full((N, S), float(t)) + torch.tensor([[0.0], [10.0]])
         rec.record(StepRecord(
@@ -28,7 +29,8 @@ def _record() -> Recorder:
             pos_w=torch.full((N, S, 3), float(t)), quat_w=torch.zeros(N, S, 4),
             done=DONE[:, t], termination=TERM[:, t],
             crash_with=torch.full((N,), CRASH_GROUND), crash_prim=torch.full((N,), -1),
-            crash_substep=torch.full((N,), -1), end_substep=torch.full((N,), S - 1), gates_passed=torch.tensor([t, 2 * t])))
+            crash_substep=torch.full((N,), -1), end_substep=torch.full((N,), S - 1),
+            gates_passed=torch.tensor([t, 2 * t])), envs)
     return rec
 
 
@@ -66,9 +68,30 @@ def test_episode_index() -> None:
 
 def test_split_needs_body_clearance() -> None:
     with pytest.raises(ValueError, match="clearance_body"):
-        split_episodes(_record().finish(), 2, plot_envs=torch.tensor([0]))
+        split_episodes(_record().finish(N), 2, plot_envs=torch.tensor([0]))
 
 
 def test_finish_without_steps() -> None:
     with pytest.raises(ValueError, match="no step"):
-        Recorder().finish()
+        Recorder().finish(N)
+
+
+def test_finish_pads_dropped_envs_and_split_ignores_the_padding() -> None:
+    # the stream of _record with env 0 dropped after its second episode (t = 3): t = 4 holds env 1
+    # alone, its row 0; env 0's t = 4 is zeros, done False; replayed actions cover env 0 only
+    full, rec, envs = _record(), Recorder(), torch.arange(N)
+    for t, step in enumerate(full._steps):
+        step.actions = torch.full((1, 4), float(t))
+        if t == 4:
+            envs = torch.tensor([1])
+            step = StepRecord(**{k: None if v is None else v[1:] for k, v in vars(step).items()})
+            step.actions = torch.zeros(0, 4)
+        rec.record(step, envs)
+    out = _finish(rec)
+    assert out.speed.shape == (N, T, S) and out.actions.shape == (1, T, 4)
+    assert out.speed[0, 4].tolist() == [0, 0] and not bool(out.done[0, 4]) and out.speed[1, 4].tolist() == [14, 14]
+    assert out.actions[0, :, 0].tolist() == [0, 1, 2, 3, 0]
+    want = _finish(_record())
+    plot = torch.tensor([0, 1])
+    for a, b in zip(split_episodes(out, 2, plot)[:2], split_episodes(want, 2, plot)[:2]):
+        assert all(torch.equal(getattr(a, f), getattr(b, f)) for f in vars(a))

@@ -56,7 +56,7 @@ def test_depth_frames_are_quantized_and_subsampled() -> None:
     frames = _depth_u8(TensorDict({"depth": depth}, batch_size=[3]), 2)
     assert frames.shape == (2, 34, 60) and frames.dtype == torch.uint8  # stride 8: at most 64 px wide
     assert frames[0, 0, 0] == 0 and frames[0, -1, -1] == round(255 * float(depth[0, 0, 264, 472]))
-    assert _depth_u8(TensorDict({"depth": depth}, batch_size=[3]), 0) is None  # not recording
+    assert _depth_u8(TensorDict({"depth": depth}, batch_size=[3]), 0).shape == (0, 34, 60)  # none left flying
     assert _depth_u8(TensorDict({}, batch_size=[3]), 2) is None  # no camera
 
 

@@ -53,3 +53,70 @@ def test_case_env_cfg() -> None:
     cfg = case_env_cfg(base, track)
     assert (cfg.episode.mode, cfg.episode.track, cfg.episode.obstacles) == (Mode.TRACK, "kebab", True)
     assert cfg.episode.max_steps == 1500
+
+
+def _fly_both(case, policy: str, base, monkeypatch, record: int = 0):
+    """``fly_case`` as it runs (finished envs dropped) and with every env stepped to the end (the
+    rollout before dropping), with the env-steps each stepped."""
+    from dronerace.env import rollout as env_rollout
+    from dronerace.env.racing_env import RacingEnv
+    from dronerace.evaluate import rollout as eval_rollout
+
+    stepped = [0]
+    step = RacingEnv.step
+
+    def counted(self, actions):
+        stepped[0] += actions.shape[0]
+        return step(self, actions)
+
+    monkeypatch.setattr(RacingEnv, "step", counted)
+    dropped = eval_rollout.fly_case(case, policy, base, "cpu", record=record)
+    dropped_steps, stepped[0] = stepped[0], 0
+    monkeypatch.setattr(eval_rollout, "rollout",
+                        lambda *a, **k: env_rollout.rollout(*a, **{**k, "drop_finished": False}))
+    full = eval_rollout.fly_case(case, policy, base, "cpu", record=record)
+    return dropped, dropped_steps, full, stepped[0]
+
+
+def _rows_equal(a, b, rows: torch.Tensor) -> bool:
+    return all(torch.equal(getattr(a, f)[rows], getattr(b, f)[rows]) for f in vars(a))
+
+
+def test_dropping_finished_envs_keeps_every_episode_of_a_one_episode_case(monkeypatch) -> None:
+    # the shipped depth policy on kebab, 6 drones: the table, the plotted trajectories and the
+    # replays are those of stepping all envs to the last one's end, bit for bit; the substep samples'
+    # norms and means round by the env's row in the batch (vectorized lanes or the scalar tail),
+    # so they agree to float32 rounding
+    from dataclasses import replace
+
+    from dronerace.app.evaluate import _base_cfg
+
+    (case,) = build_cases("all", QUICK, seed=5, track="kebab", episodes=6)
+    case = replace(case, timeout_s=8.0)
+    dropped, n_dropped, full, n_full = _fly_both(case, "shipped", _base_cfg("shipped", None, None), monkeypatch,
+                                                 record=2)
+    assert _rows_equal(dropped.table, full.table, torch.arange(case.episodes))
+    for name in vars(full.samples):
+        torch.testing.assert_close(getattr(dropped.samples, name), getattr(full.samples, name), rtol=1e-6, atol=1e-6)
+    assert [(t.env, t.index, t.termination) for t in dropped.trajectories] == \
+        [(t.env, t.index, t.termination) for t in full.trajectories]
+    assert all(torch.equal(a.pos_w, b.pos_w) for a, b in zip(dropped.trajectories, full.trajectories))
+    for a, b in zip(dropped.replays, full.replays, strict=True):
+        assert (a.env, a.index, a.termination) == (b.env, b.index, b.termination)
+        assert all((x is None and y is None) or (x == y).all() for x, y in
+                   ((a.pos_w, b.pos_w), (a.actions, b.actions), (a.depth, b.depth)))
+    assert int(full.table.steps.sum()) == n_dropped < n_full  # exactly the kept episodes' steps
+
+
+def test_dropping_finished_envs_keeps_the_first_episodes_of_a_level_case(monkeypatch) -> None:
+    # later episodes re-spawn from the shared generator, which the dropped envs no longer draw
+    # from: only the first episode of every env is the same with and without dropping
+    from dataclasses import replace
+
+    (case,) = build_cases("all", QUICK, seed=1, level=2, tracks_per_level=4, episodes=3)
+    case = replace(case, timeout_s=4.0)
+    dropped, n_dropped, full, n_full = _fly_both(case, "scripted", load_env_cfg("state"), monkeypatch)
+    first = (full.table.index == 0).nonzero().squeeze(-1)
+    assert _rows_equal(dropped.table, full.table, first)
+    assert torch.equal(dropped.table.env, full.table.env) and torch.equal(dropped.table.index, full.table.index)
+    assert int(dropped.table.steps.sum()) == n_dropped < n_full

@@ -1,10 +1,12 @@
 """Episode recorder: what one rollout keeps per env step, and how it splits into episodes.
 
-The rollout appends one :class:`StepRecord` per env step (device tensors, no host sync). At the
-end, :meth:`Recorder.finish` moves everything to the CPU once and :func:`split_episodes` cuts
-the per-env streams into episodes: each env runs ``episodes_per_env`` episodes back to back on
-its own track (the env re-spawns a finished drone itself), and anything an env flies after its
-quota is ignored.
+The rollout appends one :class:`StepRecord` per env step (device tensors, no host sync), of the
+envs still flying: the evaluation drops an env from the batch once it has flown its quota
+(:func:`dronerace.env.rollout.rollout` with ``drop_finished``). At the end, :meth:`Recorder.finish`
+moves everything to the CPU once, into (N, T) streams whose steps after an env was dropped are
+zeros, and :func:`split_episodes` cuts the per-env streams into episodes: each env runs
+``episodes_per_env`` episodes back to back on its own track (the env re-spawns a finished drone
+itself), and anything an env flies (or holds as zeros) after its quota is ignored.
 """
 
 from __future__ import annotations
@@ -20,7 +22,8 @@ from dronerace.evaluate.metrics import CRASH_NONE, SampleTable
 
 @dataclass
 class StepRecord:
-    """One env step of N envs with S physics substeps."""
+    """One env step of the K envs still flying, with S physics substeps (rows in the order of the
+    step's ``envs``, see :meth:`Recorder.record`)."""
 
     speed: Tensor
     """(N, S) m/s: world-frame linear speed at each substep."""
@@ -51,17 +54,18 @@ class StepRecord:
     gates_passed: Tensor
     """(N,) long: waypoints passed in the episode so far, counted before any re-spawn."""
     actions: Tensor | None = None
-    """(K, 4) AETR in [-1, 1] of the K replayed envs (the clipped policy output), or None when
-    no replay is recorded (then nothing is kept)."""
+    """(R, 4) AETR in [-1, 1] of the R replayed envs still flying, the first R rows (the clipped
+    policy output), or None when no replay is recorded (then nothing is kept)."""
     depth: Tensor | None = None
-    """(K, H, W) uint8 of the K replayed envs: the depth frame the policy saw before choosing
-    this step's action, ``round(255 * normalized depth)``; None without replay or camera."""
+    """(R, H, W) uint8 of the R replayed envs still flying: the depth frame the policy saw before
+    choosing this step's action, ``round(255 * normalized depth)``; None without replay or camera."""
 
 
 @dataclass
 class Recording:
     """A whole rollout on the CPU: the fields of :class:`StepRecord` stacked along T env steps,
-    each (N, T, ...), plus the body-box clearance filled in after the rollout."""
+    each (N, T, ...) (zeros, ``done`` False, at the steps after an env was dropped), plus the
+    body-box clearance filled in after the rollout."""
 
     speed: Tensor
     ang_speed: Tensor
@@ -123,21 +127,42 @@ class Recorder:
 
     def __init__(self) -> None:
         self._steps: list[StepRecord] = []
+        self._envs: list[Tensor] = []
 
-    def record(self, step: StepRecord) -> None:
+    def record(self, step: StepRecord, envs: Tensor) -> None:
+        """Append one step. envs: (K,) long, ascending: the env of each of the step's rows (the
+        rollout's ``Transition.envs``, the same tensor object until envs are dropped); a field of
+        R < K rows (the replayed envs) holds the envs ``envs[:R]``."""
         self._steps.append(step)
+        self._envs.append(envs)
 
     def __len__(self) -> int:
         return len(self._steps)
 
-    def finish(self) -> Recording:
-        """Stack the steps along T and move them to the CPU (one transfer per field); a field
-        that is None in the first step (no replay, no camera) stays None."""
+    def finish(self, num_envs: int) -> Recording:
+        """Stack the steps along T into (N, T, ...) streams on the CPU (one transfer per field and
+        run of steps with the same envs); a field that is None in the first step (no replay, no
+        camera) stays None. num_envs: N, the envs the rollout began with."""
         if not self._steps:
             raise ValueError("Recorder.finish: no step was recorded")
-        return Recording(**{f.name: None if getattr(self._steps[0], f.name) is None
-                            else torch.stack([getattr(s, f.name) for s in self._steps], 1).cpu()
-                            for f in fields(StepRecord)})
+        runs, start = [], 0  # (first step, end step, envs) of each run of steps with the same envs
+        for t in range(1, len(self._steps) + 1):
+            if t == len(self._steps) or self._envs[t] is not self._envs[start]:
+                runs.append((start, t, self._envs[start].cpu()))
+                start = t
+        out = {}
+        for f in fields(StepRecord):
+            first = getattr(self._steps[0], f.name)
+            if first is None:
+                out[f.name] = None
+                continue
+            rows = num_envs if first.shape[0] == self._envs[0].shape[0] else first.shape[0]
+            full = torch.zeros((rows, len(self._steps), *first.shape[1:]), dtype=first.dtype)
+            for lo, hi, envs in runs:
+                part = torch.stack([getattr(s, f.name) for s in self._steps[lo:hi]], 1).cpu()
+                full[envs[:part.shape[0]], lo:hi] = part
+            out[f.name] = full
+        return Recording(**out)
 
 
 def episode_index(done: Tensor, episodes_per_env: int) -> tuple[Tensor, Tensor]:

@@ -1,10 +1,13 @@
 """Fly one case: build its env, run the policy until every env has flown its episodes, record.
 
-The loop is the env's :func:`dronerace.env.rollout.rollout`; each step is recorded from its
-:class:`~dronerace.env.step_info.StepInfo` alone (the physics trace, the termination, the contact
-substep and primitive, the waypoints passed), with the case's world read once for the clearances.
-Per env step the record stays on the device: a handful of (N, S) tensors; the host syncs are the
-env's own and a completion check every :data:`CHECK_EVERY` steps.
+The loop is the env's :func:`dronerace.env.rollout.rollout` with ``drop_finished``: an env leaves
+the batch right after the step that ends its last episode, so the envs whose episodes end early
+are not stepped, recorded or post-processed while the last ones time out. Each step is recorded
+from its :class:`~dronerace.env.step_info.StepInfo` alone (the physics trace, the termination,
+the contact substep and primitive, the waypoints passed), with the flying envs' scenes for the
+clearances. Per env step the record stays on the device: a handful of (K, S) tensors of the K envs
+still flying; the host syncs are the env's own, the rollout's check of which envs are done, and
+the progress report every :data:`CHECK_EVERY` steps.
 """
 
 from __future__ import annotations
@@ -107,27 +110,32 @@ def fly_case(case: Case, policy_spec: str, base: EnvCfg, device: str,
     check_case_memory(case, base, device, record)  # before the allocation, not as its traceback
     env = RacingEnv(cfg, case.num_envs, device, seed=case.seed)
     try:
-        world = env.world  # one track per env for the whole case: re-spawns keep it
+        world = env.world  # all N tracks for the whole case (re-spawns keep them; env.world shrinks)
         policy = resolve_policy(policy_spec, env, device)
         check_policy(policy, env.get_observations(), case.num_envs)
         plot_envs = list(range(case.num_envs if case.level is None else min(PLOTTED_LEVEL_TRACKS, case.num_envs)))
         plot_idx = torch.tensor(plot_envs, device=env.device, dtype=torch.long)
         recorder = Recorder()
-        gates = torch.zeros(case.num_envs, dtype=torch.long, device=env.device)
+        gates = torch.zeros(case.num_envs, dtype=torch.long, device=env.device)  # per env, this episode
         replayed = min(record, case.num_envs)  # replays lie on envs 0..replayed-1
+        envs, flying_replayed = None, 0  # the replayed envs still flying are the first rows
         for step in rollout(env, policy, case.episodes_per_env, case.episodes_per_env * cfg.episode.max_steps,
-                            CHECK_EVERY, on_progress):
-            gates = gates + step.info.passed
+                            CHECK_EVERY, on_progress, drop_finished=True):
+            if step.envs is not envs:  # envs were dropped (or the first step)
+                envs = step.envs
+                flying_replayed = int((envs < replayed).sum()) if replayed else 0
+            passed = gates[envs] + step.info.passed
             with torch.no_grad():
-                rec_step = _step_record(world.scene, step.info, gates)
+                rec_step = _step_record(env.world.scene, step.info, passed)
                 if replayed:
-                    rec_step.actions, rec_step.depth = step.actions[:replayed].clone(), _depth_u8(step.obs, replayed)
-                recorder.record(rec_step)
-            gates = torch.where(step.info.done, 0, gates)
+                    rec_step.actions = step.actions[:flying_replayed].clone()
+                    rec_step.depth = _depth_u8(step.obs, flying_replayed)
+                recorder.record(rec_step, envs)
+            gates[envs] = torch.where(step.info.done, 0, passed)
         world = world.to("cpu")
     finally:
         env.close()
-    rec = recorder.finish()
+    rec = recorder.finish(case.num_envs)
     episode_id, active = episode_index(rec.done, case.episodes_per_env)
     rec.clearance_body = body_clearance(world.scene, hold_after(rec.pos_w, rec.end_substep),
                                         hold_after(rec.quat_w, rec.end_substep), rec.clearance, episode_id, active,
@@ -141,9 +149,9 @@ def fly_case(case: Case, policy_spec: str, base: EnvCfg, device: str,
 
 
 def _depth_u8(obs, count: int) -> Tensor | None:
-    """(count, H', W') uint8 depth frames of envs 0..count-1, ``round(255 * depth)``, subsampled to
-    at most :data:`MAX_DEPTH_WIDTH` px wide; None if there is no camera or nothing is recorded."""
-    if not count or "depth" not in obs.keys():
+    """(count, H', W') uint8 depth frames of the first ``count`` rows, ``round(255 * depth)``,
+    subsampled to at most :data:`MAX_DEPTH_WIDTH` px wide; None if there is no camera."""
+    if "depth" not in obs.keys():
         return None
     depth = obs["depth"][:count, 0]
     stride = -(-depth.shape[-1] // MAX_DEPTH_WIDTH)
@@ -151,7 +159,7 @@ def _depth_u8(obs, count: int) -> Tensor | None:
 
 
 def _step_record(scene: Scene, info: StepInfo, gates: Tensor) -> StepRecord:
-    """The record of one step. scene: the case's N envs; gates: (N,) long, passed so far this episode."""
+    """The record of one step. scene: the K envs flying; gates: (K,) long, passed so far this episode."""
     trace, prim = info.trace, info.contact_prim
     tag = scene.tag.gather(1, prim.clamp(min=0).unsqueeze(1)).squeeze(1) if scene.num_prims else prim
     crash_with = torch.where(prim >= 0, crash_code_of_tag(tag), torch.where(prim == GROUND, CRASH_GROUND, CRASH_NONE))
