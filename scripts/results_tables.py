@@ -28,7 +28,7 @@ SOURCES = {
     "shipped_hard_seed1": "policies/eval/shipped-hard-seed1.json",
     "shipped_hard_seed2": "policies/eval/shipped-hard-seed2.json",
     "scripted_levels": "policies/eval/scripted-levels.json",
-    "scripted_suites": "benchmarks/results/eval.json",  # the full-suite benchmark: the scripted pilot
+    "scripted_suites": "benchmarks/results/eval_scripted.json",  # the scripted pilot's full suites
     "stage1": "benchmarks/results/train_curve.json",  # the `state --seed 0` run (stage 1)
     "shipped_hard_mirror": "policies/eval/shipped-hard-mirror.json",
     "shipped_hard_gates_only": "policies/eval/shipped-hard-gates-only.json",
