@@ -229,3 +229,14 @@ def test_a_huge_integer_as_env_preset_is_shown_cut(tmp_path: Path) -> None:
     with pytest.raises(ConfigError) as err:
         load_train_cfg(str(preset))
     assert "env_preset: expected a preset name, got 9" in str(err.value) and len(str(err.value)) < 400
+
+
+def test_a_huge_integer_as_base_is_shown_cut(tmp_path: Path) -> None:
+    """Found: `base: <4000 digits>` in a train preset: the error quoted all of them (4097 characters)."""
+    from dronerace.learn.config import load_train_cfg
+
+    preset = tmp_path / "p.yaml"
+    preset.write_text("base: " + "9" * 4000 + "\n")
+    with pytest.raises(ConfigError) as err:
+        load_train_cfg(str(preset))
+    assert "base: expected a train preset name or a YAML path, got 9" in str(err.value) and len(str(err.value)) < 400

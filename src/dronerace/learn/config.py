@@ -18,6 +18,7 @@ from dronerace.cfg import (
     Retired,
     Validated,
     bounded,
+    clip,
     find_preset,
     load_yaml,
     parse_overrides,
@@ -341,11 +342,11 @@ def load_train_preset(path: str | Path) -> tuple[dict, str]:
     while "base" in layers[-1]:
         child, base = chain[-1], layers[-1].pop("base")
         if not isinstance(base, str) or not base.strip():
-            raise ConfigError(f"{child}: base: expected a train preset name or a YAML path, got {base!r}")
+            raise ConfigError(f"{child}: base: expected a train preset name or a YAML path, got {show(base)}")
         base_path = _base_path(base, child)
         names = " -> ".join(str(p) for p in [*chain, base_path])
         if any(base_path.resolve() == p.resolve() for p in chain):
-            raise ConfigError(f"{child}: base: {base!r} makes a cycle: {names}")
+            raise ConfigError(f"{child}: base: {show(base)} makes a cycle: {clip(names, 600)}")
         if len(chain) > MAX_BASE_DEPTH:
             raise ConfigError(f"{chain[0]}: base: a chain of more than {MAX_BASE_DEPTH} bases: {names}")
         chain.append(base_path)
