@@ -14,10 +14,11 @@ Each case runs in a worker process (tests/fuzz/harness.py) under a memory cap (+
 space) and is judged a defect when it (a) raises anything but a DroneraceError or argparse's
 usage exit, (b) is accepted although it breaks a documented rule (tests/fuzz/rules.py: YAML
 rules, track schema, config bounds, replay format, finite checkpoints, ...) or refused although
-it is valid by construction, (c) runs over its time bound (10 s for a loader, 30 s for a
-command), prints an error message over 2,000 characters or more than 1 MiB of output, (d)
-writes outside the places it may write (the filesystem of the sandbox is compared before and
-after), changes an input file, leaves a partial output file; or runs a pickle's payload.
+it is valid by construction, (c) runs over its time bound (10 CPU seconds for a loader, 30 for a
+command; the machine is shared, so wall time would measure the others' load), prints an error
+message over 2,000 characters or more than 1 MiB of output, (d) writes outside the places it may
+write (the filesystem of the sandbox is compared before and after), changes an input file, leaves a
+partial output file; or runs a pickle's payload.
 
     nice -n 10 .venv/bin/python benchmarks/robustness.py [--cases 10000] [--budget-min 15] [--formats a,b]
 
@@ -67,12 +68,10 @@ def main() -> None:
     (root / "canary" / "victim.png").write_bytes(b"not to be overwritten")
     (root / "canary" / "victim.yaml").write_text("name: victim\n")
     runner = Runner(root)
-    load0 = os.getloadavg()[0]
     state, answer = runner.call("templates", None, 600)
     if state != "ok":
         raise SystemExit(f"the worker could not make the templates ({state}: {answer})")
     templates = formats.Templates(root=str(root), **answer)
-    rows = []
     try:
         for fmt in args.formats.split(","):
             found: dict[int, str] = {}
@@ -80,29 +79,37 @@ def main() -> None:
             def on_case(tally: Tally, case: Case, verdict: Verdict, fmt: str = fmt, found: dict = found) -> None:
                 for c in (classify(case, verdict) or [0]) if verdict.defects else []:
                     found.setdefault(c, verdict.detail[:1500])
+                if any(tally.defects[kind] == 1 for kind in verdict.defects):  # the first of its kind
+                    print(f"  {fmt}: defect {verdict.defects}: {verdict.detail[:2000]}", flush=True)
                 if tally.cases % 500 == 0:
                     print(f"  {fmt}: {tally.cases} cases, {tally.defective} defective", flush=True)
 
-            strategy = formats.FORMATS[fmt](templates)
-            tally = campaign(fmt, strategy, runner, args.cases, args.seed, args.budget_min * 60, on_case)
-            rows.append(_row(tally, found))
-            print(json.dumps({k: v for k, v in rows[-1].items() if k != "first"}), flush=True)
+            load = os.getloadavg()[0]
+            tally = campaign(fmt, formats.FORMATS[fmt](templates), runner, args.cases, args.seed,
+                             args.budget_min * 60, on_case)
+            row = _row(tally, found) | {"load_1min_before": load, "load_1min_after": os.getloadavg()[0],
+                                        "date": time.strftime("%Y-%m-%d %H:%M")}
+            print(json.dumps({k: v for k, v in row.items() if k != "first"}), flush=True)
+            print(_save(args, source, row))  # after each format: a later crash keeps it
     finally:
         runner.close()
         shutil.rmtree(root, ignore_errors=True)
+
+
+def _save(args: argparse.Namespace, source: str, row: dict) -> Path:
+    """Put ``row`` (one format) into the run ``args.against`` of the result file (the run's other
+    formats are kept) and rewrite the BENCHMARKS.md section."""
     path = RESULTS / "robustness.json"
     payload = {"runs": (json.loads(path.read_text()) if path.exists() else {}).get("runs", {})}
-    kept = [r for r in payload["runs"].get(args.against, {}).get("formats", [])
-            if r["format"] not in {row["format"] for row in rows}]  # a run of some formats keeps the others
-    rows = sorted(kept + rows, key=lambda r: list(formats.FORMATS).index(r["format"]))
+    rows = [r for r in payload["runs"].get(args.against, {}).get("formats", []) if r["format"] != row["format"]]
+    rows = sorted([*rows, row], key=lambda r: list(formats.FORMATS).index(r["format"]))
     payload["runs"][args.against] = {
-        "label": args.against, "source": source, "machine": machine_info("cpu"), "load_1min_before": load0,
-        "load_1min_after": os.getloadavg()[0], "seed": args.seed, "cases_per_format": args.cases,
-        "budget_min_per_format": args.budget_min, "hypothesis": metadata.version("hypothesis"),
-        "wall_s": sum(r["wall_s"] for r in rows), "formats": rows,
+        "label": args.against, "source": source, "machine": machine_info("cpu"), "seed": args.seed,
+        "cases_per_format": args.cases, "budget_min_per_format": args.budget_min,
+        "hypothesis": metadata.version("hypothesis"), "wall_s": sum(r["wall_s"] for r in rows), "formats": rows,
         "issue_classes_found": sorted({c for r in rows for c in r["issue_classes"]}),
         "new_defects": next((r["new_defect"] for r in rows if r.get("new_defect")), None)}
-    print(write_results("robustness", payload, markdown(payload)))
+    return write_results("robustness", payload, markdown(payload))
 
 
 def _row(tally: Tally, found: dict[int, str]) -> dict:
@@ -123,26 +130,27 @@ def markdown(payload: dict) -> str:
              "(b) an accepted input that breaks a documented rule (YAML: no duplicate keys, anchors, aliases, merge "
              "keys or integers over 4300 digits; the track schema; config bounds; the replay format; finite "
              "checkpoints; `--config`/`--run-dir` refused with `--resume`, ...) or a refusal of an input valid by "
-             "construction, (c) over 10 s (loader) or 30 s (command), an error message over 2,000 characters or "
+             "construction, (c) over 10 CPU s (loader) or 30 CPU s (command), an error message over 2,000 characters or "
              "over 1 MiB of output, (d) a write outside the named output, a changed input file, a partial output "
              "file (a full disk), a pickle's payload that ran. The physics soak: section soak (benchmarks/soak.py).",
              ""]
     for label, run in payload["runs"].items():
         m = run["machine"]
         title = "today's code" if label == TODAY else f"`{label}` (PYTHONPATH={run['source']})"
+        loads = [x for r in run["formats"] for x in (r["load_1min_before"], r["load_1min_after"])]
         lines += [f"**{title}**: {sum(r['cases'] for r in run['formats'])} cases in {run['wall_s'] / 60:.0f} min on "
-                  f"{m['cpu']} ({m['cores']} cores, shared; 1-min load {run['load_1min_before']:.2f} before, "
-                  f"{run['load_1min_after']:.2f} after), torch {m['torch']}, python {m['python']}, hypothesis "
-                  f"{run['hypothesis']}, {m['date']}; seed {run['seed']}, at most {run['cases_per_format']} cases or "
-                  f"{run['budget_min_per_format']:g} min per format.", "",
-                  "| format | cases | accepted | refused | defective cases | defect kinds | cases/s | note |",
-                  "|---|---|---|---|---|---|---|---|"]
+                  f"{m['cpu']} ({m['cores']} cores, shared with other work: 1-min load {min(loads):.1f}-"
+                  f"{max(loads):.1f}), torch {m['torch']}, python {m['python']}, hypothesis {run['hypothesis']}; "
+                  f"seed {run['seed']}, at most {run['cases_per_format']} cases or {run['budget_min_per_format']:g} "
+                  "min per format.", "",
+                  "| format | cases | accepted | refused | defective cases | defect kinds | cases/s | date | note |",
+                  "|---|---|---|---|---|---|---|---|---|"]
         for r in run["formats"]:
             kinds = ", ".join(f"{k} {n}" for k, n in sorted(r["defects"].items())) or "-"
             rate = r["cases"] / r["wall_s"] if r["wall_s"] else 0
             note = "" if r["stopped"] == "all cases ran" else r["stopped"]
-            lines.append(f"| {r['format']} | {r['cases']} | {r['accepted']} | {r['refused']} | {r['defective_cases']} | "
-                         f"{kinds} | {rate:.1f} | {note} |")
+            lines.append(f"| {r['format']} | {r['cases']} | {r['accepted']} | {r['refused']} | "
+                         f"{r['defective_cases']} | {kinds} | {rate:.1f} | {r['date']} | {note} |")
         found = run["issue_classes_found"]
         if label != TODAY or found:
             lines += ["", f"Defect classes of the issue found: **{len(found)} of {len(CLASSES)}**"

@@ -47,7 +47,9 @@ def _planted(case: Case, where: Path) -> Outcome:
     if plant == "traceback":
         raise ValueError("a raw error")
     if plant == "slow":
-        time.sleep(case.limit_s + 0.05)
+        end = time.process_time() + case.limit_s + 0.05
+        while time.process_time() < end:  # the bound is in CPU seconds
+            pass
     if plant == "long message":
         return Outcome("refused", "x" * 3000)
     if plant == "write outside":

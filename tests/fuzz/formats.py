@@ -42,9 +42,9 @@ from fuzz.entries import TINY_TRAIN
 from fuzz.harness import Case
 
 CLI_LIMIT_S = 30.0
-"""s: the time bound of a command (the issue's: no case over 30 s)."""
+"""CPU s: the time bound of a command (the issue's: no case over 30 s)."""
 LOADER_LIMIT_S = 10.0
-"""s: the time bound of a loader call."""
+"""CPU s: the time bound of a loader call."""
 RESUME_ARGS = ["run.progress_bar=false"]
 TRAIN_CLI = [*TINY_TRAIN, "run.iterations=1", "run.torch_threads=1"]
 """What every sampled ``train`` command line adds: one tiny iteration of eager PPO on one thread."""
@@ -147,7 +147,8 @@ def _track(draw, t: Templates) -> Case:
     if draw(st.integers(0, 24)) == 0 or (variant == "name" and draw(st.integers(0, 3)) == 0):
         out = draw(st.sampled_from([[], ["--out", "."], ["--out", "x.png"], ["--out", "sub/x.png"]]))
         return Case("track", "cli", files, {"argv": ["track", "show", "../in/track.yaml", *out]},
-                    must_accept=must_accept, yaml_inputs=("in/track.yaml",), limit_s=CLI_LIMIT_S,
+                    must_accept=must_accept and "sub/x.png" not in out,  # no folder sub: refused
+                    yaml_inputs=("in/track.yaml",), limit_s=CLI_LIMIT_S,
                     notes=(*notes, "track show"))
     return Case("track", "load_track", files, args, must_accept=must_accept, yaml_inputs=("in/track.yaml",),
                 limit_s=LOADER_LIMIT_S, notes=tuple(notes))
@@ -365,8 +366,9 @@ def _array_edit(draw, arrays: dict[str, np.ndarray]) -> str:
         arrays[key] = a
     elif kind == "many":
         n = draw(st.sampled_from([100_001, 200_000]))
-        for k in ("prim_kind", "prim_pos_w", "prim_quat_w", "prim_size", "prim_tag"):
-            arrays[k] = np.zeros((n, *arrays[k].shape[1:]), arrays[k].dtype)
+        for k, (dtype, width) in {"prim_kind": ("i1", ()), "prim_pos_w": ("<f4", (3,)), "prim_quat_w": ("<f4", (4,)),
+                                  "prim_size": ("<f4", (3,)), "prim_tag": ("i1", ())}.items():
+            arrays[k] = np.zeros((n, *width), dtype)  # the documented shapes, whatever earlier edits did
         key = "P"
     elif kind == "object":
         arrays[key] = np.array([{"a": 1}, None], dtype=object)

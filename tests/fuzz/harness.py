@@ -12,8 +12,8 @@ test, which may be an older checkout on ``PYTHONPATH``). For each case the worke
    stdout and stderr (file descriptors 1 and 2) into pipes whose drain threads count the bytes;
 4. calls the entry point (:mod:`fuzz.entries`) and judges the result (:func:`judge`).
 
-The parent kills a worker that runs a case for longer than 3 x the case's time bound (the verdict
-is ``timeout``) or dies, and starts a new one.
+The parent kills a worker that runs a case for longer than 6 x the case's time bound in wall time
+(the verdict is ``timeout``) or dies, and starts a new one.
 """
 
 from __future__ import annotations
@@ -74,7 +74,8 @@ class Case:
     yaml_texts: tuple[str, ...] = ()
     """override values the YAML rules apply to."""
     limit_s: float = 10.0
-    """s: the time bound (wall clock)."""
+    """s: the time bound, in CPU seconds of the worker (wall time on a shared machine is mostly
+    other processes' load); the parent kills a case after 6 x this in wall time."""
     file_limit: int = FILE_LIMIT
     """bytes: RLIMIT_FSIZE while the case runs (small: a full disk)."""
     notes: tuple[str, ...] = ()
@@ -99,6 +100,7 @@ class Verdict:
     defects: list[str]
     detail: str
     wall_s: float
+    cpu_s: float = 0.0
 
 
 # ------------------------------------------------------------------ the parent's side
@@ -146,7 +148,7 @@ class Runner:
 
     def run(self, case: Case) -> Verdict:
         """Run and judge ``case``."""
-        kill_s = 3 * case.limit_s + 30
+        kill_s = 6 * case.limit_s + 30
         t0 = time.perf_counter()
         state, answer = self.call("case", case, kill_s)
         if state == "ok":
@@ -216,16 +218,22 @@ def execute(case: Case, root: Path) -> Verdict:
     cwd = os.getcwd()
     os.chdir(where / "out")
     capture = _Capture()
-    t0 = time.perf_counter()
+    t0, cpu0 = time.perf_counter(), _cpu_s()
     try:
         with capture, _limits(case.file_limit):
             outcome = _call(entries.ENTRIES[case.entry], case, where)
     finally:
         os.chdir(cwd)
-    wall = time.perf_counter() - t0
+    wall, cpu = time.perf_counter() - t0, _cpu_s() - cpu0
     if outcome.status == "refused" and not outcome.message:
         outcome.message = capture.error_line()
-    return judge(case, outcome, wall, capture, root, before, hashes)
+    return judge(case, outcome, wall, cpu, capture, root, before, hashes)
+
+
+def _cpu_s() -> float:
+    """CPU seconds this process has used (user + system)."""
+    usage = resource.getrusage(resource.RUSAGE_SELF)
+    return usage.ru_utime + usage.ru_stime
 
 
 def _call(fn: Any, case: Case, where: Path) -> Outcome:
@@ -249,11 +257,11 @@ def _call(fn: Any, case: Case, where: Path) -> Outcome:
         torch.set_num_threads(threads)  # a config's run.torch_threads must not outlive its case
 
 
-def judge(case: Case, outcome: Outcome, wall: float, capture: _Capture, root: Path,
+def judge(case: Case, outcome: Outcome, wall: float, cpu: float, capture: _Capture, root: Path,
           before: dict[str, tuple[int, int]], hashes: dict[str, str]) -> Verdict:
     """The oracle: (a) anything but a refusal or an acceptance, (b) an acceptance of what a
     documented rule refuses (and a refusal of what is valid by construction), (c) over the time
-    bound, an error message over :data:`MAX_MESSAGE` characters or output over :data:`MAX_OUTPUT`
+    bound (CPU seconds), an error message over :data:`MAX_MESSAGE` characters or output over :data:`MAX_OUTPUT`
     bytes, (d) a write outside the places the case may write, a changed input file, or a partial
     output file; and a hostile pickle's payload that ran."""
     from fuzz import rules
@@ -264,9 +272,9 @@ def judge(case: Case, outcome: Outcome, wall: float, capture: _Capture, root: Pa
         memory = "MemoryError" in outcome.message or "can't allocate memory" in outcome.message
         defects.append("memory" if memory else "traceback")
         detail.append(outcome.message)
-    if wall > case.limit_s:
+    if cpu > case.limit_s:
         defects.append("slow")
-        detail.append(f"{wall:.1f} s, bound {case.limit_s:g} s")
+        detail.append(f"{cpu:.1f} CPU s ({wall:.1f} s wall), bound {case.limit_s:g} CPU s")
     if outcome.status == "refused" and len(outcome.message) > MAX_MESSAGE:
         defects.append("long message")
         detail.append(f"{len(outcome.message)} characters: {outcome.message[:300]}...")
@@ -311,7 +319,7 @@ def judge(case: Case, outcome: Outcome, wall: float, capture: _Capture, root: Pa
         defects.append("code executed")
         detail.append(f"a pickle's payload created {root / MARKER}")
     head = f"{case.format}/{case.entry} {' | '.join(case.notes)} args={_brief(case.args)}"
-    return Verdict(outcome.status, defects, head + ("\n" + "\n".join(detail) if detail else ""), wall)
+    return Verdict(outcome.status, defects, head + ("\n" + "\n".join(detail) if detail else ""), wall, cpu)
 
 
 def _remove(path: Path) -> None:
