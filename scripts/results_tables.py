@@ -36,14 +36,16 @@ SOURCES = {
     **{f"shipped_structured_seed{s}": f"policies/eval/shipped-structured-seed{s}.json" for s in (0, 1, 2)},
 }
 """Name -> repo-relative result file."""
-STAGES = (  # stage, preset, what it learns, progress log (None: stage 1, see SOURCES["stage1"]), processes
-    (1, "state --seed 0", "gate racing from the state alone, obstacle-free segments", None, 1),
+STAGES = (  # stage, preset, what it learns, progress log and resolved config of the run (None: stage 1, see
+    # SOURCES["stage1"]), processes
+    (1, "state --seed 0", "gate racing from the state alone, obstacle-free segments", None, None, 1),
     (2, "depth", "to see and avoid obstacles: level-4 worlds, density curriculum",
-     "policies/two_process/depth", 2),
+     "policies/two_process/depth.progress.jsonl", "src/dronerace/data/policies/depth.config.yaml", 2),
     (3, "depth_long", "to keep racing after two gates: 6-waypoint segments",
-     "policies/two_process/depth_long", 2),
+     "policies/two_process/depth_long.progress.jsonl", "src/dronerace/data/policies/depth_long.config.yaml", 2),
     (4, "depth_union_wide", "obstacles beside, behind and between gates, tight segments, the ground near "
-     "the gates; trunk widened to 512-256-128-64", "policies/two_process/depth_union_wide", 2),
+     "the gates; trunk widened to 512-256-128-64", "policies/two_process/depth_union_wide.progress.jsonl",
+     "policies/two_process/depth_union_wide.config.yaml", 2),
 )
 """The shipped chain (scripts/train_shipped.sh: stage 1 on one process, stages 2-4 on RANKS=2)."""
 PAPER = {  # /work/shared/paper/obstacle-aware-drone-racing.tex
@@ -82,20 +84,20 @@ def cases(summary: dict) -> dict[str, dict]:
 
 def progress_end(log: str) -> dict:
     """The last line of a training run's ``progress.jsonl``."""
-    lines = (ROOT / f"{log}.progress.jsonl").read_text().splitlines()
+    lines = (ROOT / log).read_text().splitlines()
     return json.loads(lines[-1])
 
 
 def stage_compute() -> list[dict]:
     """Per stage of the shipped chain: iterations, wall minutes, samples (from the run's own files)."""
     rows = []
-    for stage, preset, what, log, ranks in STAGES:
+    for stage, preset, what, log, config, ranks in STAGES:
         if log is None:
             end = load("stage1")["points"][-1]
             it, wall_s, samples = end["iteration"], end["wall_s"], end["samples"]
         else:
             end = progress_end(log)
-            cfg = yaml.safe_load((ROOT / f"{log}.config.yaml").read_text())
+            cfg = yaml.safe_load((ROOT / config).read_text())
             it, wall_s = end["iteration"], end["wall_s"]
             samples = it * cfg["num_envs"] * ranks * cfg["ppo"]["num_steps_per_env"]
         rows.append({"stage": stage, "preset": preset, "what": what, "ranks": ranks, "iterations": it,

@@ -21,9 +21,9 @@ def test_committed_tables_are_generated(path: str) -> None:
 def test_every_source_file_is_committed_in_the_repo() -> None:
     for name, rel in results_tables.SOURCES.items():
         assert (ROOT / rel).is_file(), name
-    for _, _, _, log, _ in results_tables.STAGES:
+    for _, _, _, log, config, _ in results_tables.STAGES:
         if log is not None:
-            assert (ROOT / f"{log}.progress.jsonl").is_file() and (ROOT / f"{log}.config.yaml").is_file()
+            assert (ROOT / log).is_file() and (ROOT / config).is_file()
 
 
 def test_a_changed_number_is_caught(tmp_path, monkeypatch) -> None:

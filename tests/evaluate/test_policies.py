@@ -138,10 +138,14 @@ def test_an_unknown_policy_name_is_a_clear_error(tmp_path: Path, capsys) -> None
 
 def test_a_missing_shipped_file_is_a_clear_error(tmp_path: Path, monkeypatch) -> None:
     from dronerace.evaluate import policies
+    from dronerace.learn import shipped
 
-    monkeypatch.setattr(policies, "shipped_path", lambda: tmp_path / "shipped.pt")
+    monkeypatch.setattr(shipped, "shipped_path", lambda stage="depth_union_wide": tmp_path / f"{stage}.pt")
     with pytest.raises(DroneraceError, match="shipped policy .* is missing from the installed dronerace package"):
         policies.policy_file("shipped")
+    with pytest.raises(DroneraceError, match=r"the shipped chain's stage 'depth' .*depth\.pt is missing from the "
+                                             r"installed dronerace package \(reinstall it\)"):
+        shipped.checkpoint_file("shipped:depth")
 
 
 def test_cli_fly_takes_the_shipped_policy(tiny_track: Path, tmp_path: Path, monkeypatch, capsys) -> None:

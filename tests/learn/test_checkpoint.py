@@ -48,7 +48,7 @@ def test_discovery_and_pruning(tmp_path: Path) -> None:
 
 
 ROOT = Path(__file__).resolve().parents[2]
-KEPT = sorted([*ROOT.glob("experiments/*/*.pt"), *ROOT.glob("policies/**/*.pt"), data_path("policies", "shipped.pt")])
+KEPT = sorted([*ROOT.glob("experiments/*/*.pt"), *ROOT.glob("policies/**/*.pt"), *data_path("policies").glob("*.pt")])
 """Every checkpoint the repository keeps, saved by older code: their configs hold options retired since."""
 
 

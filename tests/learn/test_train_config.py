@@ -68,10 +68,25 @@ def test_preset_file_errors(tmp_path) -> None:
         load_train_cfg("state", ["policy.activation=gelu"])
 
 
-def test_every_shipped_preset_loads_and_the_close_stages_differ_from_long_only_in_their_worlds() -> None:
-    cfgs = {name: load_train_cfg(name) for name in preset_names()}
-    assert {"depth", "depth_long", "depth_close", "depth_block", "depth_slalom", "depth_cage", "depth_mix",
-            "depth_ground", "depth_bounds", "depth_union", "depth_union_wide"} <= set(cfgs)
+EXPERIMENTS = Path(__file__).resolve().parents[2] / "experiments"
+LOST = ("depth_block", "depth_bounds", "depth_cage", "depth_close", "depth_ground", "depth_mix", "depth_slalom",
+        "depth_union")
+"""The presets of lost experiments and of the previous release, not installed: experiments/configs/NAME.yaml."""
+
+
+def _preset(name: str) -> str:
+    """A train preset by name: a shipped one, or a lost experiment's file in experiments/configs/."""
+    return str(EXPERIMENTS / "configs" / f"{name}.yaml") if name in LOST else name
+
+
+def test_the_package_ships_the_chain_and_the_open_issues_presets_only() -> None:
+    assert preset_names() == ["cpu", "depth", "depth_analytic", "depth_long", "depth_structured", "depth_union_wide",
+                              "paper", "state"]
+    assert not set(LOST) & set(preset_names())
+
+
+def test_every_preset_loads_and_the_close_stages_differ_from_long_only_in_their_worlds() -> None:
+    cfgs = {name: load_train_cfg(_preset(name)) for name in [*preset_names(), *LOST]}
     long, close, block = cfgs["depth_long"], cfgs["depth_close"], cfgs["depth_block"]
     assert close.env.world.obstacles.extra_clearance == 0.0 and long.env.world.obstacles.extra_clearance == 1.0
     assert close.env.world.generator.r_range == (3.0, 18.0) and close.env.world.generator.size_range == (1.0, 2.0)
@@ -121,7 +136,7 @@ def test_every_shipped_preset_loads_and_the_close_stages_differ_from_long_only_i
     union = cfgs["depth_union"]
     assert union.env == ground.env and (union.ppo, union.encoder) == (ground.ppo, ground.encoder)
     assert union.curriculum == dataclasses.replace(ground.curriculum, start=0.0) and union.run.iterations == 320
-    assert union.policy == dataclasses.replace(ground.policy, warm_start="policies/two_process/stage3.pt")
+    assert union.policy == dataclasses.replace(ground.policy, warm_start="shipped:depth_long")
     # the shipped stage 4: depth_union with a wider trunk, for the 270 iterations that fit the budget
     wide = cfgs["depth_union_wide"]
     assert wide.policy == dataclasses.replace(union.policy, hidden_dims=(512, 256, 128, 64))
@@ -140,8 +155,6 @@ def test_the_structured_preset_is_depth_with_half_its_envs_on_the_structured_kin
 
 
 # --- options retired with their lost experiments ---------------------------------------------------
-
-EXPERIMENTS = Path(__file__).resolve().parents[2] / "experiments"
 
 ASKING_FOR_RETIRED = {
     "depth_block_opt": "policy.warm_start_optimizer", "depth_ground_opt": "policy.warm_start_optimizer",
@@ -223,7 +236,7 @@ def _leaves(tree: dict, prefix: str = "") -> dict:
 def test_per_rank_overrides_split_envs_and_minibatch() -> None:
     from dronerace.learn.config import per_rank_overrides
 
-    block = load_train_cfg("depth_block")  # 512 envs, minibatches of 25600
+    block = load_train_cfg(_preset("depth_block"))  # 512 envs, minibatches of 25600
     assert per_rank_overrides(block, "depth_block", 2) == ["num_envs=256", "ppo.minibatch_size=12800"]
     assert per_rank_overrides(block, "depth_block", 1) == ["num_envs=512", "ppo.minibatch_size=25600"]
     with pytest.raises(ConfigError, match="depth_block's num_envs 512 and ppo.minibatch_size 25600 must both divide"):
@@ -324,6 +337,26 @@ def test_base_errors_name_the_file(tmp_path) -> None:
         train_cfg_from_dict({"base": "state"}, "config.yaml")
 
 
+def test_a_base_name_is_a_preset_beside_the_file_first_then_a_shipped_one(tmp_path) -> None:
+    """Presets kept together outside the package (experiments/configs/) name each other as the
+    package's do: ``base: NAME`` is NAME.yaml beside the file when there is one."""
+    _write(tmp_path / "kept" / "state.yaml", "base: state\nrun:\n  iterations: 5\n")  # shadows the shipped state
+    _write(tmp_path / "kept" / "child.yaml", "base: state\nrun:\n  save_interval: 2\n")
+    assert load_train_cfg(str(tmp_path / "kept" / "child.yaml")) == load_train_cfg("state", ["run.iterations=5",
+                                                                                              "run.save_interval=2"])
+    # no state.yaml beside it: the shipped one
+    assert load_train_cfg(str(_write(tmp_path / "alone" / "child.yaml", "base: state\n"))) == load_train_cfg("state")
+    with pytest.raises(ConfigError, match=r"child\.yaml: base: unknown train preset 'nope'; shipped: cpu, .*, state; "
+                                          r"nor is it a file beside this one$"):
+        load_train_cfg(str(_write(tmp_path / "alone" / "child.yaml", "base: nope\n")))
+    # the lost presets' chains resolve from their own folder: depth_mix -> depth_block -> depth_close
+    # (all in experiments/configs/) -> depth_long (shipped)
+    _, source = load_train_preset(_preset("depth_mix"))
+    folder, shipped = EXPERIMENTS / "configs", data_path("configs", "train")
+    assert source == (f"{folder / 'depth_mix.yaml'} (bases: {folder / 'depth_block.yaml'}, "
+                      f"{folder / 'depth_close.yaml'}, {shipped / 'depth_long.yaml'}, {shipped / 'depth.yaml'})")
+
+
 def test_a_run_saves_its_config_resolved_and_resumes_from_it(tmp_path, tiny) -> None:
     from fake_env import fake_factory
 
@@ -361,8 +394,9 @@ PINNED = {
     "paper": "44136fa355b3678a1146ad16f7e8649e94fb4fc21fe77e8310c060f61caaff8a",
     "state": "3027f109917ab9921d368421064e7326f622c47582e7de6b6377bbab5529c9fe",
 }
-"""sha256 of each shipped train preset's resolved config (:func:`_stated`), so that restating a preset
-(e.g. on a ``base:``) cannot change what it trains. After a deliberate change of a preset, an env
+"""sha256 of each train preset's resolved config (:func:`_stated`; the shipped ones and the lost ones of
+experiments/configs/, :data:`LOST`), so that restating a preset (e.g. on a ``base:``) or moving it
+cannot change what it trains. After a deliberate change of a preset, an env
 preset or a default a preset relies on, re-pin with::
 
     .venv/bin/python tests/learn/test_train_config.py
@@ -371,10 +405,19 @@ and paste the printed mapping here (review the diff: only the presets you meant 
 """
 
 
+FORMER_WARM_STARTS = {"shipped:state": "policies/state_obstacle_free.pt",
+                      "shipped:depth": "policies/two_process/stage2.pt",
+                      "shipped:depth_long": "policies/two_process/stage3.pt"}
+"""The repo paths the shipped chain's stages had when the presets warm-started from them, before they
+moved into the package unchanged (src/dronerace/data/policies/): :func:`_stated` writes a stage name
+back as its path, so that the pins taken then still hold every other value of the presets."""
+
+
 def _stated(name: str) -> str:
     """Canonical JSON of preset ``name``'s resolved config (``to_dict(load_train_cfg(name))``, env
     included), without the leaves equal to a default ``TrainCfg()``'s: a new field with a default
-    leaves every pin as it was, every value a preset, its bases or its env preset set is in it."""
+    leaves every pin as it was, every value a preset, its bases or its env preset set is in it.
+    A warm start from a shipped stage is written as that stage's former path (:data:`FORMER_WARM_STARTS`)."""
     def leaves(tree, prefix=""):
         for key, value in tree.items():
             if isinstance(value, dict):
@@ -383,18 +426,24 @@ def _stated(name: str) -> str:
                 yield f"{prefix}{key}", value
 
     defaults = dict(leaves(to_dict(TrainCfg())))
-    stated = {k: v for k, v in leaves(to_dict(load_train_cfg(name))) if k not in defaults or defaults[k] != v}
+    stated = {k: v for k, v in leaves(to_dict(load_train_cfg(_preset(name)))) if k not in defaults or defaults[k] != v}
+    if "policy.warm_start" in stated:
+        stated["policy.warm_start"] = FORMER_WARM_STARTS.get(stated["policy.warm_start"], stated["policy.warm_start"])
     return json.dumps(stated, sort_keys=True, separators=(",", ":"))
+
+
+def _pinned_names() -> list[str]:
+    return sorted([*preset_names(), *LOST])
 
 
 def print_pins() -> None:
     print("{\n" + "".join(f'    "{n}": "{hashlib.sha256(_stated(n).encode()).hexdigest()}",\n'
-                          for n in preset_names()) + "}")
+                          for n in _pinned_names()) + "}")
 
 
-def test_every_shipped_preset_resolves_as_pinned() -> None:
-    assert sorted(PINNED) == preset_names(), "a new or removed preset: re-pin (PINNED's docstring)"
-    moved = [n for n in preset_names() if hashlib.sha256(_stated(n).encode()).hexdigest() != PINNED[n]]
+def test_every_preset_resolves_as_pinned() -> None:
+    assert sorted(PINNED) == _pinned_names(), "a new or removed preset: re-pin (PINNED's docstring)"
+    moved = [n for n in _pinned_names() if hashlib.sha256(_stated(n).encode()).hexdigest() != PINNED[n]]
     assert not moved, f"these presets now resolve to another config: {moved} (PINNED's docstring)"
 
 

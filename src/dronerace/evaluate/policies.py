@@ -15,8 +15,8 @@ The contract (``dronerace.env.rollout.Policy``, the one policy interface of the 
 
 Policy strings: ``shipped`` (the default: the project's shipped policy, a training checkpoint that
 ships inside the package as ``dronerace/data/policies/shipped.pt``, found through the installed
-package and never through the working directory), ``scripted`` (the env's pursuit pilot,
-``dronerace.env.scripted.ScriptedPolicy``), a training checkpoint ``.pt``
+package and never through the working directory: ``dronerace.learn.shipped``), ``scripted`` (the
+env's pursuit pilot, ``dronerace.env.scripted.ScriptedPolicy``), a training checkpoint ``.pt``
 (``dronerace.learn.policy.load_policy``: mean action, DCE latent mean; the env is built from the
 checkpoint's own env config), a TorchScript ``.pt`` exported from the flat ``policy`` group
 ((N, 56) -> (N, 4)), or ``package.module:function``.
@@ -36,20 +36,12 @@ from pathlib import Path
 import torch
 from torch import Tensor
 
-from dronerace.cfg import data_path
 from dronerace.env.rollout import Policy
 from dronerace.env.scripted import SCRIPTED, ScriptedPolicy
 from dronerace.errors import DroneraceError
-
-SHIPPED = "shipped"
-"""The policy string of the project's shipped policy (``--policy shipped``, the default)."""
+from dronerace.learn.shipped import SHIPPED, shipped_file, shipped_path  # noqa: F401 (shipped_path: re-exported)
 NAMES = (SHIPPED, SCRIPTED)
 """The policy strings that are names, not paths."""
-
-
-def shipped_path() -> Path:
-    """The shipped checkpoint inside the installed package: ``dronerace/data/policies/shipped.pt``."""
-    return data_path("policies", "shipped.pt")
 
 
 def default_policy() -> str:
@@ -65,11 +57,7 @@ def policy_file(spec: str) -> Path | None:
         DroneraceError: the file is missing, or ``spec`` is no policy string at all (an unknown name).
     """
     if spec == SHIPPED:
-        path = shipped_path()
-        if not path.is_file():
-            raise DroneraceError(f"the shipped policy {path} is missing from the installed dronerace package "
-                                 "(reinstall it)")
-        return path
+        return shipped_file()
     if spec.endswith((".pt", ".pth")):
         path = Path(spec)
         if not path.is_file():

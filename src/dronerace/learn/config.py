@@ -27,8 +27,9 @@ from dronerace.cfg import (
     update_layers,
 )
 from dronerace.env.config import EnvCfg, env_preset_path, load_env_cfg
-from dronerace.errors import ConfigError
+from dronerace.errors import ConfigError, DroneraceError
 from dronerace.learn.curriculum import CurriculumCfg
+from dronerace.learn.shipped import shipped_stage
 
 
 class Schedule(enum.Enum):
@@ -107,7 +108,9 @@ class PolicyCfg(Validated):
     copied, the first layer's columns are matched by observation group and new groups' columns start at
     zero; a wider ``hidden_dims`` (same number of layers) keeps the old units first and starts every
     weight from a new unit to an old one at zero; so the new policy first acts exactly as the old one.
-    Empty: random initialization."""
+    A path, or a stage of the shipped chain, read from the installed package (``learn/shipped.py``):
+    ``shipped:state``, ``shipped:depth``, ``shipped:depth_long``, ``shipped:depth_union_wide`` (= ``shipped``,
+    the shipped policy). Empty: random initialization."""
     warm_start_std: bool = True
     """With warm_start: keep the old policy's action std (True) or restart it at init_log_std (False,
     more exploration than a converged policy has)."""
@@ -120,6 +123,12 @@ class PolicyCfg(Validated):
         "warm_start_optimizer": Retired(False, "experiments/README.md, rows `depth_block`, optimizer continued "
                                                "and `depth_ground`, optimizer continued"),
     }
+
+    def check(self, source: str, prefix: str) -> None:
+        try:
+            shipped_stage(self.warm_start)
+        except DroneraceError as exc:
+            raise ConfigError(f"{source}: {prefix}warm_start: {exc}") from None
 
 
 @dataclass
@@ -328,9 +337,12 @@ MAX_BASE_DEPTH = 8
 def load_train_preset(path: str | Path) -> tuple[dict, str]:
     """A train preset file's mapping with its ``base:`` chain resolved, and the source naming it in errors.
 
-    ``base: NAME`` names a shipped train preset, ``base: PATH.yaml`` a file (a relative path is relative
-    to the file that names it). The base's mapping (its own base resolved first) lies under the
-    file's: mappings merge key by key, any other value (a number, a string, a list) is the file's.
+    ``base: NAME`` names a train preset: ``NAME.yaml`` beside the file first, unless that is the file
+    itself (a preset of the package names its siblings, and presets kept together elsewhere, such as
+    experiments/configs/, keep their chains), else a shipped one; ``base: PATH.yaml`` names a file (a
+    relative path is relative to the file that names it). The base's mapping (its own base resolved
+    first) lies under the file's: mappings merge key by key, any other value (a number, a string, a
+    list) is the file's.
     The result holds no ``base`` key; the source is the file's path, followed by its bases' if any.
 
     Raises:
@@ -365,10 +377,17 @@ def _base_path(base: str, child: Path) -> Path:
         if not path.is_file():
             raise ConfigError(f"{child}: base: {path}: file not found")
         return path
+    sibling = child.parent / f"{base}.yaml"
+    try:  # not the file itself: ``base: state`` in a state.yaml of one's own amends the shipped state
+        beside = Path(base).name == base and sibling.is_file() and sibling.resolve() != child.resolve()
+    except OSError:  # a name no file system holds (ENAMETOOLONG): no file beside it either
+        beside = False
+    if beside:
+        return sibling
     try:
         return find_preset("train", base, "train preset")
     except ConfigError as exc:
-        raise ConfigError(f"{child}: base: {exc}") from None
+        raise ConfigError(f"{child}: base: {exc}; nor is it a file beside this one") from None
 
 
 def _deep_merge(under: dict, over: dict) -> dict:

@@ -70,6 +70,7 @@ from dronerace.learn.encoded_env import EncodedEnv, feature_dim
 from dronerace.learn.encoder import VAE, load_dce
 from dronerace.learn.models import init_parameters
 from dronerace.learn.runner import FIRST_EPISODE_FINISH, IterationStats, RandomizingRunner
+from dronerace.learn.shipped import checkpoint_file
 from dronerace.learn.warm_start import warm_start
 from dronerace.sim.device import resolve_device
 
@@ -258,8 +259,8 @@ class _Session:
             self._restore(state)
         else:
             if cfg.policy.warm_start:
-                warm_start(self.runner.alg, Path(cfg.policy.warm_start), self.obs_dims, self.runner.cfg["obs_groups"],
-                           keep_std=cfg.policy.warm_start_std)
+                warm_start(self.runner.alg, checkpoint_file(cfg.policy.warm_start), self.obs_dims,
+                           self.runner.cfg["obs_groups"], keep_std=cfg.policy.warm_start_std)
             if self.runner.is_distributed:
                 self.runner.alg.broadcast_parameters()
         self.snapshot = self._checkpoint()

@@ -2,7 +2,8 @@
 # recipe "flat depth" (docs/recipes.md, *The recipe that ships*): PPO on the raw 16x9 depth image
 # (per-pixel nearness, no encoder) + state + waypoints + last action, warm-started from the stage-1
 # state policy (its weights copied, the depth columns at zero, the action std restarted at 0.30), on
-# level-4 worlds thinned by an obstacle-density curriculum (env preset depth).
+# level-4 worlds thinned by an obstacle-density curriculum (env preset depth). Its last checkpoint ships
+# as `shipped:depth` (src/dronerace/data/policies/depth.pt).
 env_preset: depth
 num_envs: 512
 env:
@@ -12,7 +13,7 @@ encoder:
   kind: flat
 policy:
   init_log_std: -1.2           # std 0.30 after the warm start (the state policy ended at 0.12)
-  warm_start: policies/state_obstacle_free.pt
+  warm_start: shipped:state      # stage 1, in the package (scripts/train_shipped.sh passes its own run)
   warm_start_std: false
 ppo:
   num_steps_per_env: 128

@@ -1,13 +1,30 @@
 # Stage 4 of the shipped chain (state -> depth -> depth_long -> depth_union_wide; scripts/train_shipped.sh;
-# docs/recipes.md, *A wider trunk*): `depth_union` with the trunk widened from 256-128-128-64 to
-# 512-256-128-64 at the warm start (learn/warm_start.py: the new units' outgoing weights start at zero,
-# so the stage starts from stage 3's exact policy). Same worlds, warm start and hyperparameters; an
-# iteration costs ~18 s instead of ~14 (two processes), so the stage runs the iterations that fit the
-# 77.3 minutes stages 1-3 leave of the 3 h: the measured run reached iteration 270 in 77.2 min. Its last
-# checkpoint is the shipped policy, src/dronerace/data/policies/shipped.pt (validation 0.542 against
-# depth_union's 0.529, the same CPU).
-base: depth_union
+# docs/recipes.md, *The recipe that ships*): stage 3 (`depth_long`'s end, `shipped:depth_long`) on the
+# widest worlds, all at once: obstacles right beside and behind the gates (no extra clearance), legs
+# of 3-18 m and gates of 1.0-2.0 m, a blocker across the straight line between two gates on each
+# flown segment with probability 0.5 (times the curriculum's density scale), a tight segment on half
+# the tracks (world.generator.mix), the ground within reach of the lowest gate; the density curriculum
+# restarts from 0. The trunk is widened from 256-128-128-64 to 512-256-128-64 at the warm start
+# (learn/warm_start.py: the new units' outgoing weights start at zero, so the stage starts from stage
+# 3's exact policy). An iteration costs ~18 s (two processes), so the stage runs the iterations that
+# fit the 77.3 minutes stages 1-3 leave of the 3 h: the measured run reached iteration 270 in 77.2 min.
+# Its last checkpoint is the shipped policy, src/dronerace/data/policies/shipped.pt (validation 0.542;
+# the same stage with the paper's trunk, the previous release `depth_union` in experiments/configs/,
+# 0.529 on the same CPU).
+base: depth_long
+env:
+  world:
+    generator:
+      r_range: [3.0, 18.0]
+      size_range: [1.0, 2.0]
+      mix:
+        share: 0.5
+    obstacles:
+      extra_clearance: 0.0
+      blocker_share: 0.5
+      ground_dist: [-1.5, 2.0]
 policy:
   hidden_dims: [512, 256, 128, 64]
+  warm_start: shipped:depth_long   # stage 3, in the package (scripts/train_shipped.sh passes its own run)
 run:
   iterations: 270

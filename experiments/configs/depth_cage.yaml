@@ -1,4 +1,6 @@
-# A stage-4 replacement, lost (docs/recipes.md, *Cages and poles*): `depth_block` from the stage-3
+# A lost experiment's preset, not installed (it was src/dronerace/data/configs/train/): run it from the
+# repository, `dronerace train --config experiments/configs/depth_cage.yaml`.
+# A stage-4 replacement, lost (experiments/narratives.md, *Cages and poles*): `depth_block` from the stage-3
 # policy where, in addition, each gate sits inside a wireframe cage with probability 1/2 and has a
 # pole 1.5-4 m behind it with probability 1/2, both times the curriculum's density scale
 # (world.obstacles.dressing). Hand-made tracks put such obstacles right at a gate

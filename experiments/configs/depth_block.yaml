@@ -1,4 +1,6 @@
-# Stage 4 of the release before last (experiments/one_process/depth_block.pt; docs/recipes.md, *The previous release:
+# A lost experiment's preset, not installed (it was src/dronerace/data/configs/train/): run it from the
+# repository, `dronerace train --config experiments/configs/depth_block.yaml`.
+# Stage 4 of the release before last (experiments/one_process/depth_block.pt; experiments/narratives.md, *The previous release:
 # `depth_block`*), not in today's chain: `depth_close` where, in addition, each flown segment holds with
 # probability 1/2 (times the curriculum's density scale) a blocker: a wall across the straight line
 # between its two gates, between their bars (world.obstacles.blocker_share). The paper's generator

@@ -1,4 +1,6 @@
-# Stage 4 of the release before `depth_block`'s (experiments/one_process/depth_close.pt; docs/recipes.md, *Close
+# A lost experiment's preset, not installed (it was src/dronerace/data/configs/train/): run it from the
+# repository, `dronerace train --config experiments/configs/depth_close.yaml`.
+# Stage 4 of the release before `depth_block`'s (experiments/one_process/depth_close.pt; experiments/narratives.md, *Close
 # obstacles and blockers, stage 4*), not in today's chain: stage 3 (`depth_long`) fine-tuned on worlds
 # whose obstacles may stand right beside and behind the gates (extra clearance 0; the paper's generator
 # keeps a sphere of gate diagonal + 1.0 m clear around each waypoint on level 4), on legs of 3-18 m

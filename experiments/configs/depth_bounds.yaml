@@ -1,4 +1,6 @@
-# A variant of the sixth stage, lost (docs/recipes.md, *Gates near the ground*, "Walls as close as the
+# A lost experiment's preset, not installed (it was src/dronerace/data/configs/train/): run it from the
+# repository, `dronerace train --config experiments/configs/depth_bounds.yaml`.
+# A variant of the sixth stage, lost (experiments/narratives.md, *Gates near the ground*, "Walls as close as the
 # named tracks'"): `depth_ground` (from the `depth_mix` policy) with the virtual walls closed in as
 # well: per env and horizontal axis, U(3, 8) m beyond the track's outermost waypoints
 # (world.bounds_margin), where the named tracks' ±20 m walls stand 4 m past their outer gates and

@@ -1,4 +1,6 @@
-# A stage-5 attempt, lost (docs/recipes.md, *Slaloms, a stage-5 attempt*): the `depth_block` policy
+# A lost experiment's preset, not installed (it was src/dronerace/data/configs/train/): run it from the
+# repository, `dronerace train --config experiments/configs/depth_slalom.yaml`.
+# A stage-5 attempt, lost (experiments/narratives.md, *Slaloms, a stage-5 attempt*): the `depth_block` policy
 # fine-tuned on random slaloms: legs of 3-6 m, the next gate up to 0.6 rad (34 deg) oblique to the
 # path, and a blocker across the straight line of every flown segment (times the curriculum's
 # density scale), in the `depth_block` worlds otherwise. The hard `walls` track is such a slalom
