@@ -33,7 +33,7 @@ import argparse
 import math
 
 import torch
-from _common import ROOT, machine_info, median_time, write_results
+from _common import machine_info, median_time, write_results
 
 from dronerace.learn.analytic import straight_through
 from dronerace.sim.config import SimCfg
@@ -159,11 +159,10 @@ def closed_loop(horizon: int, backward: str, decay: float, eps_list: tuple[float
     from dronerace.learn.config import load_train_cfg
     from dronerace.learn.train import _Session, make_env
 
-    state_policy = ROOT / "policies" / "state_obstacle_free.pt"
     cfg = load_train_cfg("state", ["analytic.enabled=true", f"analytic.backward={backward}", "num_envs=64",
                                    f"ppo.num_steps_per_env={horizon}", f"ppo.minibatch_size={64 * horizon}",
                                    "env.sim.compile=false", f"analytic.horizon={horizon}",
-                                   f"analytic.gradient_decay={decay}", f"policy.warm_start={state_policy}",
+                                   f"analytic.gradient_decay={decay}", "policy.warm_start=shipped:state",
                                    f"run.seed={seed}"])
     with tempfile.TemporaryDirectory() as tmp:
         runner = _Session(cfg, Path(tmp), "cpu", make_env, None).runner

@@ -9,7 +9,7 @@ Three action sources, in the order run:
   which is bit-identical to the eager torch step on CPU; tests/sim/test_step_warp.py);
 * ``adversarial``: every env step each env gets one of: full-stick bang-bang (+-1 flipping every
   step), NaN, +-inf, +-1e30, uniform in [-3, 3] (out of range), or the last action held;
-* ``policy``: the shipped state policy (``policies/state_obstacle_free.pt``, deterministic, plus
+* ``policy``: the shipped state policy (``shipped:state``, packaged, deterministic, plus
   N(0, 0.3) noise) flying the ``state`` env (random tracks, resets by the env itself).
 
 In the first two, 1 % of the envs per env step are re-spawned at random positions, attitudes
@@ -36,11 +36,12 @@ from _common import machine_info, write_results  # noqa: E402
 
 from dronerace.env import RacingEnv, load_env_cfg  # noqa: E402
 from dronerace.evaluate.policies import resolve_policy  # noqa: E402
+from dronerace.learn.shipped import shipped_path  # noqa: E402
 from dronerace.sim import Backend, Quadrotor, RotorInit, SimCfg  # noqa: E402
 from dronerace.sim.frames import quat_normalize  # noqa: E402
 
 RESPAWN_FRACTION = 0.01
-POLICY = "policies/state_obstacle_free.pt"
+POLICY = str(shipped_path("state"))
 
 
 class Tally:
