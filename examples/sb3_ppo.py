@@ -19,6 +19,7 @@ rate, a shared actor-critic trunk and a value head on normalized returns (docs/g
 from __future__ import annotations
 
 import argparse
+import copy
 import json
 import os
 import time
@@ -126,10 +127,13 @@ class NormalizedValuePolicy(MultiInputActorCriticPolicy):
 
 class RecipePPO(PPO):
     """SB3 PPO with rsl_rl's adaptive learning rate, applied as rsl_rl applies it, before every
-    minibatch step: the KL between the rollout policy and the current one on that minibatch (SB3's
-    ``approx_kl`` estimator) sets lr / 1.5 if KL > 2 desired_kl and lr * 1.5 if KL < desired_kl / 2,
-    kept in [lr_min, lr_max]. Measured: a fixed lr 1e-3 (SB3's only built-in choice besides a
-    progress schedule) only hovers. With :class:`NormalizedValuePolicy` it also normalizes each rollout."""
+    minibatch step: the exact KL between the rollout policy's Gaussian and the current one on that
+    minibatch, KL(old || new) summed over the 4 action dims and averaged over the minibatch, sets
+    lr / 1.5 if KL > 2 desired_kl and lr * 1.5 if KL < desired_kl / 2, kept in [lr_min, lr_max].
+    Measured: a fixed lr 1e-3 (SB3's only built-in choice besides a progress schedule) only hovers,
+    and SB3's sampled ``approx_kl`` estimator in this rule spikes on a few tail actions, so the lr
+    ratchets down to lr_min for the rest of an update (docs/gymnasium.md, issue 38). With
+    :class:`NormalizedValuePolicy` it also normalizes each rollout."""
 
     def __init__(self, *args, desired_kl: float = 0.016, lr_min: float = 1e-6, lr_max: float = 1e-2, **kwargs):
         self.desired_kl, self.lr_min, self.lr_max = desired_kl, lr_min, lr_max
@@ -138,18 +142,17 @@ class RecipePPO(PPO):
     def _setup_model(self) -> None:
         super()._setup_model()
         self.lr = self.lr_schedule(1.0)
-        get, evaluate = self.rollout_buffer.get, self.policy.evaluate_actions
-
-        def get_keeping_old_log_prob(batch_size=None):
-            for batch in get(batch_size):
-                self.policy.old_log_prob = batch.old_log_prob
-                yield batch
+        self.rollout_policy = copy.deepcopy(self.policy).requires_grad_(False)  # loaded in train()
+        self.kls: list[float] = []
+        evaluate = self.policy.evaluate_actions
 
         def evaluate_and_adapt_lr(obs, actions):  # PPO.train calls it once per minibatch, before the step
             values, log_prob, entropy = evaluate(obs, actions)
             with torch.no_grad():
-                log_ratio = log_prob - self.policy.old_log_prob
-                kl = float(((log_ratio.exp() - 1.0) - log_ratio).mean())
+                old = self.rollout_policy.get_distribution(obs).distribution
+                new = self.policy.get_distribution(obs).distribution
+                kl = float(torch.distributions.kl_divergence(old, new).sum(-1).mean())
+            self.kls.append(kl)
             if kl > 2.0 * self.desired_kl:
                 self.lr = max(self.lr / 1.5, self.lr_min)
             elif kl < 0.5 * self.desired_kl:
@@ -158,7 +161,7 @@ class RecipePPO(PPO):
                 group["lr"] = self.lr
             return values, log_prob, entropy
 
-        self.rollout_buffer.get, self.policy.evaluate_actions = get_keeping_old_log_prob, evaluate_and_adapt_lr
+        self.policy.evaluate_actions = evaluate_and_adapt_lr
 
     def _update_learning_rate(self, optimizers) -> None:
         self.logger.record("train/learning_rate", self.lr)  # the lr is set per minibatch above
@@ -166,7 +169,11 @@ class RecipePPO(PPO):
     def train(self) -> None:
         if isinstance(self.policy, NormalizedValuePolicy):
             self.policy.normalize_rollout(self.rollout_buffer)
+        self.rollout_policy.load_state_dict(self.policy.state_dict())  # the policy that collected the rollout
+        self.kls = []
         super().train()
+        self.logger.record("train/kl_exact", float(np.mean(self.kls)))
+        self.logger.record("train/kl_exact_max", float(np.max(self.kls)))
 
 
 class WallClock(BaseCallback):
