@@ -33,7 +33,7 @@ import torch
 from _common import machine_info, write_results
 
 from dronerace.env.racing_env import TIMED_SECTIONS, RacingEnv
-from dronerace.learn import encoded_env, ppo, runner, train
+from dronerace.learn import encoded_env, ppo, run_dir, runner, train
 
 PRESET = "depth_union_wide"
 ONE_RANK = ["num_envs=256", "ppo.minibatch_size=12800", "curriculum.enabled=false"]
@@ -51,7 +51,7 @@ PARTS: dict[str, tuple[object, str]] = {
     "update: forward": (ppo.RacingPPO, "_distribution_and_value"),
     "update: optimizer step": (torch.optim.Adam, "step"),
     "snapshot": (train._Session, "_checkpoint"),
-    "log line": (train._RunLog, "write"),
+    "log line": (run_dir.RunLog, "write"),
 }
 """part -> (class, method) whose calls are timed. ``env step`` is the env call inside the rollout loop."""
 

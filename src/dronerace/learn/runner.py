@@ -3,10 +3,11 @@
 :class:`RandomizingRunner` subclasses rsl_rl's ``OnPolicyRunner`` for its construction
 (algorithm from config, multi-GPU setup from ``WORLD_SIZE`` / ``RANK`` / ``LOCAL_RANK``) and
 replaces ``learn`` by :meth:`RandomizingRunner.iterate`, one iteration at a time, so that run
-management (checkpoints, logs, Ctrl-C) lives in :mod:`dronerace.learn.train`. The paper's key
-change to the loop (§III-C "Environment Randomization", reference §13): ``env.randomize()``
-before **every** rollout; ``naive=True`` keeps the first tracks for the whole run (ablation), and
-``respawn=True`` with it still re-spawns every env before every rollout (``env.reset()``).
+management lives in :mod:`dronerace.learn.train` (checkpoints, Ctrl-C) and
+:mod:`dronerace.learn.run_dir` (lock, logs). The paper's key change to the loop (§III-C
+"Environment Randomization", reference §13): ``env.randomize()`` before **every** rollout;
+``naive=True`` keeps the first tracks for the whole run (ablation), and ``respawn=True`` with it
+still re-spawns every env before every rollout (``env.reset()``).
 """
 
 from __future__ import annotations
