@@ -101,11 +101,11 @@ def test_example_learns_in_its_first_updates(tmp_path):
     """A regression guard on learning itself, sized for CI: six updates (246k env steps, about 65 s
     measured on 2 shared cores at load ~10) of examples/sb3_ppo.py from seed 0 on one thread.
 
-    The threshold comes from the curve logs (``curve.jsonl``) of the first six rollouts of three
-    seeds of the example (issue 38; experiments/sb3/): the mean return of the episodes ended in
-    rollouts 5-6 was -30.45 (seed 0, equal to the 12.5 M-step acceptance run's first rows), -30.9
-    (seed 1) and -30.0 (seed 2), while the same run with the policy frozen (``--lr 0``, seed 0) got
-    -32.4. :data:`MIN_LATE_RETURN` = -31.4 sits 0.95 below seed 0's value and 1.0 above the frozen
+    The threshold comes from the curve logs (``curve.jsonl``) of the three 12.5 M-step runs of the
+    example (issue 38; experiments/sb3/seed{0,1,2}/): the mean return of the episodes ended in
+    rollouts 5-6 was -30.16 (seed 0, what this test flies), -31.11 (seed 1) and -30.13 (seed 2),
+    while the same run with the policy frozen (``--lr 0``, seed 0; experiments/sb3/early/) got
+    -32.38. :data:`MIN_LATE_RETURN` = -31.4 sits 1.2 below seed 0's value and 1.0 above the frozen
     policy's, so a change to the env, the adapters or the example that stops learning fails here.
     """
     spec = importlib.util.spec_from_file_location("sb3_ppo", EXAMPLE)
