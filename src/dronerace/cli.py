@@ -62,22 +62,11 @@ def _cmd_track_show(args: argparse.Namespace) -> None:
     print(f"wrote {out}")
 
 
-TRAIN_CONFIG = "cpu"
-"""``train --config`` when none is given."""
-
-
 def _cmd_train(args: argparse.Namespace) -> None:
-    from dronerace.learn.train import train
+    from dronerace.app.train import train_policy
 
-    if args.resume is not None:
-        given = [flag for flag, value in (("--config", args.config), ("--run-dir", args.run_dir)) if value is not None]
-        if given:
-            raise DroneraceError(
-                f"{' and '.join(given)} cannot be given with --resume: a resumed run keeps its own directory and "
-                f"its saved config ({args.resume / 'config.yaml'}; only run.* overrides apply); to start a new run "
-                "from its checkpoint, leave out --resume and give policy.warm_start=CHECKPOINT")
-    run_dir = train(config=args.config or TRAIN_CONFIG, overrides=args.overrides, resume=args.resume,
-                    run_dir=args.run_dir, device=args.device, seed=args.seed)
+    run_dir = train_policy(config=args.config, overrides=args.overrides, resume=args.resume,
+                           run_dir=args.run_dir, device=args.device, seed=args.seed)
     print(f"run directory: {run_dir}")
 
 
@@ -95,10 +84,9 @@ def _cmd_pretrain(args: argparse.Namespace) -> None:
 
 
 def _cmd_export(args: argparse.Namespace) -> None:
-    from dronerace.evaluate.policies import SHIPPED, shipped_path
-    from dronerace.learn.export import export_onnx
+    from dronerace.app.export import export_policy
 
-    graph, contract = export_onnx(shipped_path() if args.policy == SHIPPED else Path(args.policy), args.onnx)
+    graph, contract = export_policy(args.policy, args.onnx)
     print(f"onnx: {graph}\ncontract: {contract}")
 
 
@@ -116,17 +104,17 @@ def _cmd_eval(args: argparse.Namespace) -> None:
 
 def _cmd_replay(args: argparse.Namespace) -> None:
     if args.list:
-        from dronerace.evaluate.replays import format_listing
+        from dronerace.app.replay import format_listing
 
         print(format_listing(args.run_dir))
         return
     if args.video is not None:
-        from dronerace.evaluate.replay_video import export_video
+        from dronerace.app.replay import export_video
 
         print(f"wrote {export_video(args.run_dir, args.episode, args.video)}")
         if args.out is None:
             return
-    from dronerace.evaluate.replay_html import export_replay
+    from dronerace.app.replay import export_replay
 
     print(f"wrote {export_replay(args.run_dir, args.episode, args.out)}")
 
@@ -188,7 +176,7 @@ def build_parser() -> argparse.ArgumentParser:
     train = sub.add_parser("train", help="train a racing policy with PPO (new random tracks every rollout)")
     train.add_argument("--config", default=None,
                        help=f"training preset ({', '.join(shipped_presets('train'))}) or a YAML file (default "
-                            f"{TRAIN_CONFIG}; not with --resume, which keeps the run's config)")
+                            "cpu; not with --resume, which keeps the run's config)")
     train.add_argument("overrides", nargs="*", metavar="key.sub=value", help="config overrides")
     train.add_argument("--resume", type=Path, default=None, metavar="RUN_DIR", help="continue a run")
     train.add_argument("--run-dir", type=Path, default=None,

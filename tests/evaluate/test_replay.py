@@ -14,9 +14,9 @@ import torch
 from tensordict import TensorDict
 
 from dronerace.app.evaluate import evaluate
+from dronerace.app.replay import export_replay
 from dronerace.cli import main
 from dronerace.errors import DroneraceError
-from dronerace.evaluate.replay_html import export_replay
 from dronerace.evaluate.replays import REPLAY_DIR, load_replay, replay_episodes
 from dronerace.evaluate.rollout import _depth_u8
 
@@ -211,7 +211,7 @@ def test_gif_has_one_frame_per_step_with_the_drone_and_the_depth(depth_run: Path
 
 def test_mp4_video(depth_run: Path, tmp_path: Path) -> None:
     ffmpeg = pytest.importorskip("imageio_ffmpeg")
-    from dronerace.evaluate.replay_video import export_video
+    from dronerace.app.replay import export_video
 
     out = export_video(depth_run, "custom-tiny-env0-ep0", tmp_path / "ep.mp4")
     frames, _ = ffmpeg.count_frames_and_secs(str(out))
@@ -221,7 +221,7 @@ def test_mp4_video(depth_run: Path, tmp_path: Path) -> None:
 def test_video_errors(depth_run: Path, tmp_path: Path, monkeypatch, capsys) -> None:
     import sys
 
-    from dronerace.evaluate.replay_video import export_video
+    from dronerace.app.replay import export_video
 
     with pytest.raises(DroneraceError, match="must end in .mp4 or .gif"):
         export_video(depth_run, None, tmp_path / "ep.avi")

@@ -1,4 +1,4 @@
-"""``dronerace replay``: one recorded episode as a self-contained HTML viewer.
+"""One recorded episode as a self-contained HTML viewer (the page of ``dronerace replay``).
 
 The page needs no server and no network: the episode is inlined as JSON (float arrays as
 base64 little-endian float32, depth frames as base64 uint8) and drawn by the small canvas
@@ -20,25 +20,10 @@ from pathlib import Path
 import numpy as np
 
 from dronerace.atomic import write_atomic
-from dronerace.evaluate.replays import Replay, load_replay, replay_path
+from dronerace.evaluate.replays import Replay
 
 VIRIDIS_CSS = "#440154,#482878,#3e4989,#31688e,#26828e,#1f9e89,#35b779,#6ece58,#b5de2b,#fde725"
 """The speed colour scale of the viewer (matplotlib's viridis in 10 stops), for the legend."""
-
-
-def export_replay(run_dir: Path, episode: str | None = None, out: Path | None = None) -> Path:
-    """Write the viewer of one recorded episode of an eval run directory.
-
-    Args:
-        run_dir: an eval run directory with ``replays/*.npz`` (``dronerace eval --record N``).
-        episode: episode id (``dronerace replay RUN_DIR --list``); None = the first one listed.
-        out: the HTML file; default ``RUN_DIR/replays/<id>.html`` (where the report links to).
-
-    Raises:
-        DroneraceError: no such directory, no recordings, unknown episode, unwritable output.
-    """
-    path = replay_path(Path(run_dir), episode)
-    return write_replay_html(load_replay(path), Path(out) if out is not None else path.with_suffix(".html"))
 
 
 def write_replay_html(replay: Replay, out: Path) -> Path:

@@ -16,41 +16,12 @@ import numpy as np
 import torch
 
 from dronerace.errors import DroneraceError
-from dronerace.evaluate.replays import Replay, load_replay, replay_path
+from dronerace.evaluate.replays import Replay
 from dronerace.sensors.chase import ChaseCamera, ChaseCfg, beside_depth, next_gate_marks
 from dronerace.world.scene import Scene
 
-VIDEO_SUFFIXES = (".mp4", ".gif")
-"""The video formats, by file suffix."""
 FRAMES_PER_BATCH = 128
 """Frames ray-cast together (bounds the memory of long episodes)."""
-
-
-def export_video(run_dir: Path, episode: str | None, out: Path, chase: ChaseCfg | None = None) -> Path:
-    """Write the video of one recorded episode of an eval run directory.
-
-    Args:
-        run_dir: an eval run directory with ``replays/*.npz`` (``dronerace eval --record N``).
-        episode: episode id (``dronerace replay RUN_DIR --list``); None = the first one listed.
-        out: the video file, ``.mp4`` or ``.gif``.
-        chase: the chase camera (default :class:`ChaseCfg`).
-
-    Raises:
-        DroneraceError: an unknown suffix, no recordings, unknown episode, MP4 without
-            imageio-ffmpeg, unwritable output.
-    """
-    out = Path(out)
-    if out.suffix.lower() not in VIDEO_SUFFIXES:
-        raise DroneraceError(f"replay: --video {out}: the file must end in {' or '.join(VIDEO_SUFFIXES)}")
-    if not out.parent.is_dir():
-        raise DroneraceError(f"replay: cannot write {out}: {out.parent} is not a directory")
-    replay = load_replay(replay_path(Path(run_dir), episode))
-    writer = _write_gif if out.suffix.lower() == ".gif" else _write_mp4
-    try:
-        writer(out, replay_frames(replay, chase or ChaseCfg()), 1.0 / replay.step_dt)
-    except OSError as exc:
-        raise DroneraceError(f"replay: cannot write {out}: {exc.strerror or exc}") from None
-    return out
 
 
 def replay_scene(replay: Replay, copies: int) -> Scene:
@@ -97,14 +68,20 @@ def replay_frames(replay: Replay, chase: ChaseCfg) -> np.ndarray:
     return np.concatenate(frames)
 
 
-def _write_gif(out: Path, frames: np.ndarray, fps: float) -> None:
+def write_gif(out: Path, frames: np.ndarray, fps: float) -> None:
+    """Write ``frames`` ((T, H, W, 3) uint8 RGB) as a looping GIF at ``fps`` frames per second."""
     from PIL import Image
 
     images = [Image.fromarray(f) for f in frames]
     images[0].save(out, save_all=True, append_images=images[1:], duration=round(1000.0 / fps), loop=0)
 
 
-def _write_mp4(out: Path, frames: np.ndarray, fps: float) -> None:
+def write_mp4(out: Path, frames: np.ndarray, fps: float) -> None:
+    """Write ``frames`` ((T, H, W, 3) uint8 RGB) as an H.264 MP4 at ``fps`` frames per second.
+
+    Raises:
+        DroneraceError: imageio-ffmpeg is not installed (the ``video`` extra).
+    """
     try:
         import imageio_ffmpeg
     except ImportError:

@@ -1,4 +1,4 @@
-"""Recorded episodes for the replay viewer: which episodes are kept, the ``.npz`` file format, listing.
+"""Recorded episodes for the replay viewer: which episodes are kept, the ``.npz`` file format.
 
 ``dronerace eval --record N`` keeps the first N episodes of every case, taken round-robin over
 the envs (episode 0 of env 0, 1, ..., then episode 1 of each env ...; so on random tracks the
@@ -335,50 +335,6 @@ def _check_values(path: Path, arrays: dict[str, np.ndarray | None]) -> None:
 
 def _mib(n: int) -> str:
     return f"{n / 2**20:.1f} MiB" if n < 2**30 else f"{n / 2**30:.1f} GiB"
-
-
-def replay_files(run_dir: Path) -> list[Path]:
-    """The replay files of a run directory, sorted by name.
-
-    Raises:
-        DroneraceError: ``run_dir`` is not a directory, or it holds no recorded episode.
-    """
-    run_dir = Path(run_dir)
-    if not run_dir.is_dir():
-        raise DroneraceError(f"replay: {run_dir} is not a directory (give an eval run directory)")
-    files = sorted((run_dir / REPLAY_DIR).glob("*.npz"))
-    if not files:
-        raise DroneraceError(f"replay: {run_dir} holds no recorded episodes (run `dronerace eval ... "
-                             f"--record N --out {run_dir}` first)")
-    return files
-
-
-def replay_path(run_dir: Path, episode: str | None) -> Path:
-    """The file of episode id ``episode`` in a run directory; None = the first one (sorted by id).
-
-    Raises:
-        DroneraceError: no recordings, or an unknown episode id (the message lists the known ones).
-    """
-    files = replay_files(run_dir)
-    if episode is None:
-        return files[0]
-    by_id = {f.stem: f for f in files}
-    if episode not in by_id:
-        shown = ", ".join(list(by_id)[:10]) + (", ..." if len(by_id) > 10 else "")
-        raise DroneraceError(f"replay: no episode {episode!r} in {run_dir} (known: {shown}; "
-                             "see `dronerace replay RUN_DIR --list`)")
-    return by_id[episode]
-
-
-def format_listing(run_dir: Path) -> str:
-    """One line per recorded episode: id, case, outcome (``dronerace replay RUN_DIR --list``)."""
-    lines = []
-    for path in replay_files(run_dir):
-        r = load_replay(path)
-        outcome = r.termination + (f" ({r.crash_with})" if r.termination == "crashed" else "")
-        lines.append(f"{path.stem}\t{r.suite}/{r.case}\tepisode {r.index} on env {r.env}\t{outcome}, "
-                     f"{r.gates_passed} gates, {r.actions.shape[0] * r.step_dt:.2f} s")
-    return "\n".join(lines)
 
 
 def _f32(x: Tensor) -> np.ndarray:

@@ -1,0 +1,105 @@
+"""``dronerace replay``: list the recorded episodes of an eval run directory, and write one of them
+as the self-contained HTML viewer or as a video.
+
+An episode is named by its id (``<suite>-<case>-env<E>-ep<K>``, the stem of its
+``RUN_DIR/replays/<id>.npz``, :mod:`dronerace.evaluate.replays`); no id means the first one listed.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+from dronerace.errors import DroneraceError
+from dronerace.evaluate.replay_html import write_replay_html
+from dronerace.evaluate.replay_video import replay_frames, write_gif, write_mp4
+from dronerace.evaluate.replays import REPLAY_DIR, load_replay
+from dronerace.sensors.chase import ChaseCfg
+
+VIDEO_SUFFIXES = (".mp4", ".gif")
+"""The video formats, by file suffix."""
+
+
+def format_listing(run_dir: Path) -> str:
+    """One line per recorded episode: id, case, outcome (``dronerace replay RUN_DIR --list``)."""
+    lines = []
+    for path in _replay_files(run_dir):
+        r = load_replay(path)
+        outcome = r.termination + (f" ({r.crash_with})" if r.termination == "crashed" else "")
+        lines.append(f"{path.stem}\t{r.suite}/{r.case}\tepisode {r.index} on env {r.env}\t{outcome}, "
+                     f"{r.gates_passed} gates, {r.actions.shape[0] * r.step_dt:.2f} s")
+    return "\n".join(lines)
+
+
+def export_replay(run_dir: Path, episode: str | None = None, out: Path | None = None) -> Path:
+    """Write the viewer of one recorded episode of an eval run directory.
+
+    Args:
+        run_dir: an eval run directory with ``replays/*.npz`` (``dronerace eval --record N``).
+        episode: episode id (``dronerace replay RUN_DIR --list``); None = the first one listed.
+        out: the HTML file; default ``RUN_DIR/replays/<id>.html`` (where the report links to).
+
+    Raises:
+        DroneraceError: no such directory, no recordings, unknown episode, unwritable output.
+    """
+    path = _replay_path(Path(run_dir), episode)
+    return write_replay_html(load_replay(path), Path(out) if out is not None else path.with_suffix(".html"))
+
+
+def export_video(run_dir: Path, episode: str | None, out: Path, chase: ChaseCfg | None = None) -> Path:
+    """Write the video of one recorded episode of an eval run directory.
+
+    Args:
+        run_dir: an eval run directory with ``replays/*.npz`` (``dronerace eval --record N``).
+        episode: episode id (``dronerace replay RUN_DIR --list``); None = the first one listed.
+        out: the video file, ``.mp4`` or ``.gif``.
+        chase: the chase camera (default :class:`ChaseCfg`).
+
+    Raises:
+        DroneraceError: an unknown suffix, no recordings, unknown episode, MP4 without
+            imageio-ffmpeg, unwritable output.
+    """
+    out = Path(out)
+    if out.suffix.lower() not in VIDEO_SUFFIXES:
+        raise DroneraceError(f"replay: --video {out}: the file must end in {' or '.join(VIDEO_SUFFIXES)}")
+    if not out.parent.is_dir():
+        raise DroneraceError(f"replay: cannot write {out}: {out.parent} is not a directory")
+    replay = load_replay(_replay_path(Path(run_dir), episode))
+    writer = write_gif if out.suffix.lower() == ".gif" else write_mp4
+    try:
+        writer(out, replay_frames(replay, chase or ChaseCfg()), 1.0 / replay.step_dt)
+    except OSError as exc:
+        raise DroneraceError(f"replay: cannot write {out}: {exc.strerror or exc}") from None
+    return out
+
+
+def _replay_files(run_dir: Path) -> list[Path]:
+    """The replay files of a run directory, sorted by name.
+
+    Raises:
+        DroneraceError: ``run_dir`` is not a directory, or it holds no recorded episode.
+    """
+    run_dir = Path(run_dir)
+    if not run_dir.is_dir():
+        raise DroneraceError(f"replay: {run_dir} is not a directory (give an eval run directory)")
+    files = sorted((run_dir / REPLAY_DIR).glob("*.npz"))
+    if not files:
+        raise DroneraceError(f"replay: {run_dir} holds no recorded episodes (run `dronerace eval ... "
+                             f"--record N --out {run_dir}` first)")
+    return files
+
+
+def _replay_path(run_dir: Path, episode: str | None) -> Path:
+    """The file of episode id ``episode`` in a run directory; None = the first one (sorted by id).
+
+    Raises:
+        DroneraceError: no recordings, or an unknown episode id (the message lists the known ones).
+    """
+    files = _replay_files(run_dir)
+    if episode is None:
+        return files[0]
+    by_id = {f.stem: f for f in files}
+    if episode not in by_id:
+        shown = ", ".join(list(by_id)[:10]) + (", ..." if len(by_id) > 10 else "")
+        raise DroneraceError(f"replay: no episode {episode!r} in {run_dir} (known: {shown}; "
+                             "see `dronerace replay RUN_DIR --list`)")
+    return by_id[episode]
