@@ -353,6 +353,7 @@ def _array_edit(draw, arrays: dict[str, np.ndarray]) -> str:
         arrays[key] = a.astype(dtype) if dtype != "<U4" else a.astype(str)
         kind += f" {dtype}"
     elif kind == "shape":
+        a = np.atleast_1d(a)  # an earlier "scalar" edit may have left it 0-d
         arrays[key] = draw(st.sampled_from([a.reshape(-1), a[:1], a[:-1] if len(a) else a, a[None],
                                             np.stack([a, a], -1)]))
     elif kind == "empty":
@@ -573,7 +574,7 @@ def _plain_slots(tree: Any, prefix: tuple = ()) -> list[tuple]:
             out.append((*prefix, k))
             out += _plain_slots(v, (*prefix, k))
     elif isinstance(tree, list):
-        for i, v in enumerate(tree):
+        for i in range(len(tree)):
             out.append((*prefix, i))
     return out
 
