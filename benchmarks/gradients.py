@@ -143,7 +143,7 @@ def step_cost(cfg: SimCfg, n: int, repeats: int) -> dict:
     for name, model in (("sim", None), ("surrogate", k)):
         def run() -> None:
             a = sticks.clone().requires_grad_(True)
-            loss_of(rollout(step, state, params, a, model), goal).backward()
+            loss_of(rollout(step, state, params, a, model), goal).backward()  # noqa: B023 (timed now)
         out[name] = median_time(run, repeats) / 10
     with torch.no_grad():
         out["forward_only"] = median_time(lambda: rollout(step, state, params, sticks, None), repeats) / 10

@@ -142,7 +142,7 @@ def crazyflow_worker(sizes: tuple[int, ...], quick: bool) -> None:
         state = {"data": data}
 
         def run() -> None:
-            state["data"] = jax.block_until_ready(step(state["data"], n_steps=SUBSTEPS))
+            state["data"] = jax.block_until_ready(step(state["data"], n_steps=SUBSTEPS))  # noqa: B023 (timed now)
 
         one = median_time(run, repeats=3, warmup=1)
         repeats = max(5, int((0.1 if quick else TARGET_S) / max(one, 1e-6)))
@@ -218,7 +218,7 @@ def _markdown(p: dict) -> str:
         theirs = cf.get(str(n), {}).get("steps_per_s") if "error" not in cf else None
 
         def ratio(env_steps: float | None) -> str:
-            return f"{env_steps * p['substeps'] / theirs:.2f}" if env_steps and theirs else "-"
+            return f"{env_steps * p['substeps'] / theirs:.2f}" if env_steps and theirs else "-"  # noqa: B023
 
         lines.append(f"| {n} | {eager:,.0f} | {f'{comp:,.0f}' if comp else '-'} | {f'{warp:,.0f}' if warp else '-'} | "
                      f"{f'{theirs:,.0f}' if theirs else '-'} | {ratio(comp or eager)} | {ratio(warp)} |")

@@ -70,9 +70,9 @@ def worker(command: str, camera_threads: int, quick: bool) -> float:
     else:
         from dataclasses import replace
 
+        from dronerace.evaluate.policies import checkpoint_env_cfg
         from dronerace.evaluate.rollout import case_env_cfg
         from dronerace.evaluate.suites import FULL, build_cases
-        from dronerace.evaluate.policies import checkpoint_env_cfg
 
         base = checkpoint_env_cfg("shipped")
         base = replace(base, camera=replace(base.camera, cpu_threads=camera_threads))

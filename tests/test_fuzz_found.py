@@ -195,7 +195,7 @@ def test_a_file_name_too_long_for_the_file_system_is_a_clear_error(tmp_path: Pat
 
     preset = tmp_path / "p.yaml"
     preset.write_text(f"base: {LONG}\n")
-    with pytest.raises(ConfigError, match=rf"p.yaml: base: unknown train preset 'x{{196}}\.\.\."):
+    with pytest.raises(ConfigError, match=r"p.yaml: base: unknown train preset 'x{196}\.\.\."):
         load_train_cfg(str(preset))
     with pytest.raises(ConfigError, match=r"x{50}.*: cannot read it \(File name too long\)"):
         cfgmod.load_yaml(tmp_path / f"{LONG}.yaml")

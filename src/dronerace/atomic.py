@@ -18,6 +18,7 @@ from typing import BinaryIO
 
 from dronerace.errors import DroneraceError
 
+
 class WriteError(DroneraceError):
     """A file could not be written (most often: no space left on the device); names the file."""
 

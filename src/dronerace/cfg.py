@@ -20,8 +20,8 @@ from __future__ import annotations
 
 import dataclasses
 import difflib
-import functools
 import enum
+import functools
 import math
 import re
 import sys
@@ -90,7 +90,7 @@ def clip(text: str, limit: int = MAX_SHOWN) -> str:
     return text if len(text) <= limit else text[:limit - 3] + "..."
 
 
-class _Refused(Exception):
+class _RefusedError(Exception):
     """A YAML construct the project does not read; ``line`` is 1-based."""
 
     def __init__(self, line: int, problem: str) -> None:
@@ -115,10 +115,10 @@ class _StrictLoader(yaml.SafeLoader):
         event = self.peek_event()
         if isinstance(event, yaml.AliasEvent) or getattr(event, "anchor", None) is not None:
             mark = "*" if isinstance(event, yaml.AliasEvent) else "&"
-            raise _Refused(event.start_mark.line + 1, f"YAML anchors and aliases are not accepted "
-                           f"(found {clip(mark + str(event.anchor), 60)}); write the value out")
+            raise _RefusedError(event.start_mark.line + 1, f"YAML anchors and aliases are not accepted "
+                                f"(found {clip(mark + str(event.anchor), 60)}); write the value out")
         if self._depth > MAX_YAML_DEPTH:
-            raise _Refused(event.start_mark.line + 1, f"YAML nested more than {MAX_YAML_DEPTH} deep")
+            raise _RefusedError(event.start_mark.line + 1, f"YAML nested more than {MAX_YAML_DEPTH} deep")
         self._depth += 1
         try:
             return super().compose_node(parent, index)
@@ -131,26 +131,26 @@ class _StrictLoader(yaml.SafeLoader):
             for key_node, _ in node.value:
                 line = key_node.start_mark.line + 1
                 if key_node.tag == "tag:yaml.org,2002:merge":
-                    raise _Refused(line, "YAML merge keys (<<) are not accepted; write the keys out")
+                    raise _RefusedError(line, "YAML merge keys (<<) are not accepted; write the keys out")
                 key = self.construct_object(key_node, deep=True)
                 try:
                     first = seen.setdefault(key, key_node)
                 except TypeError:  # an unhashable key: the base class refuses it
                     continue
                 if first is not key_node:
-                    raise _Refused(line, f"duplicate key {show(key, 60)} (first given on line "
-                                         f"{first.start_mark.line + 1}); give each key once")
+                    raise _RefusedError(line, f"duplicate key {show(key, 60)} (first given on line "
+                                              f"{first.start_mark.line + 1}); give each key once")
         return super().construct_mapping(node, deep)
 
     def construct_yaml_int(self, node: Any) -> int:
         digits = sum(ch.isdigit() for ch in node.value)
         if digits > MAX_INT_DIGITS:
-            raise _Refused(node.start_mark.line + 1, f"an integer of {digits} digits is too long "
-                                                     f"(at most {MAX_INT_DIGITS})")
+            raise _RefusedError(node.start_mark.line + 1, f"an integer of {digits} digits is too long "
+                                                          f"(at most {MAX_INT_DIGITS})")
         value = super().construct_yaml_int(node)
         if abs(value) >= _INT_LIMIT:  # 0x/0b forms: few digits, a huge value
-            raise _Refused(node.start_mark.line + 1, f"an integer of more than {MAX_INT_DIGITS} decimal digits "
-                                                     "is too long")
+            raise _RefusedError(node.start_mark.line + 1, f"an integer of more than {MAX_INT_DIGITS} decimal "
+                                                          "digits is too long")
         return value
 
 
@@ -184,7 +184,7 @@ def dump_yaml(data: Any) -> str:
 
 
 def _parse_yaml(text: str) -> Any:
-    """``text`` read by :class:`_StrictLoader`; raises ``_Refused`` or ``yaml.YAMLError``."""
+    """``text`` read by :class:`_StrictLoader`; raises ``_RefusedError`` or ``yaml.YAMLError``."""
     return yaml.load(text, Loader=_StrictLoader)  # noqa: S506 (a SafeLoader subclass)
 
 
@@ -203,7 +203,7 @@ def load_yaml(path: str | Path) -> dict:
                           f"(at most {MAX_YAML_BYTES // 2**20} MiB)")
     try:
         data = _parse_yaml(path.read_text(encoding="utf-8"))
-    except _Refused as exc:
+    except _RefusedError as exc:
         raise ConfigError(f"{path}: {exc}") from None
     except yaml.YAMLError as exc:
         raise ConfigError(f"{path}: not valid YAML ({clip(str(exc), 2 * MAX_SHOWN)})") from None
@@ -257,7 +257,7 @@ def parse_overrides(items: list[str], source: str = "command line") -> dict:
         key, raw = item.split("=", 1)
         try:
             value = _parse_yaml(raw) if raw.strip() else ""
-        except _Refused as exc:
+        except _RefusedError as exc:
             raise ConfigError(f"{source}: override {clip(key.strip())}: {exc.problem}") from None
         except yaml.YAMLError:
             value = raw

@@ -15,7 +15,7 @@ from collections.abc import Callable
 from pathlib import Path
 
 from dronerace import __version__
-from dronerace.cfg import MAX_SEED, clip, show, shipped_presets
+from dronerace.cfg import MAX_SEED, clip, shipped_presets, show
 from dronerace.errors import DroneraceError
 
 

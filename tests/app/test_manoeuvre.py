@@ -6,8 +6,8 @@ import math
 
 import pytest
 
-from dronerace.errors import DroneraceError
 from dronerace.app.manoeuvre import fly_manoeuvre, format_summary
+from dronerace.errors import DroneraceError
 
 
 def test_manoeuvre_flies_takes_off_rolls_and_plots(tmp_path):

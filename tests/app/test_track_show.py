@@ -6,8 +6,8 @@ from pathlib import Path
 
 import pytest
 
-from dronerace.errors import DroneraceError
 from dronerace.app.track import show_track
+from dronerace.errors import DroneraceError
 
 PNG_MAGIC = b"\x89PNG"
 

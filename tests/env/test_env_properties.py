@@ -1,6 +1,7 @@
 """Property tests: invariants of the pure terms over random inputs."""
 
 import torch
+from env_factories import make_inputs
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
@@ -10,8 +11,6 @@ from dronerace.env.observations import drone_state, waypoint_info
 from dronerace.env.rewards import guidance
 from dronerace.sim.frames import quat_normalize
 from dronerace.world.waypoints import Waypoints
-
-from env_factories import make_inputs
 
 N = 64
 SETTINGS = settings(max_examples=25, deadline=None)

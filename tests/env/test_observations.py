@@ -6,8 +6,15 @@ import torch
 from torch.testing import assert_close
 
 from dronerace.env.config import ObsCfg
-from dronerace.env.observations import (POLICY_DIM, STATE_DIM, WAYPOINT_DIM, drone_state,
-                                        gather_waypoint, observed_waypoints, waypoint_info)
+from dronerace.env.observations import (
+    POLICY_DIM,
+    STATE_DIM,
+    WAYPOINT_DIM,
+    drone_state,
+    gather_waypoint,
+    observed_waypoints,
+    waypoint_info,
+)
 from dronerace.sim.frames import rot_z
 from dronerace.world.waypoints import Waypoints
 

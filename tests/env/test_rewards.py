@@ -5,13 +5,12 @@ from dataclasses import fields, replace
 
 import pytest
 import torch
+from env_factories import make_inputs
 from torch.testing import assert_close
 
 from dronerace.env import rewards
 from dronerace.env.config import RewardCfg, RewardWeights
 from dronerace.env.rewards import TERMS, weighted_terms
-
-from env_factories import make_inputs
 
 CFG = RewardCfg()
 

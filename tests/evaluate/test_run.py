@@ -12,6 +12,7 @@ import torch
 from dronerace.app.evaluate import evaluate
 from dronerace.errors import DroneraceError
 
+
 @pytest.fixture(scope="module")
 def tiny_run(tiny_track, tmp_path_factory) -> Path:
     out = tmp_path_factory.mktemp("run")

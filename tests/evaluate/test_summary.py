@@ -7,8 +7,7 @@ import pytest
 
 from dronerace.env.terminations import Termination
 from dronerace.evaluate.report import format_summary_table
-from dronerace.evaluate.summary import (EPISODE_COLUMNS, episode_rows, summarize_case, summarize_pool,
-                                        write_episodes_csv)
+from dronerace.evaluate.summary import EPISODE_COLUMNS, episode_rows, summarize_case, summarize_pool, write_episodes_csv
 
 F, C, T = Termination.FINISH, Termination.COLLISION, Termination.TIMEOUT
 CASE = {"suite": "levels", "case": "level-1", "level": 1, "track": None, "obstacles": True, "mirror": False,

@@ -9,7 +9,6 @@ from pathlib import Path
 
 import pytest
 import torch
-
 from fake_env import fake_factory
 
 from dronerace.errors import ConfigError, DroneraceError

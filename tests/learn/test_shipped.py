@@ -30,7 +30,7 @@ def test_every_stage_ships_its_checkpoint_and_config_in_the_package(tmp_path: Pa
     assert {s: p.resolve() for s, p in files.items()} == {
         "state": package / "state.pt", "depth": package / "depth.pt", "depth_long": package / "depth_long.pt",
         "depth_union_wide": package / "shipped.pt"}
-    for stage, path in files.items():
+    for path in files.values():
         state = load_checkpoint(path)
         config = load_yaml(path.with_suffix(".config.yaml"))  # the run's resolved config, beside it
         assert config["policy"]["hidden_dims"] == state["config"]["policy"]["hidden_dims"]

@@ -20,9 +20,9 @@ from fake_env import PointMassEnv, fake_factory
 from full_disk import FullDisk, full_disk  # noqa: F401 (a fixture)
 
 import dronerace.learn.train as train_module
+from dronerace.atomic import WriteError
 from dronerace.cli import main
 from dronerace.errors import ConfigError, DroneraceError
-from dronerace.atomic import WriteError
 from dronerace.learn.checkpoint import list_checkpoints, load_checkpoint
 from dronerace.learn.runner import RandomizingRunner
 from dronerace.learn.train import train
@@ -207,7 +207,7 @@ def _progress(run: Path) -> list[int]:
 
 @pytest.mark.parametrize("free, failed", [(0, "progress.jsonl"), (50_000, "checkpoints/model_000003.pt")])
 def test_a_full_disk_is_a_clear_error_that_keeps_the_last_good_checkpoint(
-        tmp_path: Path, tiny: list[str], monkeypatch: pytest.MonkeyPatch, full_disk: FullDisk,
+        tmp_path: Path, tiny: list[str], monkeypatch: pytest.MonkeyPatch, full_disk: FullDisk,  # noqa: F811
         free: int, failed: str) -> None:
     """A full disk ended `train` in torch's RuntimeError "unexpected pos" (issue). 50 kB hold a progress
     line but not a checkpoint."""
@@ -230,7 +230,7 @@ def test_a_full_disk_is_a_clear_error_that_keeps_the_last_good_checkpoint(
 
 
 def test_a_full_disk_at_a_resume_leaves_config_and_meta_whole(tmp_path: Path, tiny: list[str],
-                                                              full_disk: FullDisk) -> None:
+                                                              full_disk: FullDisk) -> None:  # noqa: F811
     """config.yaml and meta.json were rewritten in place at every start: a full disk left them cut
     (and an empty config.yaml then resumed as all defaults)."""
     run = _run(tmp_path, "r", tiny + ["run.iterations=1"])

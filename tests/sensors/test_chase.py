@@ -6,8 +6,8 @@ import pytest
 import torch
 
 from dronerace.errors import DroneraceError
-from dronerace.sensors.config import Backend
 from dronerace.sensors.chase import DRONE_RGB, MARK_RGB, SKY_RGB, ChaseCfg, chase_pose_w, chase_view
+from dronerace.sensors.config import Backend
 from dronerace.sim.frames import quat_from_euler, quat_rotate
 from dronerace.world.scene import Kind, Scene
 

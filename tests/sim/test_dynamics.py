@@ -3,11 +3,11 @@
 from __future__ import annotations
 
 import torch
+from sim_helpers import aetr, make_quad
 
 from dronerace.sim import DragCfg, Integrator, RotorInit, SimCfg, hover_throttle
 from dronerace.sim.dynamics import DynamicsConsts, body_drag, euler_step, rk4_step
 from dronerace.sim.frames import quat_rotate
-from sim_helpers import aetr, make_quad
 
 NO_DRAG = SimCfg(gravity=0.0, drag=DragCfg(c0=(0.0, 0.0, 0.0)))
 INERTIA = torch.tensor([[0.0025, 0.0021, 0.0043]])

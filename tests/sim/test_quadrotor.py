@@ -6,10 +6,10 @@ import math
 
 import pytest
 import torch
+from sim_helpers import aetr, make_quad, reset_level
 
 from dronerace.errors import DroneraceError
 from dronerace.sim import Quadrotor, RandomizationCfg, RotorInit, SimCfg, hover_throttle
-from sim_helpers import aetr, make_quad, reset_level
 
 HOVER_RPM = 10405.48
 IDLE_RPM = 1860.316

@@ -6,10 +6,10 @@ import math
 
 import pytest
 import torch
+from sim_helpers import aetr, make_quad
 
 from dronerace.sim import RotorCfg, SimCfg
 from dronerace.sim.rotors import drag_torque, hover_rpm, lag_step, rotor_positions_frd, steady_rpm, thrust
-from sim_helpers import aetr, make_quad
 
 ROT = SimCfg().rotors
 

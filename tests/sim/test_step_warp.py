@@ -12,13 +12,13 @@ from dataclasses import replace
 
 import pytest
 import torch
+from sim_helpers import aetr, make_quad
 
 from dronerace.app.manoeuvre import _fly
 from dronerace.cfg import update
 from dronerace.errors import ConfigError, DroneraceError
-from dronerace.sim import Backend, Integrator, QuadState, Quadrotor, RandomizationCfg, SimCfg
+from dronerace.sim import Backend, Integrator, Quadrotor, QuadState, RandomizationCfg, SimCfg
 from dronerace.sim.frames import quat_from_euler
-from sim_helpers import aetr, make_quad
 
 N = 512
 WIDE_DR = RandomizationCfg(mass_scale=(0.5, 2.0), inertia_scale=(0.5, 2.0), thrust_scale=(0.5, 1.5),

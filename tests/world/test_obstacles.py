@@ -14,10 +14,16 @@ from dronerace.cfg import update
 from dronerace.errors import ConfigError
 from dronerace.sim.frames import quat_conj, quat_rotate
 from dronerace.world.config import GateDressingCfg, ObstacleCfg, OrbitPoolCfg, ShapeSizeCfg, WaypointGenCfg, WorldCfg
-from dronerace.world.generator import generate_waypoints
 from dronerace.world.gate_box import gate_half_extents
-from dronerace.world.obstacles import (ON_SPHERE_TOL, _outside, num_prims, obstacle_counts,
-                                      place_obstacles, segment_ranges)
+from dronerace.world.generator import generate_waypoints
+from dronerace.world.obstacles import (
+    ON_SPHERE_TOL,
+    _outside,
+    num_prims,
+    obstacle_counts,
+    place_obstacles,
+    segment_ranges,
+)
 from dronerace.world.scene import Kind, Tag
 from dronerace.world.waypoints import Waypoints
 

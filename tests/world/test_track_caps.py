@@ -8,8 +8,8 @@ import yaml
 
 from dronerace.cli import main
 from dronerace.errors import ConfigError
-from dronerace.world.tracks import _obstacle_prims, list_tracks, load_track
 from dronerace.world.trackfile import MAX_OBSTACLES, MAX_PRIMS, PRIMS_PER_SHAPE, SHAPE_FIELDS
+from dronerace.world.tracks import _obstacle_prims, list_tracks, load_track
 
 WAYPOINTS = [{"position": [0, 0, 1.5], "size": 1.8, "gate": False}, {"position": [10, 0, 1.5], "size": 1.8}]
 SIZES = {"box": {"size": [1, 1, 1]}, "capsule": {"radius": 0.2, "length": 1}, "cylinder": {"radius": 0.2, "length": 1},

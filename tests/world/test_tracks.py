@@ -13,7 +13,7 @@ from torch.testing import assert_close
 from dronerace.errors import ConfigError, DroneraceError
 from dronerace.sim.frames import quat_from_euler
 from dronerace.world.scene import Kind, Tag
-from dronerace.world.tracks import load_track, list_tracks
+from dronerace.world.tracks import list_tracks, load_track
 
 PAPER_TRACKS = {"kebab", "kebab_obstacles", "circle", "circle_obstacles", "turns", "wavy_eight",
                 "wavy_eight_obstacles", "simple_stick", "simple_stick_obstacles", "walls", "multistory", "rmua"}

@@ -24,10 +24,9 @@ from gymnasium.vector import AutoresetMode, VectorEnv
 from gymnasium.vector.utils import batch_space
 
 from dronerace.env.config import EnvCfg
-from dronerace.env.gym_adapter import (action_space, check_actions, check_seed, episode_info, observation_space,
-                                      to_numpy)
-from dronerace.env.memory import check_memory, env_bytes, scene_prims
+from dronerace.env.gym_adapter import action_space, check_actions, check_seed, episode_info, observation_space, to_numpy
 from dronerace.env.gym_render import RENDER_MODES, check_render_mode, render_frames
+from dronerace.env.memory import check_memory, env_bytes, scene_prims
 from dronerace.env.observations import ACTION_DIM
 from dronerace.env.racing_env import RacingEnv
 from dronerace.errors import DroneraceError

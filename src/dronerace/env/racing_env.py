@@ -12,6 +12,7 @@ from __future__ import annotations
 import time
 from contextlib import contextmanager
 from dataclasses import fields, replace
+
 import torch
 from tensordict import TensorDict
 from torch import Tensor

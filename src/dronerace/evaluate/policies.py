@@ -40,6 +40,7 @@ from dronerace.env.rollout import Policy
 from dronerace.env.scripted import SCRIPTED, ScriptedPolicy
 from dronerace.errors import DroneraceError
 from dronerace.learn.shipped import SHIPPED, shipped_file, shipped_path  # noqa: F401 (shipped_path: re-exported)
+
 NAMES = (SHIPPED, SCRIPTED)
 """The policy strings that are names, not paths."""
 

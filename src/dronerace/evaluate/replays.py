@@ -25,8 +25,8 @@ from torch import Tensor
 
 from dronerace.atomic import write_atomic
 from dronerace.cfg import show
-from dronerace.errors import DroneraceError
 from dronerace.env.terminations import Termination
+from dronerace.errors import DroneraceError
 from dronerace.evaluate.metrics import CRASH_WITH_NAMES, OUTCOME_NAMES
 from dronerace.evaluate.recording import EpisodeTable, Recording, episode_index
 from dronerace.world.scene import Kind, Tag

@@ -27,8 +27,7 @@ from dronerace.env.step_info import StepInfo, hold_after
 from dronerace.evaluate.clearance import body_clearance, step_centre_clearance
 from dronerace.evaluate.metrics import CRASH_GROUND, CRASH_NONE, SampleTable, crash_code_of_tag
 from dronerace.evaluate.policies import check_policy, resolve_policy
-from dronerace.evaluate.recording import (EpisodeTable, Recorder, StepRecord, Trajectory, episode_index,
-                                          split_episodes)
+from dronerace.evaluate.recording import EpisodeTable, Recorder, StepRecord, Trajectory, episode_index, split_episodes
 from dronerace.evaluate.replays import MAX_DEPTH_WIDTH, Replay, cut_replays
 from dronerace.evaluate.suites import Case
 from dronerace.world.collision import GROUND

@@ -9,7 +9,6 @@ so that close surfaces (the ones that end an episode) get the resolution and the
 
 from __future__ import annotations
 
-import torch
 from torch import Tensor, nn
 
 FLAT = "flat"
@@ -45,6 +44,6 @@ class FlatDepth(nn.Module):
         return {"kind": FLAT, "resolution": list(self.resolution), "max_depth": self.max_depth, "near": self.near}
 
     @staticmethod
-    def from_spec(spec: dict) -> "FlatDepth":
+    def from_spec(spec: dict) -> FlatDepth:
         """Inverse of :meth:`spec`."""
         return FlatDepth(*spec["resolution"], max_depth=spec["max_depth"], near=spec["near"])

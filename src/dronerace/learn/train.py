@@ -29,6 +29,7 @@ from dronerace.atomic import WriteError
 from dronerace.cfg import clip, to_dict, update
 from dronerace.env.memory import check_train_memory
 from dronerace.errors import DroneraceError
+from dronerace.learn.analytic import AnalyticRunner
 from dronerace.learn.checkpoint import (
     atomic_save,
     checkpoint_path,
@@ -38,7 +39,6 @@ from dronerace.learn.checkpoint import (
     prune_checkpoints,
     remove_partial_saves,
 )
-from dronerace.learn.analytic import AnalyticRunner
 from dronerace.learn.config import EncoderKind, TrainCfg, load_train_cfg
 from dronerace.learn.curriculum import DensityCurriculum
 from dronerace.learn.depth_features import FlatDepth

@@ -21,6 +21,7 @@ from __future__ import annotations
 
 import itertools
 from concurrent.futures import ThreadPoolExecutor
+
 import torch
 import warp as wp
 from torch import Tensor

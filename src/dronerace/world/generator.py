@@ -26,6 +26,7 @@ from dronerace.world.kinds import GEOMETRY_KINDS, Chain, draw_kinds, relative_pa
 from dronerace.world.sampling import uniform, uniform_raised
 from dronerace.world.waypoints import Waypoints
 
+
 def clearance_radius(width: Tensor, height: Tensor, gate: Tensor, bar_width: float) -> Tensor:
     """ρ = half diagonal + gate · √2 · bar width: how far a waypoint's bars reach. Shapes broadcast; m."""
     return 0.5 * torch.sqrt(width**2 + height**2) + gate.float() * math.sqrt(2.0) * bar_width

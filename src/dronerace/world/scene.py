@@ -103,7 +103,7 @@ class Scene:
         return self.pos_w.device
 
     @staticmethod
-    def empty(num_envs: int, num_prims: int, device: torch.device | str = "cpu") -> "Scene":
+    def empty(num_envs: int, num_prims: int, device: torch.device | str = "cpu") -> Scene:
         """A scene of ``num_prims`` inactive slots per env and no ground."""
         n, p = num_envs, num_prims
         quat = torch.zeros(n, p, 4, device=device)
@@ -119,7 +119,7 @@ class Scene:
         )
 
     @staticmethod
-    def cat(scenes: list["Scene"]) -> "Scene":
+    def cat(scenes: list[Scene]) -> Scene:
         """Concatenate scenes of the same N along the primitive axis (ground from the first)."""
         first = scenes[0]
         return Scene(
@@ -132,7 +132,7 @@ class Scene:
             ground_z=first.ground_z.clone(),
         )
 
-    def select(self, env_ids: Tensor) -> "Scene":
+    def select(self, env_ids: Tensor) -> Scene:
         """The sub-scene of some envs (a copy). env_ids: (K,) long."""
         return Scene(
             kind=self.kind[env_ids], pos_w=self.pos_w[env_ids], quat_w=self.quat_w[env_ids],
@@ -140,19 +140,19 @@ class Scene:
             ground_z=self.ground_z[env_ids],
         )
 
-    def gather(self, slots: Tensor) -> "Scene":
+    def gather(self, slots: Tensor) -> Scene:
         """Per env, the primitives of the given slots (a copy, same N). slots: (N, C) long."""
         def pick(x: Tensor) -> Tensor:
             return x.gather(1, slots.view(*slots.shape, *([1] * (x.dim() - 2))).expand(*slots.shape, *x.shape[2:]))
         return Scene(kind=pick(self.kind), pos_w=pick(self.pos_w), quat_w=pick(self.quat_w), size=pick(self.size),
                      active=pick(self.active), tag=pick(self.tag), ground_z=self.ground_z.clone())
 
-    def assign(self, env_ids: Tensor, other: "Scene") -> None:
+    def assign(self, env_ids: Tensor, other: Scene) -> None:
         """Overwrite the envs ``env_ids`` with ``other`` (same P) in place; other envs are untouched."""
         for name in ("kind", "pos_w", "quat_w", "size", "active", "tag", "ground_z"):
             getattr(self, name)[env_ids] = getattr(other, name).to(self.device)
         self.edits.record(env_ids)
 
-    def to(self, device: torch.device | str) -> "Scene":
+    def to(self, device: torch.device | str) -> Scene:
         return replace(self, **{k: getattr(self, k).to(device) for k in
                                 ("kind", "pos_w", "quat_w", "size", "active", "tag", "ground_z")})

@@ -44,7 +44,7 @@ class Prims:
     def prims_per_obstacle(self) -> int:
         return self.kind.shape[-1]
 
-    def transform(self, pos: Tensor, quat: Tensor) -> "Prims":
+    def transform(self, pos: Tensor, quat: Tensor) -> Prims:
         """The same primitives seen from the frame in which the obstacle frame is at (pos, quat).
 
         pos: (..., 3) m; quat: (..., 4) obstacle -> new parent. Leading dims broadcast.
@@ -59,7 +59,7 @@ class Prims:
         )
 
     @staticmethod
-    def cat(parts: list["Prims"]) -> "Prims":
+    def cat(parts: list[Prims]) -> Prims:
         """Stack primitive lists of one obstacle side by side (along K); leading dims must match."""
         return Prims(*(torch.cat([getattr(p, f) for p in parts], -2 if f != "kind" else -1)
                        for f in ("kind", "pos", "quat", "size")))

@@ -64,11 +64,11 @@ class Waypoints:
         q = self.quat_w.unsqueeze(-2).expand(local.shape[:-1] + (4,))
         return self.pos_w.unsqueeze(-2) + quat_rotate(q, local)
 
-    def select(self, env_ids: Tensor) -> "Waypoints":
+    def select(self, env_ids: Tensor) -> Waypoints:
         """The waypoints of some envs (a copy). env_ids: (K,) long."""
         return Waypoints(**{k: getattr(self, k)[env_ids] for k in _FIELDS})
 
-    def assign(self, env_ids: Tensor, other: "Waypoints") -> None:
+    def assign(self, env_ids: Tensor, other: Waypoints) -> None:
         """Overwrite the envs ``env_ids`` with ``other`` (same G) in place; other envs are untouched."""
         if other.num_waypoints != self.num_waypoints:
             raise ValueError(f"assign: {other.num_waypoints} waypoints into a batch of {self.num_waypoints}")
@@ -76,10 +76,10 @@ class Waypoints:
             getattr(self, name)[env_ids] = getattr(other, name).to(self.device)
         self.edits.record(env_ids)
 
-    def to(self, device: torch.device | str) -> "Waypoints":
+    def to(self, device: torch.device | str) -> Waypoints:
         return replace(self, **{k: getattr(self, k).to(device) for k in _FIELDS})
 
-    def append_dummy(self, dist: float) -> "Waypoints":
+    def append_dummy(self, dist: float) -> Waypoints:
         """A copy with one gate-less waypoint ``dist`` m beyond the last one along its x-axis.
 
         The appended waypoint copies the last one's attitude and size (original §14.1: full tracks

@@ -35,7 +35,7 @@ class World:
     def device(self) -> torch.device:
         return self.bounds_lo_w.device
 
-    def select(self, env_ids: Tensor) -> "World":
+    def select(self, env_ids: Tensor) -> World:
         """The worlds of some envs (a copy). env_ids: (K,) long."""
         return World(
             waypoints=self.waypoints.select(env_ids), scene=self.scene.select(env_ids),
@@ -43,7 +43,7 @@ class World:
             obstacle_free_radius=self.obstacle_free_radius[env_ids],
         )
 
-    def assign(self, env_ids: Tensor, other: "World") -> None:
+    def assign(self, env_ids: Tensor, other: World) -> None:
         """Overwrite the envs ``env_ids`` with ``other`` (same G and P) in place; other envs are untouched."""
         if other.scene.num_prims != self.scene.num_prims:
             raise ValueError(f"assign: a scene of {other.scene.num_prims} primitives into {self.scene.num_prims}")
@@ -53,7 +53,7 @@ class World:
         self.bounds_hi_w[env_ids] = other.bounds_hi_w.to(self.device)
         self.obstacle_free_radius[env_ids] = other.obstacle_free_radius.to(self.device)
 
-    def mirrored(self) -> "World":
+    def mirrored(self) -> World:
         """The mirror image in the world xz-plane (y -> -y; a copy): every primitive kind here
         (box, capsule, cylinder, sphere) is symmetric in its own xz-plane, so mirroring its centre
         and attitude mirrors its shape, and a gate's corners stay a gate's corners."""
@@ -70,7 +70,7 @@ class World:
             obstacle_free_radius=self.obstacle_free_radius.clone(),
         )
 
-    def to(self, device: torch.device | str) -> "World":
+    def to(self, device: torch.device | str) -> World:
         return World(
             waypoints=self.waypoints.to(device), scene=self.scene.to(device),
             bounds_lo_w=self.bounds_lo_w.to(device), bounds_hi_w=self.bounds_hi_w.to(device),
