@@ -1,7 +1,9 @@
 """``dronerace train``: a resumable PPO run in a run directory.
 
 The run directory (its layout, lock, logs and saved config) is :mod:`dronerace.learn.run_dir`; this
-module is the training session that runs in it. A checkpoint holds the models, the optimizer, the value normalizer, the learning rate, the
+module is the training session that runs in it.
+
+A checkpoint holds the models, the optimizer, the value normalizer, the learning rate, the
 iteration count and the states of every generator (env, latent noise, policy noise /
 minibatches), so ``resume=RUN_DIR`` continues exactly where the checkpoint was taken. Ctrl-C
 (or SIGTERM) saves the last completed iteration and raises KeyboardInterrupt; further Ctrl-Cs
