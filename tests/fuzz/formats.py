@@ -350,7 +350,10 @@ def _array_edit(draw, arrays: dict[str, np.ndarray]) -> str:
         arrays[draw(st.sampled_from(["extra", "pos", "meta2", "x" * 100]))] = np.zeros(3)
     elif kind == "dtype":
         dtype = draw(st.sampled_from(["<f8", "<f2", "<i8", "|b1", "<U4", ">f4", "<c8", "|u1"]))
-        arrays[key] = a.astype(dtype) if dtype != "<U4" else a.astype(str)
+        try:
+            arrays[key] = a.astype(dtype) if dtype != "<U4" else a.astype(str)
+        except (TypeError, ValueError):  # an earlier "object" edit left values no dtype casts
+            dtype = "kept (object)"
         kind += f" {dtype}"
     elif kind == "shape":
         a = np.atleast_1d(a)  # an earlier "scalar" edit may have left it 0-d
