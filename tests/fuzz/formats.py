@@ -362,7 +362,7 @@ def _array_edit(draw, arrays: dict[str, np.ndarray]) -> str:
     elif kind == "empty":
         for k in ("pos_w", "quat_w", "speed", "gates", "actions", "depth"):
             if k in arrays:
-                arrays[k] = arrays[k][:0]
+                arrays[k] = np.atleast_1d(arrays[k])[:0]  # 0-d after a "scalar" edit
         key = "T"
     elif kind == "nonfinite" and a.dtype.kind == "f" and a.size:
         a = a.copy()
