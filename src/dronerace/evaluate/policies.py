@@ -39,6 +39,7 @@ from torch import Tensor
 from dronerace.env.rollout import Policy
 from dronerace.env.scripted import SCRIPTED, ScriptedPolicy
 from dronerace.errors import DroneraceError
+from dronerace.learn.checkpoint import check_finite_weights
 from dronerace.learn.shipped import SHIPPED, shipped_file, shipped_path  # noqa: F401 (shipped_path: re-exported)
 
 NAMES = (SHIPPED, SCRIPTED)
@@ -165,20 +166,6 @@ def _training_state(path: Path) -> dict | None:
         if "unsafe checkpoint" in str(exc) or "a damaged one" in str(exc) or not zipfile.is_zipfile(path):
             raise
         return None
-
-
-def check_finite_weights(module: torch.nn.Module, source: str) -> None:
-    """Refuse a policy whose parameters or buffers hold NaN or inf (a diverged training run): it
-    would fly NaN actions, or export a graph that outputs them.
-
-    Raises:
-        DroneraceError: naming ``source``, the first non-finite tensor and how many entries are bad.
-    """
-    for name, tensor in [*module.named_parameters(), *module.named_buffers()]:
-        if tensor.is_floating_point() and not bool(torch.isfinite(tensor).all()):
-            bad = int((~torch.isfinite(tensor)).sum())
-            raise DroneraceError(f"{source}: the policy's weights hold NaN or inf ({bad} of {tensor.numel()} "
-                                 f"entries of {name}); the training run diverged, use an earlier checkpoint")
 
 
 def _load_file(path: Path, device: str) -> Policy:

@@ -1,4 +1,4 @@
-"""Checkpoint files: atomic writes, discovery of the newest one, safe loading.
+"""Checkpoint files: atomic writes, discovery of the newest one, safe loading, finite weights.
 
 A checkpoint is ``<run>/checkpoints/model_<iteration:06d>.pt``: a dict of tensors, numbers and
 strings only, so it loads with ``torch.load(weights_only=True)``. It is written to a temporary
@@ -181,6 +181,20 @@ def checkpoint_env(state: dict, source: str) -> EnvCfg:
     """The env config a loaded checkpoint's policy flies in, the one it was trained with (``source``
     names it in errors)."""
     return update(EnvCfg(), state["config"]["env"], f"{source}: config.env")
+
+
+def check_finite_weights(module: torch.nn.Module, source: str) -> None:
+    """Refuse a policy whose parameters or buffers hold NaN or inf (a diverged training run): it
+    would fly NaN actions, or export a graph that outputs them.
+
+    Raises:
+        DroneraceError: naming ``source``, the first non-finite tensor and how many entries are bad.
+    """
+    for name, tensor in [*module.named_parameters(), *module.named_buffers()]:
+        if tensor.is_floating_point() and not bool(torch.isfinite(tensor).all()):
+            bad = int((~torch.isfinite(tensor)).sum())
+            raise DroneraceError(f"{source}: the policy's weights hold NaN or inf ({bad} of {tensor.numel()} "
+                                 f"entries of {name}); the training run diverged, use an earlier checkpoint")
 
 
 REQUIRED_KEYS = ("actor_state_dict", "config", "obs_dims", "iter")

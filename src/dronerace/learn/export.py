@@ -20,8 +20,7 @@ from torch import Tensor, nn
 from dronerace.atomic import atomic_path, write_atomic
 from dronerace.env.config import EnvCfg
 from dronerace.errors import DroneraceError
-from dronerace.evaluate.policies import check_finite_weights
-from dronerace.learn.checkpoint import checkpoint_env, load_checkpoint
+from dronerace.learn.checkpoint import check_finite_weights, checkpoint_env, load_checkpoint
 from dronerace.learn.depth_features import FlatDepth
 from dronerace.learn.encoded_env import DEPTH, LATENT, feature_resolution
 from dronerace.learn.policy import Policy, policy_from_state
