@@ -8,7 +8,8 @@ machine has used to end in an allocation traceback minutes in (``eval --track T 
 refuse it up front with the size and the limit (the machine's RAM, or less where the process runs
 under ``ulimit -v`` or in a container with a memory limit). They are upper bounds measured on the
 CPU (peak RSS of ``RacingEnv`` builds and steps; an evaluation counted as if every episode ran
-to its time limit), not exact.
+to its time limit), not exact. A training run's estimate, its env batch and one rollout, is
+:func:`dronerace.learn.train.train_bytes`.
 """
 
 from __future__ import annotations
@@ -16,15 +17,11 @@ from __future__ import annotations
 import os
 import resource
 from pathlib import Path
-from typing import TYPE_CHECKING
 
 import torch
 
 from dronerace.env.config import EnvCfg, Mode
 from dronerace.errors import DroneraceError
-
-if TYPE_CHECKING:
-    from dronerace.learn.config import TrainCfg
 
 MEMORY_FRACTION = 0.75
 """Share of the machine's RAM (and of a GPU's memory) one env batch may plan to use."""
@@ -135,35 +132,6 @@ def record_bytes(substeps: int, num_envs: int, steps: int, replayed: int = 0, de
     substep); ``replayed`` envs also keep their actions and ``depth_px`` depth bytes per step."""
     per_step = 2 * (40 * substeps + 61) + 60 * substeps
     return num_envs * steps * per_step + replayed * steps * 2 * (16 + depth_px)
-
-
-BYTES_PER_SAMPLE = 1024
-"""Per sample of a training rollout (num_envs x ppo.num_steps_per_env): rsl_rl's storage of the
-observation groups, actions, rewards, values and the policy's distribution (measured from its
-tensors: 485 B on the state preset, 741 B with the 36x64 camera's DCE latent)."""
-
-
-def train_bytes(cfg: TrainCfg) -> int:
-    """Estimated bytes of a training run of ``cfg``: its env batch and one rollout's storage (with the
-    flat-depth encoder, a feature per camera pixel per sample at most)."""
-    from dronerace.learn.config import EncoderKind
-
-    per_sample = BYTES_PER_SAMPLE
-    if cfg.env.obs.camera and cfg.encoder.kind is EncoderKind.FLAT:
-        per_sample += 4 * cfg.env.camera.width * cfg.env.camera.height
-    samples = cfg.num_envs * cfg.ppo.num_steps_per_env
-    return env_bytes(cfg.env, cfg.num_envs, scene_prims(cfg.env)) + samples * per_sample
-
-
-def check_train_memory(cfg: TrainCfg, device: str | torch.device) -> None:
-    """Refuse a training run whose :func:`train_bytes` exceed the machine's limit, before its env exists.
-
-    Raises:
-        DroneraceError: naming the envs, the camera, the estimate and the limit.
-    """
-    camera = f", {cfg.env.camera.width}x{cfg.env.camera.height} camera" if cfg.env.obs.camera else ""
-    check_memory(train_bytes(cfg), f"training with {cfg.num_envs} envs x {cfg.ppo.num_steps_per_env} steps"
-                                   f"{camera}", device, "lower num_envs, ppo.num_steps_per_env or the camera's size")
 
 
 def check_memory(need: int, what: str, device: str | torch.device, hint: str) -> None:

@@ -29,7 +29,7 @@ from tqdm import tqdm
 
 from dronerace.atomic import WriteError
 from dronerace.cfg import clip, to_dict, update
-from dronerace.env.memory import check_train_memory
+from dronerace.env.memory import check_memory, env_bytes, scene_prims
 from dronerace.errors import DroneraceError
 from dronerace.learn.analytic import AnalyticRunner
 from dronerace.learn.checkpoint import (
@@ -128,6 +128,33 @@ def _end_distributed() -> None:
     others, so a finished run would exit non-zero. No barrier: the ranks ran the same collectives."""
     if torch.distributed.is_available() and torch.distributed.is_initialized():
         torch.distributed.destroy_process_group()
+
+
+BYTES_PER_SAMPLE = 1024
+"""Per sample of a training rollout (num_envs x ppo.num_steps_per_env): rsl_rl's storage of the
+observation groups, actions, rewards, values and the policy's distribution (measured from its
+tensors: 485 B on the state preset, 741 B with the 36x64 camera's DCE latent)."""
+
+
+def train_bytes(cfg: TrainCfg) -> int:
+    """Estimated bytes of a training run of ``cfg``: its env batch and one rollout's storage (with the
+    flat-depth encoder, a feature per camera pixel per sample at most)."""
+    per_sample = BYTES_PER_SAMPLE
+    if cfg.env.obs.camera and cfg.encoder.kind is EncoderKind.FLAT:
+        per_sample += 4 * cfg.env.camera.width * cfg.env.camera.height
+    samples = cfg.num_envs * cfg.ppo.num_steps_per_env
+    return env_bytes(cfg.env, cfg.num_envs, scene_prims(cfg.env)) + samples * per_sample
+
+
+def check_train_memory(cfg: TrainCfg, device: str | torch.device) -> None:
+    """Refuse a training run whose :func:`train_bytes` exceed the machine's limit, before its env exists.
+
+    Raises:
+        DroneraceError: naming the envs, the camera, the estimate and the limit.
+    """
+    camera = f", {cfg.env.camera.width}x{cfg.env.camera.height} camera" if cfg.env.obs.camera else ""
+    check_memory(train_bytes(cfg), f"training with {cfg.num_envs} envs x {cfg.ppo.num_steps_per_env} steps"
+                                   f"{camera}", device, "lower num_envs, ppo.num_steps_per_env or the camera's size")
 
 
 def make_env(cfg: TrainCfg, num_envs: int, device: str, seed: int) -> tuple[VecEnv, torch.Generator]:
