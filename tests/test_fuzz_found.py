@@ -240,3 +240,28 @@ def test_a_huge_integer_as_base_is_shown_cut(tmp_path: Path) -> None:
     with pytest.raises(ConfigError) as err:
         load_train_cfg(str(preset))
     assert "base: expected a train preset name or a YAML path, got 9" in str(err.value) and len(str(err.value)) < 400
+
+
+@pytest.mark.parametrize("where", ["header", "unclosed header", "name"])
+def test_a_garbled_replay_entry_is_quoted_cut(tmp_path: Path, where: str) -> None:
+    """Found: `dronerace replay RUN` on a replay with flipped bytes printed an error over 2,000
+    characters (numpy's message quotes the whole unparsable .npy header; an unknown entry's name
+    was quoted whole). Checking it: a header that is not a Python literal at all made numpy raise
+    SyntaxError or tokenize.TokenError, tracebacks."""
+    import zipfile
+
+    from dronerace.evaluate import replays
+
+    path = tmp_path / "r.npz"
+    with zipfile.ZipFile(path, "w") as z:
+        if where != "name":  # every entry present, the first with an unparsable header
+            header = b"{'descr': " + (b"'x', " * 1000 + b"}" if where == "header" else b"x" * 5000)
+            header += b" " * (-(len(header) + 11) % 64) + b"\n"
+            z.writestr("meta.npy", b"\x93NUMPY\x01\x00" + len(header).to_bytes(2, "little") + header)
+            for key in replays._ARRAYS:
+                z.writestr(f"{key}.npy", b"")
+        else:
+            z.writestr("y" * 5000 + ".npy", b"")
+    with pytest.raises(DroneraceError) as err:
+        replays.load_replay(path)
+    assert len(str(err.value)) < 700, len(str(err.value))

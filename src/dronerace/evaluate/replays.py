@@ -14,6 +14,7 @@ from __future__ import annotations
 import hashlib
 import json
 import math
+import tokenize
 import zipfile
 import zlib
 from dataclasses import dataclass, fields
@@ -24,7 +25,7 @@ import torch
 from torch import Tensor
 
 from dronerace.atomic import write_atomic
-from dronerace.cfg import show
+from dronerace.cfg import clip, show
 from dronerace.env.terminations import Termination
 from dronerace.errors import DroneraceError
 from dronerace.evaluate.metrics import CRASH_WITH_NAMES, OUTCOME_NAMES
@@ -209,9 +210,9 @@ def load_replay(path: Path) -> Replay:
     except DroneraceError:
         raise
     except (OSError, ValueError, KeyError, EOFError, zipfile.BadZipFile, zlib.error, NotImplementedError,
-            RuntimeError) as exc:
+            RuntimeError, SyntaxError, tokenize.TokenError) as exc:  # the last two: numpy parsing a garbled header
         raise DroneraceError(f"{path}: cannot read the replay file, truncated or not a replay "
-                             f"({type(exc).__name__}: {exc})") from None
+                             f"({type(exc).__name__}: {clip(str(exc), 300)})") from None
     meta = _check_meta(path, meta_text)
     _check_values(path, arrays)
     return Replay(**meta, **arrays)
@@ -224,7 +225,7 @@ def _check_entries(path: Path, z: zipfile.ZipFile) -> dict[str, tuple[tuple[int,
     allowed = {f"{k}.npy" for k in ("meta", *_ARRAYS)}
     unknown = sorted({n for n in names if n not in allowed})
     if unknown:
-        raise DroneraceError(f"{path}: not a dronerace replay file: unknown entries {', '.join(map(repr, unknown[:5]))}")
+        raise DroneraceError(f"{path}: not a dronerace replay file: unknown entries {', '.join(show(n, 60) for n in unknown[:5])}")
     if len(set(names)) != len(names):
         raise DroneraceError(f"{path}: not a dronerace replay file: an entry appears twice")
     missing = [k for k in ("meta", *_ARRAYS) if f"{k}.npy" not in names and k not in _OPTIONAL]
@@ -243,7 +244,7 @@ def _check_entries(path: Path, z: zipfile.ZipFile) -> dict[str, tuple[tuple[int,
             read = {(1, 0): np.lib.format.read_array_header_1_0,
                     (2, 0): np.lib.format.read_array_header_2_0}.get(version)
             if read is None:
-                raise DroneraceError(f"{path}: {key}: unsupported .npy format version {version}")
+                raise DroneraceError(f"{path}: {key}: unsupported .npy format version {show(version, 40)}")
             shape, fortran, dtype = read(member)
             header_end = member.tell()
         nbytes = math.prod(shape) * dtype.itemsize
@@ -257,7 +258,7 @@ def _check_entries(path: Path, z: zipfile.ZipFile) -> dict[str, tuple[tuple[int,
         headers[key] = (tuple(shape), dtype)
     mshape, mdtype = headers.pop("meta")
     if mshape != () or mdtype.kind != "U":
-        raise DroneraceError(f"{path}: meta: expected a JSON string, got a {mdtype} array of shape {mshape}")
+        raise DroneraceError(f"{path}: meta: expected a JSON string, got a {clip(str(mdtype), 80)} array of shape {show(mshape, 80)}")
     _check_shapes(path, headers)
     return headers
 
@@ -267,13 +268,13 @@ def _check_shapes(path: Path, headers: dict[str, tuple[tuple[int, ...], np.dtype
     for key, (shape, dtype) in headers.items():
         want_dtype, want = _SPEC[key]
         if dtype != want_dtype:
-            raise DroneraceError(f"{path}: {key}: expected dtype {want_dtype.name}, got {dtype}")
+            raise DroneraceError(f"{path}: {key}: expected dtype {want_dtype.name}, got {clip(str(dtype), 80)}")
         if len(shape) != len(want):
-            raise DroneraceError(f"{path}: {key}: expected shape ({', '.join(map(str, want))}), got {shape}")
+            raise DroneraceError(f"{path}: {key}: expected shape ({', '.join(map(str, want))}), got {show(shape, 80)}")
         for axis, (n, w) in enumerate(zip(shape, want)):
             if isinstance(w, int):
                 if n != w:
-                    raise DroneraceError(f"{path}: {key}: expected shape ({', '.join(map(str, want))}), got {shape}")
+                    raise DroneraceError(f"{path}: {key}: expected shape ({', '.join(map(str, want))}), got {show(shape, 80)}")
             elif w in sizes and sizes[w][0] != n:
                 raise DroneraceError(f"{path}: {key}: axis {axis} has {n} entries, {sizes[w][1]} has {sizes[w][0]} "
                                      f"({w} must agree)")
