@@ -265,3 +265,18 @@ def test_a_garbled_replay_entry_is_quoted_cut(tmp_path: Path, where: str) -> Non
     with pytest.raises(DroneraceError) as err:
         replays.load_replay(path)
     assert len(str(err.value)) < 700, len(str(err.value))
+
+
+def test_a_replay_meta_string_with_a_lone_surrogate_is_a_clear_error(tmp_path: Path) -> None:
+    """Found: a replay whose meta JSON held `"case": "\\ud800"` loaded, then `dronerace replay`
+    crashed writing the page (UnicodeEncodeError: surrogates not allowed)."""
+    import json
+
+    from dronerace.evaluate import replays
+
+    path = tmp_path / "r.npz"
+    with pytest.raises(DroneraceError, match=r"r.npz: meta.case: expected a string of Unicode text"):
+        replays._check_meta(path, json.dumps({"format": replays.FORMAT, "suite": "s", "case": "x\ud800", "env": 0,
+                                              "index": 0, "policy": "p", "termination": "finished",
+                                              "crash_with": "none", "gates_passed": 0, "step_dt": 0.04,
+                                              "ground_z": 0.0}))

@@ -440,3 +440,21 @@ def test_a_damaged_training_state_is_a_clear_error_on_resume(tmp_path: Path, tin
     torch.save(state, path)
     with pytest.raises(DroneraceError, match=r"model_000001.pt: its training state is damaged and cannot resume"):
         train("state", ["run.iterations=2"], resume=run, env_factory=fake_factory())
+
+
+def test_a_warm_start_with_nan_weights_is_refused_before_any_checkpoint(tmp_path: Path, tiny: list[str]) -> None:
+    """Found by the fuzzer (benchmarks/robustness.py, checkpoint format): `train policy.warm_start=<a
+    checkpoint with a NaN weight>` was refused only after the new run had saved a checkpoint holding
+    the NaN (model_000000.pt), which a later --resume would have read."""
+    from dronerace.learn.shipped import shipped_path
+
+    state = load_checkpoint(shipped_path("state"))
+    state["actor_state_dict"]["mlp.0.0.weight"][0, 0] = float("nan")
+    bad = tmp_path / "nan.pt"
+    torch.save(state, bad)
+    run = tmp_path / "run"
+    with pytest.raises(DroneraceError, match=r"policy.warm_start: .*nan.pt: the policy's weights hold NaN or inf "
+                                             r"\(1 of \d+ entries of mlp.0.0.weight\)"):
+        train("state", [*tiny, "run.iterations=1", f"policy.warm_start={bad}"], run_dir=run,
+              env_factory=fake_factory(None))
+    assert not list(run.glob("checkpoints/*.pt"))

@@ -315,13 +315,25 @@ def _check_meta(path: Path, text: str) -> dict:
             ok = value >= 0
         if ok and kind is float:
             ok = math.isfinite(value) and (value > 0 or key != "step_dt")
+        if ok and kind is str:
+            ok = _is_text(value)
         if not ok:
-            want = {str: "a string", int: "an integer >= 0", float: "a finite number"}[kind]
+            want = {str: "a string of Unicode text", int: "an integer >= 0", float: "a finite number"}[kind]
             raise DroneraceError(f"{path}: meta.{key}: expected {want}{' > 0' if key == 'step_dt' else ''}, "
                                  f"got {show(value, 40)}")
         if kind is float:
             meta[key] = float(value)
     return meta
+
+
+def _is_text(value: str) -> bool:
+    """Whether ``value`` is Unicode text (JSON's ``"\\ud800"`` escape gives a lone surrogate, which no
+    file or page can hold)."""
+    try:
+        value.encode("utf-8")
+    except UnicodeEncodeError:
+        return False
+    return True
 
 
 def _check_values(path: Path, arrays: dict[str, np.ndarray | None]) -> None:

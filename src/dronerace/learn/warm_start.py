@@ -22,7 +22,7 @@ from pathlib import Path
 import torch
 
 from dronerace.errors import DroneraceError
-from dronerace.learn.checkpoint import load_checkpoint
+from dronerace.learn.checkpoint import check_finite_weights, load_checkpoint
 from dronerace.learn.ppo import RacingPPO
 from dronerace.learn.runner import ACTOR_GROUPS
 
@@ -110,7 +110,8 @@ def warm_start(alg: RacingPPO, checkpoint: Path, obs_dims: dict[str, int], obs_g
         keep_std: copy the old log-std too; False keeps the new actor's initial log-std.
 
     Raises:
-        DroneraceError: unreadable checkpoint, fewer or more layers or a narrower one, or incompatible groups.
+        DroneraceError: unreadable checkpoint, fewer or more layers or a narrower one, incompatible groups,
+            or NaN or inf in the loaded weights.
     """
     if not checkpoint.is_file():
         raise DroneraceError(f"policy.warm_start: {checkpoint} not found")
@@ -130,3 +131,5 @@ def warm_start(alg: RacingPPO, checkpoint: Path, obs_dims: dict[str, int], obs_g
                            else value for key, value in loaded.items()}, strict=True)
     if "value_normalizer_state_dict" in state:
         alg.value_normalizer.load_state_dict(state["value_normalizer_state_dict"])
+    for module in (actor, alg.value_normalizer):  # before the new run saves its first checkpoint
+        check_finite_weights(module, f"policy.warm_start: {checkpoint}")
