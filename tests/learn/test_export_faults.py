@@ -1,6 +1,7 @@
 """`dronerace export` on a full disk and with NaN weights (issue "Hostile inputs and faults, second round")."""
 
 import errno
+import re
 from pathlib import Path
 
 import pytest
@@ -45,13 +46,15 @@ def test_export_keeps_a_previous_graph_when_the_contract_cannot_be_written(tmp_p
     assert sorted(p.name for p in tmp_path.iterdir()) == ["policy.onnx"]
 
 
-def test_export_refuses_nan_weights(tmp_path: Path) -> None:
-    """Issue: a checkpoint with NaN weights exported without a word."""
+@pytest.mark.parametrize("key", ["mlp.0.2.bias", "distribution.log_std_param"])
+def test_export_refuses_nan_weights(tmp_path: Path, key: str) -> None:
+    """Issue: a checkpoint with NaN weights exported without a word. The fuzzer found the action std
+    (not in the exported graph) still let through: a diverged run, which eval refuses too."""
     state = torch.load(shipped_path(), weights_only=True)
-    state["actor_state_dict"]["mlp.0.2.bias"][:] = float("nan")
+    state["actor_state_dict"][key][:] = float("nan")
     checkpoint = tmp_path / "diverged.pt"
     torch.save(state, checkpoint)
     with pytest.raises(DroneraceError, match=r"diverged.pt: the policy's weights hold NaN or inf \(\d+ of \d+ "
-                                             r"entries of mlp.0.2.bias\)"):
+                                             rf"entries of \S*{re.escape(key)}\)"):
         export_onnx(checkpoint, tmp_path / "p.onnx")
     assert not (tmp_path / "p.onnx").exists()

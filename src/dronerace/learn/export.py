@@ -59,7 +59,7 @@ def export_onnx(checkpoint: Path, out: Path) -> tuple[Path, Path]:
     checkpoint, out = Path(checkpoint), Path(out)
     state = load_checkpoint(checkpoint)
     policy = policy_from_state(state, str(checkpoint))
-    check_finite_weights(ExportedPolicy(policy), str(checkpoint))  # a NaN graph would export silently
+    check_finite_weights(policy, str(checkpoint))  # a diverged run, as eval refuses it (its std too)
     try:
         import onnx  # noqa: F401  (optional: pip install -e ".[export]")
     except ImportError:
