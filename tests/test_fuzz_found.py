@@ -208,9 +208,12 @@ def test_a_file_name_too_long_for_the_file_system_is_a_clear_error(tmp_path: Pat
 
 
 @pytest.mark.parametrize("argv", [["fly", "--seed", "9" * 5000], ["fly", "--seed", "9" * 4000],
-                                  ["eval", "--record", "-" + "9" * 5000]])
+                                  ["eval", "--record", "-" + "9" * 5000], ["eval", "--level", "9" * 5000],
+                                  ["eval", "--episodes", "x" * 5000], ["eval", "--tracks-per-level", "9" * 5000],
+                                  ["track", "show", "--level", "9" * 5000], ["pretrain", "--epochs", "9" * 5000]])
 def test_a_huge_number_on_the_command_line_is_a_short_usage_error(argv: list[str], capsys) -> None:
-    """Found: `fly --seed <5000 digits>` printed the 5000 digits back in its usage error (5057 characters)."""
+    """Found: `fly --seed <5000 digits>` printed the 5000 digits back in its usage error (5057 characters);
+    then the same for `eval --level <5000 digits>` (5062), whose integers were argparse's ``int``."""
     from dronerace.cli import main
 
     with pytest.raises(SystemExit) as exc:
@@ -280,3 +283,14 @@ def test_a_replay_meta_string_with_a_lone_surrogate_is_a_clear_error(tmp_path: P
                                               "index": 0, "policy": "p", "termination": "finished",
                                               "crash_with": "none", "gates_passed": 0, "step_dt": 0.04,
                                               "ground_z": 0.0}))
+
+
+@pytest.mark.parametrize("device", ["", "x" * 5000, "cuda:x"])
+def test_a_bad_device_is_a_clear_error_before_the_memory_check(device: str, capsys) -> None:
+    """Found: `eval --quick --policy scripted --device ''` raised RuntimeError ("Device string must
+    not be empty") from the memory estimate, a traceback; a long device string was quoted whole."""
+    from dronerace.cli import main
+
+    assert main(["eval", "--quick", "--policy", "scripted", "--episodes", "1", "--device", device]) == 2
+    err = capsys.readouterr().err
+    assert err.startswith("dronerace: error: ") and "device" in err and len(err) < 400, err

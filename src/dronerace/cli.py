@@ -119,14 +119,14 @@ def _cmd_replay(args: argparse.Namespace) -> None:
     print(f"wrote {export_replay(args.run_dir, args.episode, args.out)}")
 
 
-def _int_in(lo: int, hi: int | None) -> Callable[[str], int]:
-    """argparse type: an integer in [lo, hi] (no upper bound for None)."""
+def _int_in(lo: int | None, hi: int | None) -> Callable[[str], int]:
+    """argparse type: an integer in [lo, hi] (no bound for None); the text is quoted cut."""
     def parse(text: str) -> int:
         try:
             value = int(text)
         except ValueError:  # also one of more than 4300 digits
             raise argparse.ArgumentTypeError(f"not an integer: {show(text, 60)}") from None
-        if value < lo or (hi is not None and value > hi):
+        if (lo is not None and value < lo) or (hi is not None and value > hi):
             top = "2^62" if hi == MAX_SEED else hi
             raise argparse.ArgumentTypeError(f"{show(value, 60)} is below {lo}" if hi is None
                                              else f"{show(value, 60)} is out of range [{lo}, {top}]")
@@ -136,6 +136,8 @@ def _int_in(lo: int, hi: int | None) -> Callable[[str], int]:
 
 _seed = _int_in(0, MAX_SEED)
 _count = _int_in(0, None)
+_integer = _int_in(None, None)
+"""Any integer (the command checks its range), not argparse's ``int``, whose error quotes the whole text."""
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -168,7 +170,7 @@ def build_parser() -> argparse.ArgumentParser:
     track_sub = track.add_subparsers(dest="track_command", metavar="ACTION")
     show = track_sub.add_parser("show", help="save a top and side view of a track as PNG")
     show.add_argument("file", nargs="?", default=None, help="a shipped track name or a track YAML file")
-    show.add_argument("--level", type=int, default=None, help="draw a random track of difficulty level 1-4")
+    show.add_argument("--level", type=_integer, default=None, help="draw a random track of difficulty level 1-4")
     show.add_argument("--seed", type=_seed, default=0, help="seed for --level (default 0)")
     show.add_argument("--out", type=Path, default=None, help="output PNG (default: <name>.png)")
     show.set_defaults(func=_cmd_track_show)
@@ -193,8 +195,8 @@ def build_parser() -> argparse.ArgumentParser:
     pre.add_argument("--out", type=Path, default=Path("runs/encoder"), help="output directory")
     pre.add_argument("--device", default="cpu")
     pre.add_argument("--profile", default=None, help="= profile=NAME: env preset of camera and drone box")
-    pre.add_argument("--num-images", type=int, default=None, help="= num_images=N")
-    pre.add_argument("--epochs", type=int, default=None, help="= epochs=N")
+    pre.add_argument("--num-images", type=_integer, default=None, help="= num_images=N")
+    pre.add_argument("--epochs", type=_integer, default=None, help="= epochs=N")
     pre.add_argument("--beta", type=float, default=None, help="= beta=X, the KL weight")
     pre.add_argument("--seed", type=_seed, default=None, help="= seed=N")
     pre.set_defaults(func=_cmd_pretrain)
@@ -216,7 +218,7 @@ def build_parser() -> argparse.ArgumentParser:
                     help="env preset (default: a checkpoint's own env config, else state)")
     ev.add_argument("overrides", nargs="*", metavar="key.sub=value", help="env config overrides")
     ev.add_argument("--track", default=None, help="evaluate one track file or shipped track name")
-    ev.add_argument("--level", type=int, default=None, help="evaluate random tracks of one level (1-4)")
+    ev.add_argument("--level", type=_integer, default=None, help="evaluate random tracks of one level (1-4)")
     ev.add_argument("--without-obstacles", action="store_true",
                     help="fly --suite hard or structured, or --track, with gates only, the track files' "
                          "obstacles left out")
@@ -226,8 +228,8 @@ def build_parser() -> argparse.ArgumentParser:
     ev.add_argument("--mirror", action="store_true",
                     help="fly the named tracks' mirror images (y -> -y; --suite tracks, hard or structured, or "
                          "--track): does the policy fly a left turn as it flies a right one?")
-    ev.add_argument("--episodes", type=int, default=None, help="episodes per track")
-    ev.add_argument("--tracks-per-level", type=int, default=None, help="random tracks per level")
+    ev.add_argument("--episodes", type=_integer, default=None, help="episodes per track")
+    ev.add_argument("--tracks-per-level", type=_integer, default=None, help="random tracks per level")
     ev.add_argument("--device", default="cpu")
     ev.add_argument("--seed", type=_seed, default=0)
     ev.add_argument("--record", type=_count, default=0, metavar="N",

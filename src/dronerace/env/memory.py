@@ -22,6 +22,7 @@ import torch
 
 from dronerace.env.config import EnvCfg, Mode
 from dronerace.errors import DroneraceError
+from dronerace.sim.device import resolve_device
 
 MEMORY_FRACTION = 0.75
 """Share of the machine's RAM (and of a GPU's memory) one env batch may plan to use."""
@@ -95,8 +96,8 @@ def memory_limit(device: str | torch.device) -> tuple[int, str]:
     if headroom and (not limit or MEMORY_FRACTION * headroom < limit):
         limit = int(MEMORY_FRACTION * headroom)
         source = f"{MEMORY_FRACTION:.0%} of the {gib(headroom)} this process's {which} leaves"
-    dev = torch.device(device)
-    if dev.type == "cuda" and torch.cuda.is_available():
+    dev = resolve_device(device)  # a clear error for a bad device string, before anything is allocated
+    if dev.type == "cuda":
         total = torch.cuda.get_device_properties(dev).total_memory
         if not limit or MEMORY_FRACTION * total < limit:
             limit, source = int(MEMORY_FRACTION * total), f"{MEMORY_FRACTION:.0%} of the GPU's {gib(total)}"

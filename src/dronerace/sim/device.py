@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import torch
 
+from dronerace.cfg import show
 from dronerace.errors import DroneraceError
 
 
@@ -12,12 +13,12 @@ def resolve_device(device: str | torch.device) -> torch.device:
     try:
         dev = torch.device(device)
     except (RuntimeError, TypeError, ValueError):
-        raise DroneraceError(f"unknown device {device!r}; use 'cpu', 'cuda' or 'cuda:N'") from None
+        raise DroneraceError(f"unknown device {show(device, 60)}; use 'cpu', 'cuda' or 'cuda:N'") from None
     if dev.type == "cuda":
         if not torch.cuda.is_available():
-            raise DroneraceError(f"device {device!r} requested but CUDA is not available on this machine")
+            raise DroneraceError(f"device {show(device, 60)} requested but CUDA is not available on this machine")
         if dev.index is not None and dev.index >= torch.cuda.device_count():
-            raise DroneraceError(f"device {device!r}: only {torch.cuda.device_count()} CUDA device(s) present")
+            raise DroneraceError(f"device {show(device, 60)}: only {torch.cuda.device_count()} CUDA device(s) present")
     elif dev.type != "cpu":
-        raise DroneraceError(f"unsupported device {device!r}; use 'cpu', 'cuda' or 'cuda:N'")
+        raise DroneraceError(f"unsupported device {show(device, 60)}; use 'cpu', 'cuda' or 'cuda:N'")
     return dev
