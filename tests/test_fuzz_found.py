@@ -294,3 +294,20 @@ def test_a_bad_device_is_a_clear_error_before_the_memory_check(device: str, caps
     assert main(["eval", "--quick", "--policy", "scripted", "--episodes", "1", "--device", device]) == 2
     err = capsys.readouterr().err
     assert err.startswith("dronerace: error: ") and "device" in err and len(err) < 400, err
+
+
+LONG_NAME = "é" * 5000
+
+
+@pytest.mark.parametrize("argv", [["eval", "--quick", "--policy", LONG_NAME], ["eval", "--quick", "--suite", LONG_NAME],
+                                  ["eval", "--quick", "--track", LONG_NAME], ["eval", "--quick", "--policy", f"m:{LONG_NAME}"],
+                                  ["track", "show", LONG_NAME], ["fly", "--track", "kebab", "--policy", LONG_NAME]])
+def test_an_unknown_name_is_quoted_cut(argv: list[str], capsys) -> None:
+    """Found: `eval --quick --policy <5000 characters>` quoted the whole name back ("unknown policy
+    '...'", 5,132 characters); the same held for suites, tracks, levels, views, modules and episodes."""
+    from dronerace.cli import main
+
+    assert main(argv) == 2
+    err = capsys.readouterr().err
+    message = err[err.index("dronerace: error: "):]  # (a module policy is imported after the progress bar starts)
+    assert len(message) < 600, message

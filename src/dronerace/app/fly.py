@@ -15,6 +15,7 @@ import torch
 from torch import Tensor
 
 from dronerace.app.plots import save_png, track_views
+from dronerace.cfg import show
 from dronerace.env.config import EnvCfg, InitCfg, Mode, load_env_cfg
 from dronerace.env.racing_env import RacingEnv
 from dronerace.env.randomize import flown_world
@@ -75,7 +76,7 @@ def fly(cfg: EnvCfg, policy: Policy | str = SCRIPTED, num_envs: int = 1, device:
             ``"scripted"`` for the pursuit pilot bound to the flown env.
     """
     if isinstance(policy, str) and policy != SCRIPTED:
-        raise DroneraceError(f"unknown policy {policy!r}; available: {SCRIPTED}")
+        raise DroneraceError(f"unknown policy {show(policy, 60)}; available: {SCRIPTED}")
     env = RacingEnv(cfg, num_envs, device, seed)
     act = ScriptedPolicy(env) if isinstance(policy, str) else policy
     active = torch.ones(num_envs, dtype=torch.bool, device=env.device)
@@ -115,7 +116,7 @@ def fly_track(track: str, policy: str, plot_path: Path | None, device: str, seed
         obstacles: False flies the track's gates only, its file's obstacles left out.
     """
     if act is None and policy != SCRIPTED:
-        raise DroneraceError(f"unknown policy {policy!r}; available: {SCRIPTED}")
+        raise DroneraceError(f"unknown policy {show(policy, 60)}; available: {SCRIPTED}")
     load_track(track)  # a clear DroneraceError for an unknown track before any work
     cfg = track_cfg(track, obstacles=obstacles, base=base)
     flight = fly(cfg, SCRIPTED if act is None else act, 1, device, seed)

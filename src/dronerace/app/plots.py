@@ -34,6 +34,7 @@ from matplotlib.patches import Patch
 from torch import Tensor
 
 from dronerace.atomic import atomic_path
+from dronerace.cfg import show
 from dronerace.errors import DroneraceError
 from dronerace.evaluate.recording import Trajectory
 from dronerace.evaluate.stats import Proportion
@@ -79,7 +80,7 @@ TAG_LABELS = {Tag.GATE: "gate bars / frames", Tag.TREE: "trees", Tag.WALL: "wall
 
 def _axes_of(view: str) -> tuple[int, int]:
     if view not in VIEWS:
-        raise DroneraceError(f"unknown view {view!r}; choose one of {', '.join(VIEWS)}")
+        raise DroneraceError(f"unknown view {show(view, 60)}; choose one of {', '.join(VIEWS)}")
     return VIEWS[view]
 
 

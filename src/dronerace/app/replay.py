@@ -9,6 +9,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
+from dronerace.cfg import show
 from dronerace.errors import DroneraceError
 from dronerace.evaluate.replay_html import write_replay_html
 from dronerace.evaluate.replay_video import replay_frames, write_gif, write_mp4
@@ -100,6 +101,6 @@ def _replay_path(run_dir: Path, episode: str | None) -> Path:
     by_id = {f.stem: f for f in files}
     if episode not in by_id:
         shown = ", ".join(list(by_id)[:10]) + (", ..." if len(by_id) > 10 else "")
-        raise DroneraceError(f"replay: no episode {episode!r} in {run_dir} (known: {shown}; "
+        raise DroneraceError(f"replay: no episode {show(episode, 60)} in {run_dir} (known: {shown}; "
                              "see `dronerace replay RUN_DIR --list`)")
     return by_id[episode]

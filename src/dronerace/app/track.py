@@ -7,6 +7,7 @@ from pathlib import Path
 import torch
 
 from dronerace.app.plots import save_png, track_views
+from dronerace.cfg import show
 from dronerace.errors import DroneraceError
 from dronerace.evaluate.replays import slug
 from dronerace.world.levels import LEVELS, load_level, random_world
@@ -29,7 +30,7 @@ def show_track(file: str | None, level: int | None, seed: int, out: Path | None)
         title = f"{spec.name}: {spec.description}" if spec.description else spec.name
     else:
         if level not in LEVELS:
-            raise DroneraceError(f"unknown difficulty level {level!r}; choose one of "
+            raise DroneraceError(f"unknown difficulty level {show(level, 60)}; choose one of "
                                  f"{', '.join(map(str, LEVELS))} (shipped tracks: {', '.join(list_tracks())})")
         cfg = load_level(level)
         world = random_world(cfg, 1, torch.Generator().manual_seed(seed), "cpu")

@@ -36,6 +36,7 @@ from pathlib import Path
 import torch
 from torch import Tensor
 
+from dronerace.cfg import show
 from dronerace.env.rollout import Policy
 from dronerace.env.scripted import SCRIPTED, ScriptedPolicy
 from dronerace.errors import DroneraceError
@@ -69,7 +70,7 @@ def policy_file(spec: str) -> Path | None:
         return None
     close = difflib.get_close_matches(spec, NAMES, n=1)
     hint = f" (did you mean {close[0]!r}?)" if close else ""
-    raise DroneraceError(f"unknown policy {spec!r}{hint}: give 'shipped', 'scripted', a checkpoint "
+    raise DroneraceError(f"unknown policy {show(spec, 60)}{hint}: give 'shipped', 'scripted', a checkpoint "
                          "or TorchScript path (.pt) or 'package.module:function'")
 
 
@@ -206,12 +207,12 @@ def _import_callable(spec: str) -> Policy:
     try:
         module = importlib.import_module(module_name)
     except ImportError as exc:
-        raise DroneraceError(f"policy {spec!r}: cannot import module {module_name!r} ({exc})") from None
+        raise DroneraceError(f"policy {show(spec, 60)}: cannot import module {show(module_name, 60)} ({exc})") from None
     fn = getattr(module, attr, None)
     if fn is None:
-        raise DroneraceError(f"policy {spec!r}: module {module_name!r} has no attribute {attr!r}")
+        raise DroneraceError(f"policy {show(spec, 60)}: module {show(module_name, 60)} has no attribute {show(attr, 60)}")
     if not callable(fn):
-        raise DroneraceError(f"policy {spec!r}: {attr!r} is not callable")
+        raise DroneraceError(f"policy {show(spec, 60)}: {show(attr, 60)} is not callable")
     return fn
 
 

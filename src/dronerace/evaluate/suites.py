@@ -29,6 +29,7 @@ from __future__ import annotations
 from dataclasses import dataclass, replace
 from pathlib import Path
 
+from dronerace.cfg import show
 from dronerace.errors import DroneraceError
 
 SUITES = ("levels", "tracks", "hard", "structured", "all")
@@ -161,7 +162,7 @@ def _cases(suite: str, size: SuiteSize, seed: int, episodes: int | None, tracks_
         return [Case(_track_label(track), "custom", None, track, True, per_named, 1, seed,
                      size.track_timeout_s)]
     if suite not in SUITES:
-        raise DroneraceError(f"unknown suite {suite!r}; choose one of {', '.join(SUITES)} "
+        raise DroneraceError(f"unknown suite {show(suite, 60)}; choose one of {', '.join(SUITES)} "
                              "(or give --track FILE|NAME, or --level N --seed S)")
     cases: list[Case] = []
     if suite in ("levels", "all"):
@@ -180,7 +181,7 @@ def _cases(suite: str, size: SuiteSize, seed: int, episodes: int | None, tracks_
             cases += [Case(name, tagged, None, name, True, per_named, 1, seed, size.track_timeout_s)
                       for name, tags in _shipped_tracks() if tagged in tags]
     if not cases:
-        raise DroneraceError(f"suite {suite!r} has no case: no shipped track is tagged for it")
+        raise DroneraceError(f"suite {show(suite, 60)} has no case: no shipped track is tagged for it")
     return cases
 
 

@@ -19,7 +19,7 @@ from pathlib import Path
 import torch
 from torch import Tensor, nn
 
-from dronerace.cfg import data_path
+from dronerace.cfg import data_path, show
 from dronerace.errors import ConfigError, DroneraceError
 from dronerace.learn.checkpoint import LOAD_ERRORS, atomic_save
 
@@ -186,7 +186,7 @@ def resolve_encoder(path: str | Path) -> Path:
         return path
     shipped = _ENCODER_DIR / f"{path}.pt"
     if not shipped.is_file():
-        raise DroneraceError(f"unknown shipped encoder {str(path)!r} (a file path needs a suffix such as .pt); "
+        raise DroneraceError(f"unknown shipped encoder {show(str(path), 60)} (a file path needs a suffix such as .pt); "
                              f"shipped: {', '.join(shipped_encoders()) or 'none'}")
     return shipped
 

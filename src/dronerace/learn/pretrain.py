@@ -22,7 +22,7 @@ from torch import Tensor
 from tqdm import tqdm
 
 from dronerace.atomic import write_atomic
-from dronerace.cfg import to_dict
+from dronerace.cfg import show, to_dict
 from dronerace.env.config import EnvCfg, load_env_cfg
 from dronerace.errors import ConfigError, DroneraceError
 from dronerace.learn.collision_image import inflate_scene
@@ -208,5 +208,5 @@ def evaluate(vae: VAE, depth: Tensor, collision: Tensor, batch_size: int, consta
 def _profile_env(profile: str) -> EnvCfg:
     cfg = load_env_cfg(profile)
     if not cfg.obs.camera:
-        raise ConfigError(f"pretrain-encoder: profile {profile!r} renders no depth (obs.camera is false)")
+        raise ConfigError(f"pretrain-encoder: profile {show(profile, 60)} renders no depth (obs.camera is false)")
     return cfg

@@ -12,7 +12,7 @@ from pathlib import Path
 
 import torch
 
-from dronerace.cfg import data_path, load_yaml, update
+from dronerace.cfg import data_path, load_yaml, show, update
 from dronerace.errors import DroneraceError
 from dronerace.world.config import WorldCfg
 from dronerace.world.gate_box import gate_half_extents, keep_free_boxes
@@ -31,7 +31,7 @@ TRAINING_LEVEL = 1
 def level_path(level: int) -> Path:
     """The shipped preset of a level (1-4)."""
     if level not in LEVELS:
-        raise DroneraceError(f"unknown difficulty level {level!r}; choose one of {', '.join(map(str, LEVELS))}")
+        raise DroneraceError(f"unknown difficulty level {show(level, 60)}; choose one of {', '.join(map(str, LEVELS))}")
     return data_path("levels", f"level{level}.yaml")
 
 

@@ -14,7 +14,7 @@ from pathlib import Path
 
 import torch
 
-from dronerace.cfg import data_path, load_yaml
+from dronerace.cfg import data_path, load_yaml, show
 from dronerace.errors import ConfigError, DroneraceError
 from dronerace.sim.frames import quat_from_euler
 from dronerace.world import shapes
@@ -124,7 +124,7 @@ def load_track(name_or_path: str | Path) -> TrackSpec:
     if path.suffix not in (".yaml", ".yml") and not path.exists():
         names = list_tracks()
         if str(name_or_path) not in names:
-            raise DroneraceError(f"unknown track {str(name_or_path)!r}; shipped tracks: {', '.join(names)} "
+            raise DroneraceError(f"unknown track {show(str(name_or_path), 60)}; shipped tracks: {', '.join(names)} "
                                  "(or give the path of a track .yaml file)")
         path = _tracks_dir() / f"{name_or_path}.yaml"
     if not path.is_file():
