@@ -109,8 +109,10 @@ def _cmd_replay(args: argparse.Namespace) -> None:
         print(format_listing(args.run_dir))
         return
     if args.video is not None:
-        from dronerace.app.replay import export_video
+        from dronerace.app.replay import check_page_path, export_video
 
+        if args.out is not None:
+            check_page_path(args.out)  # before the video is written
         print(f"wrote {export_video(args.run_dir, args.episode, args.video)}")
         if args.out is None:
             return

@@ -165,19 +165,25 @@ def _bad_inputs(depth_run: Path, tmp: Path) -> dict[str, tuple[list[str], str]]:
         "missing dir": (["replay", str(tmp / "nope")], "is not a directory"),
         "no recordings": (["replay", str(tmp / "empty"), "--list"], "holds no recorded episodes"),
         "unknown episode": (["replay", d, "--episode", "custom-tiny-env7-ep0"], "no episode 'custom-tiny-env7-ep0'"),
-        "output is a directory": (["replay", d, "--out", str(tmp)], "cannot write"),
+        "output is a directory": (["replay", d, "--out", str(tmp / "page.html")], "cannot write"),
+        "output not a page": (["replay", d, "--out", str(tmp / "model.pt"), "--video", str(tmp / "v.gif")],
+                              "give a .html path, got"),
         "output dir missing": (["replay", d, "--out", str(tmp / "no" / "x.html")], "cannot write"),
         "corrupt file": (["replay", str(tmp / "corrupt"), "--list"], "cannot read the replay file"),
     }
 
 
 @pytest.mark.parametrize("case", ["missing dir", "no recordings", "unknown episode", "output is a directory",
-                                  "output dir missing", "corrupt file"])
+                                  "output not a page", "output dir missing", "corrupt file"])
 def test_replay_errors_are_one_line(case: str, depth_run: Path, tmp_path: Path, capsys) -> None:
+    """"output not a page" was found by the fuzzer: `--out model.pt` overwrote the file with the page."""
+    (tmp_path / "page.html").mkdir()
+    (tmp_path / "model.pt").write_bytes(b"a checkpoint")
     argv, message = _bad_inputs(depth_run, tmp_path)[case]
     assert main(argv) == 2
     err = capsys.readouterr().err
     assert err.startswith("dronerace: error: ") and message in err and err.count("\n") == 1
+    assert (tmp_path / "model.pt").read_bytes() == b"a checkpoint" and not (tmp_path / "v.gif").exists()
 
 
 def test_negative_record_is_refused(capsys) -> None:

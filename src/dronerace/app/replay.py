@@ -40,10 +40,20 @@ def export_replay(run_dir: Path, episode: str | None = None, out: Path | None = 
         out: the HTML file; default ``RUN_DIR/replays/<id>.html`` (where the report links to).
 
     Raises:
-        DroneraceError: no such directory, no recordings, unknown episode, unwritable output.
+        DroneraceError: no such directory, no recordings, unknown episode, an ``out`` not ending in
+            ``.html``, unwritable output.
     """
+    if out is not None:
+        check_page_path(out)
     path = _replay_path(Path(run_dir), episode)
     return write_replay_html(load_replay(path), Path(out) if out is not None else path.with_suffix(".html"))
+
+
+def check_page_path(out: Path | str) -> None:
+    """Refuse a viewer-page path that does not end in ``.html``: ``--out model.pt`` would overwrite a
+    checkpoint (or any other file the user meant to keep) with a web page."""
+    if Path(out).suffix.lower() not in (".html", ".htm"):
+        raise DroneraceError(f"replay --out: the viewer is a web page, give a .html path, got {show(str(out), 60)}")
 
 
 def export_video(run_dir: Path, episode: str | None, out: Path, chase: ChaseCfg | None = None) -> Path:
