@@ -311,3 +311,14 @@ def test_an_unknown_name_is_quoted_cut(argv: list[str], capsys) -> None:
     err = capsys.readouterr().err
     message = err[err.index("dronerace: error: "):]  # (a module policy is imported after the progress bar starts)
     assert len(message) < 600, message
+
+
+def test_a_long_plot_directory_is_quoted_cut(tmp_path: Path, capsys) -> None:
+    """Found: `fly --plot ../../../...` (a directory given by a 3,700-character path) quoted the path
+    twice in full (3,784 characters)."""
+    from dronerace.cli import main
+
+    deep = "/".join([str(tmp_path)] + [".."] * 1000 + [str(tmp_path).lstrip("/")])
+    assert main(["fly", "--duration", "1", "--plot", deep]) == 2
+    err = capsys.readouterr().err
+    assert err.startswith("dronerace: error: plot path ") and "is a directory" in err and len(err) < 600, err

@@ -18,6 +18,7 @@ import torch
 from torch import Tensor
 
 from dronerace.app.plots import manoeuvre_figure, save_png
+from dronerace.cfg import clip
 from dronerace.errors import DroneraceError
 from dronerace.sim.config import RotorInit, SimCfg
 from dronerace.sim.controller import ControllerConsts, hover_throttle, stick_for_rate
@@ -107,7 +108,8 @@ def _check_duration(duration_s: float) -> float:
 
 def _check_plot_path(path: Path) -> Path:
     if path.is_dir():
-        raise DroneraceError(f"plot path {path} is a directory; give a file name such as {path / 'fly.png'}")
+        raise DroneraceError(f"plot path {clip(str(path), 200)} is a directory; give a file name such as "
+                             f"{clip(str(path / 'fly.png'), 200)}")
     parent = path.parent if str(path.parent) else Path(".")
     if not parent.is_dir():
         raise DroneraceError(f"cannot write the plot to {path}: folder {parent} does not exist")
