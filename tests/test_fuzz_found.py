@@ -199,7 +199,7 @@ def test_a_file_name_too_long_for_the_file_system_is_a_clear_error(tmp_path: Pat
         load_train_cfg(str(preset))
     with pytest.raises(ConfigError, match=r"x{50}.*: cannot read it \(File name too long\)"):
         cfgmod.load_yaml(tmp_path / f"{LONG}.yaml")
-    for argv in (["fly", "--duration", "1", "--plot", str(tmp_path / LONG)],
+    for argv in (["fly", "--duration", "1", "--plot", str(tmp_path / f"{LONG}.png")],
                  ["train", "--resume", str(tmp_path / LONG)], ["track", "show", str(tmp_path / f"{LONG}.yaml")]):
         assert main(argv) == 2, argv
         err = capsys.readouterr().err
@@ -322,3 +322,14 @@ def test_a_long_plot_directory_is_quoted_cut(tmp_path: Path, capsys) -> None:
     assert main(["fly", "--duration", "1", "--plot", deep]) == 2
     err = capsys.readouterr().err
     assert err.startswith("dronerace: error: plot path ") and "is a directory" in err and len(err) < 600, err
+
+
+def test_fly_plot_must_be_a_png_path(tmp_path: Path, capsys) -> None:
+    """Found: `fly --plot ../in/policy.pt` overwrote the checkpoint with the plot image."""
+    from dronerace.cli import main
+
+    checkpoint = tmp_path / "policy.pt"
+    checkpoint.write_bytes(b"a checkpoint")
+    assert main(["fly", "--duration", "1", "--plot", str(checkpoint)]) == 2
+    assert "the plot is a PNG image, give a .png path" in capsys.readouterr().err
+    assert checkpoint.read_bytes() == b"a checkpoint"

@@ -110,11 +110,15 @@ def _check_plot_path(path: Path) -> Path:
     if path.is_dir():
         raise DroneraceError(f"plot path {clip(str(path), 200)} is a directory; give a file name such as "
                              f"{clip(str(path / 'fly.png'), 200)}")
+    if path.suffix.lower() != ".png":  # --plot policy.pt would overwrite a checkpoint with an image
+        raise DroneraceError(f"plot path {clip(str(path), 200)}: the plot is a PNG image, give a .png path")
     parent = path.parent if str(path.parent) else Path(".")
     if not parent.is_dir():
-        raise DroneraceError(f"cannot write the plot to {path}: folder {parent} does not exist")
+        raise DroneraceError(f"cannot write the plot to {clip(str(path), 200)}: folder {clip(str(parent), 200)} "
+                             "does not exist")
     if not os.access(parent, os.W_OK):
-        raise DroneraceError(f"cannot write the plot to {path}: folder {parent} is not writable")
+        raise DroneraceError(f"cannot write the plot to {clip(str(path), 200)}: folder {clip(str(parent), 200)} "
+                             "is not writable")
     return path
 
 
