@@ -324,12 +324,18 @@ def test_a_long_plot_directory_is_quoted_cut(tmp_path: Path, capsys) -> None:
     assert err.startswith("dronerace: error: plot path ") and "is a directory" in err and len(err) < 600, err
 
 
-def test_fly_plot_must_be_a_png_path(tmp_path: Path, capsys) -> None:
-    """Found: `fly --plot ../in/policy.pt` overwrote the checkpoint with the plot image."""
+@pytest.mark.parametrize("track", [[], ["--track", "kebab"]])
+def test_fly_plot_must_be_a_png_path(tmp_path: Path, capsys, track: list[str]) -> None:
+    """Found: `fly --plot ../in/policy.pt` overwrote the checkpoint with the plot image; `fly --track T
+    --plot <a long name>` (no check of the plot path before flying) quoted it whole in a 2,314-character
+    write error."""
     from dronerace.cli import main
 
     checkpoint = tmp_path / "policy.pt"
     checkpoint.write_bytes(b"a checkpoint")
-    assert main(["fly", "--duration", "1", "--plot", str(checkpoint)]) == 2
+    assert main(["fly", "--duration", "1", *track, "--plot", str(checkpoint)]) == 2
     assert "the plot is a PNG image, give a .png path" in capsys.readouterr().err
     assert checkpoint.read_bytes() == b"a checkpoint"
+    assert main(["fly", "--duration", "1", *track, "--plot", str(tmp_path / ("x" * 3000 + ".png"))]) == 2
+    err = capsys.readouterr().err
+    assert err.startswith("dronerace: error: ") and len(err) < 600, err

@@ -16,6 +16,7 @@ from contextlib import contextmanager
 from pathlib import Path
 from typing import BinaryIO
 
+from dronerace.cfg import clip
 from dronerace.errors import DroneraceError
 
 
@@ -30,9 +31,10 @@ NO_SPACE = {errno.ENOSPC: "no space left on device", errno.EDQUOT: "disk quota e
 
 def write_error(path: Path, exc: OSError, what: str = "") -> WriteError:
     """The user-facing error of a failed write of ``path`` (``what``: e.g. "the plot", for the message)."""
+    shown = clip(str(path), 200)  # a path can be thousands of characters
     if exc.errno in NO_SPACE:
-        return WriteError(f"{NO_SPACE[exc.errno]} writing {path}")
-    return WriteError(f"{path}: cannot write{' ' + what if what else ''} ({exc.strerror or exc})")
+        return WriteError(f"{NO_SPACE[exc.errno]} writing {shown}")
+    return WriteError(f"{shown}: cannot write{' ' + what if what else ''} ({exc.strerror or clip(str(exc), 200)})")
 
 
 @contextmanager

@@ -14,6 +14,7 @@ from pathlib import Path
 import torch
 from torch import Tensor
 
+from dronerace.app.manoeuvre import check_plot_path
 from dronerace.app.plots import save_png, track_views
 from dronerace.cfg import show
 from dronerace.env.config import EnvCfg, InitCfg, Mode, load_env_cfg
@@ -118,6 +119,8 @@ def fly_track(track: str, policy: str, plot_path: Path | None, device: str, seed
     if act is None and policy != SCRIPTED:
         raise DroneraceError(f"unknown policy {show(policy, 60)}; available: {SCRIPTED}")
     load_track(track)  # a clear DroneraceError for an unknown track before any work
+    if plot_path is not None:
+        check_plot_path(Path(plot_path))
     cfg = track_cfg(track, obstacles=obstacles, base=base)
     flight = fly(cfg, SCRIPTED if act is None else act, 1, device, seed)
     if plot_path is not None:

@@ -61,7 +61,7 @@ def fly_manoeuvre(duration_s: float, plot_path: Path | None, device: str, seed: 
     duration_s = _check_duration(duration_s)
     dev = resolve_device(device)
     if plot_path is not None:
-        plot_path = _check_plot_path(Path(plot_path))
+        plot_path = check_plot_path(Path(plot_path))
     cfg = replace(SimCfg(), floor_z=0.0, rotor_init=RotorInit.ZERO)
     gen = torch.Generator(device=dev).manual_seed(int(seed))
     quad = Quadrotor(cfg, 1, dev, gen)
@@ -106,7 +106,8 @@ def _check_duration(duration_s: float) -> float:
     return float(duration_s)
 
 
-def _check_plot_path(path: Path) -> Path:
+def check_plot_path(path: Path) -> Path:
+    """``path`` if a PNG can be written there (a .png name, an existing writable folder), else a DroneraceError."""
     if path.is_dir():
         raise DroneraceError(f"plot path {clip(str(path), 200)} is a directory; give a file name such as "
                              f"{clip(str(path / 'fly.png'), 200)}")
