@@ -34,6 +34,7 @@ import argparse
 import json
 import os
 import shutil
+import subprocess
 import sys
 import tempfile
 import time
@@ -88,12 +89,18 @@ def main() -> None:
             tally = campaign(fmt, formats.FORMATS[fmt](templates), runner, args.cases, args.seed,
                              args.budget_min * 60, on_case)
             row = _row(tally, found) | {"load_1min_before": load, "load_1min_after": os.getloadavg()[0],
-                                        "date": time.strftime("%Y-%m-%d %H:%M")}
+                                        "date": time.strftime("%Y-%m-%d %H:%M"), "commit": _commit(source)}
             print(json.dumps({k: v for k, v in row.items() if k != "first"}), flush=True)
             print(_save(args, source, row))  # after each format: a later crash keeps it
     finally:
         runner.close()
         shutil.rmtree(root, ignore_errors=True)
+
+
+def _commit(source: str) -> str:
+    """The short commit of the checkout whose code is under test ("" outside a git checkout)."""
+    out = subprocess.run(["git", "-C", source, "rev-parse", "--short", "HEAD"], capture_output=True, text=True)
+    return out.stdout.strip() if out.returncode == 0 else ""
 
 
 def _save(args: argparse.Namespace, source: str, row: dict) -> Path:
@@ -120,6 +127,11 @@ def _row(tally: Tally, found: dict[int, str]) -> dict:
             "new_defect": found.get(0), "first": tally.first}
 
 
+def _minutes(budget: float | str) -> str:
+    """A run's per-format budget: minutes, or a range of them for a run merged from several."""
+    return f"{budget:g}" if isinstance(budget, (int, float)) else str(budget)
+
+
 def markdown(payload: dict) -> str:
     """The BENCHMARKS.md section, from the result file."""
     lines = ["## robustness", "",
@@ -141,7 +153,7 @@ def markdown(payload: dict) -> str:
         lines += [f"**{title}**: {sum(r['cases'] for r in run['formats'])} cases in {run['wall_s'] / 60:.0f} min on "
                   f"{m['cpu']} ({m['cores']} cores, shared with other work: 1-min load {min(loads):.1f}-"
                   f"{max(loads):.1f}), torch {m['torch']}, python {m['python']}, hypothesis {run['hypothesis']}; "
-                  f"seed {run['seed']}, at most {run['cases_per_format']} cases or {run['budget_min_per_format']:g} "
+                  f"seed {run['seed']}, at most {run['cases_per_format']} cases or {_minutes(run['budget_min_per_format'])} "
                   "min per format.", "",
                   "| format | cases | accepted | refused | defective cases | defect kinds | cases/s | date | note |",
                   "|---|---|---|---|---|---|---|---|---|"]
@@ -150,7 +162,8 @@ def markdown(payload: dict) -> str:
             rate = r["cases"] / r["wall_s"] if r["wall_s"] else 0
             note = "" if r["stopped"] == "all cases ran" else r["stopped"]
             lines.append(f"| {r['format']} | {r['cases']} | {r['accepted']} | {r['refused']} | "
-                         f"{r['defective_cases']} | {kinds} | {rate:.1f} | {r['date']} | {note} |")
+                         f"{r['defective_cases']} | {kinds} | {rate:.1f} | {r['date']}"
+                         f"{' at ' + r['commit'] if r.get('commit') else ''} | {note} |")
         found = run["issue_classes_found"]
         if label != TODAY or found:
             lines += ["", f"Defect classes of the issue found: **{len(found)} of {len(CLASSES)}**"
