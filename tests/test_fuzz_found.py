@@ -223,26 +223,18 @@ def test_a_huge_number_on_the_command_line_is_a_short_usage_error(argv: list[str
     assert "error: argument" in err and len(err) < 400, err
 
 
-def test_a_huge_integer_as_env_preset_is_shown_cut(tmp_path: Path) -> None:
-    """Found: `env_preset: <4000 digits>` in a train preset: the error quoted all of them (4082 characters)."""
+@pytest.mark.parametrize("key, says", [("env_preset", "env_preset: expected a preset name, got 9"),
+                                       ("base", "base: expected a train preset name or a YAML path, got 9")])
+def test_a_huge_integer_in_a_train_preset_is_shown_cut(tmp_path: Path, key: str, says: str) -> None:
+    """Found: `env_preset: <4000 digits>` (4082 characters) and `base: <4000 digits>` (4097) in a train
+    preset: the error quoted all of them."""
     from dronerace.learn.config import load_train_cfg
 
     preset = tmp_path / "p.yaml"
-    preset.write_text("env_preset: " + "9" * 4000 + "\n")
+    preset.write_text(f"{key}: " + "9" * 4000 + "\n")
     with pytest.raises(ConfigError) as err:
         load_train_cfg(str(preset))
-    assert "env_preset: expected a preset name, got 9" in str(err.value) and len(str(err.value)) < 400
-
-
-def test_a_huge_integer_as_base_is_shown_cut(tmp_path: Path) -> None:
-    """Found: `base: <4000 digits>` in a train preset: the error quoted all of them (4097 characters)."""
-    from dronerace.learn.config import load_train_cfg
-
-    preset = tmp_path / "p.yaml"
-    preset.write_text("base: " + "9" * 4000 + "\n")
-    with pytest.raises(ConfigError) as err:
-        load_train_cfg(str(preset))
-    assert "base: expected a train preset name or a YAML path, got 9" in str(err.value) and len(str(err.value)) < 400
+    assert says in str(err.value) and len(str(err.value)) < 400
 
 
 @pytest.mark.parametrize("where", ["header", "unclosed header", "name"])
