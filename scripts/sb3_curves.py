@@ -122,11 +122,11 @@ def figure(data: dict, curves: list[list[dict]], path: Path) -> None:
     plt.close(fig)
 
 
-def replace_block(text: str, name: str, block: str) -> str:
-    """``text`` with the lines between ``name``'s begin and end markers replaced by ``block``."""
+def replace_block(text: str, name: str, block: str, doc: Path = DOC) -> str:
+    """``text`` (the file ``doc``) with the lines between ``name``'s begin and end markers replaced by ``block``."""
     pattern = re.compile(rf"(<!-- {name}:begin -->\n)(?:.*?\n)?(<!-- {name}:end -->)", re.S)
     if not pattern.search(text):
-        raise SystemExit(f"{DOC}: no <!-- {name}:begin --> ... <!-- {name}:end --> markers")
+        raise SystemExit(f"{doc}: no <!-- {name}:begin --> ... <!-- {name}:end --> markers")
     return pattern.sub(lambda m: m.group(1) + block + "\n" + m.group(2), text)
 
 

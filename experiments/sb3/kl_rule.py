@@ -16,10 +16,13 @@ import gzip
 import json
 import re
 import statistics
+import sys
 from pathlib import Path
 
 HERE = Path(__file__).parent
 DOC = HERE.parent.parent / "docs" / "gymnasium.md"
+sys.path.insert(0, str(HERE.parent.parent / "scripts"))
+from sb3_curves import replace_block  # noqa: E402
 RUNS = {  # label -> (the KL the rule read, log)
     "approx_kl seed 0": ("approx_kl", HERE / "approx_kl" / "seed0.sb3.log.gz"),
     "approx_kl seed 1": ("approx_kl", HERE / "approx_kl" / "seed1.sb3.log.gz"),
@@ -62,10 +65,7 @@ def main() -> None:
     lines += [f"| {label} | {w['from_M']:g}-{w['to_M']:g} M | {w['updates']} | {w['lr_below_1e-4']} | "
               f"{w['kl_above_0.05']} | {w['median_lr']:.1e} | {w['max_kl']:.3f} |"
               for label, windows in result.items() for w in windows]
-    text = DOC.read_text()
-    begin, end = "<!-- kl_rule:begin -->\n", "<!-- kl_rule:end -->"
-    head, rest = text.split(begin)
-    DOC.write_text(head + begin + "\n".join(lines) + "\n" + end + rest.split(end, 1)[1])
+    DOC.write_text(replace_block(DOC.read_text(), "kl_rule", "\n".join(lines), DOC))
     print("\n".join(lines))
 
 if __name__ == "__main__":

@@ -11,10 +11,13 @@ and ``<!-- structured_stage2:end -->``, rewritten in place).
 from __future__ import annotations
 
 import json
+import sys
 from pathlib import Path
 
 HERE = Path(__file__).parent
 DOC = HERE.parent.parent / "docs" / "tracks.md"
+sys.path.insert(0, str(HERE.parent.parent / "scripts"))
+from sb3_curves import replace_block  # noqa: E402
 POLICIES = {"stage 2 (shipped chain, `shipped:depth`)": "stage2",
             "stage 2 with kinds (`depth_structured`)": "structured2"}
 SUITES = ("structured", "hard", "l4")
@@ -50,11 +53,7 @@ def main() -> None:
                  for r in result.values()]
         lines.append(f"| {c} | " + " | ".join(cells) + " |")
     table = "\n".join(lines)
-    begin, end = "<!-- structured_stage2:begin -->\n", "<!-- structured_stage2:end -->"
-    text = DOC.read_text()
-    if begin in text:
-        head, rest = text.split(begin)
-        DOC.write_text(head + begin + table + "\n" + end + rest.split(end, 1)[1])
+    DOC.write_text(replace_block(DOC.read_text(), "structured_stage2", table, DOC))
     print(table)
 
 
