@@ -14,8 +14,7 @@ from pathlib import Path
 import torch
 from torch import Tensor
 
-from dronerace.app.manoeuvre import check_plot_path
-from dronerace.app.plots import save_png, track_views
+from dronerace.app.plots import check_plot_path, save_png, track_views
 from dronerace.cfg import show
 from dronerace.env.config import EnvCfg, InitCfg, Mode, load_env_cfg
 from dronerace.env.racing_env import RacingEnv

@@ -10,15 +10,13 @@ simulator's.
 from __future__ import annotations
 
 import math
-import os
 from dataclasses import replace
 from pathlib import Path
 
 import torch
 from torch import Tensor
 
-from dronerace.app.plots import manoeuvre_figure, save_png
-from dronerace.cfg import clip
+from dronerace.app.plots import check_plot_path, manoeuvre_figure, save_png
 from dronerace.errors import DroneraceError
 from dronerace.sim.config import RotorInit, SimCfg
 from dronerace.sim.controller import ControllerConsts, hover_throttle, stick_for_rate
@@ -104,23 +102,6 @@ def _check_duration(duration_s: float) -> float:
     if not 0.0 < duration_s <= MAX_DURATION_S:
         raise DroneraceError(f"duration must be in (0, {MAX_DURATION_S:g}] s, got {duration_s:g}")
     return float(duration_s)
-
-
-def check_plot_path(path: Path) -> Path:
-    """``path`` if a PNG can be written there (a .png name, an existing writable folder), else a DroneraceError."""
-    if path.is_dir():
-        raise DroneraceError(f"plot path {clip(str(path), 200)} is a directory; give a file name such as "
-                             f"{clip(str(path / 'fly.png'), 200)}")
-    if path.suffix.lower() != ".png":  # --plot policy.pt would overwrite a checkpoint with an image
-        raise DroneraceError(f"plot path {clip(str(path), 200)}: the plot is a PNG image, give a .png path")
-    parent = path.parent if str(path.parent) else Path(".")
-    if not parent.is_dir():
-        raise DroneraceError(f"cannot write the plot to {clip(str(path), 200)}: folder {clip(str(parent), 200)} "
-                             "does not exist")
-    if not os.access(parent, os.W_OK):
-        raise DroneraceError(f"cannot write the plot to {clip(str(path), 200)}: folder {clip(str(parent), 200)} "
-                             "is not writable")
-    return path
 
 
 def _phase_at(t: float) -> str:

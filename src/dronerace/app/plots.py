@@ -17,6 +17,7 @@ Every function returns a :class:`~matplotlib.figure.Figure` (from :func:`new_fig
 from __future__ import annotations
 
 import math
+import os
 from collections.abc import Sequence
 from pathlib import Path
 
@@ -34,7 +35,7 @@ from matplotlib.patches import Patch
 from torch import Tensor
 
 from dronerace.atomic import atomic_path
-from dronerace.cfg import show
+from dronerace.cfg import clip, show
 from dronerace.errors import DroneraceError
 from dronerace.evaluate.recording import Trajectory
 from dronerace.evaluate.stats import Proportion
@@ -195,6 +196,23 @@ def new_figure(rows: int, cols: int, figsize: tuple[float, float], layout: str |
     fig = Figure(figsize=figsize, layout=layout)
     FigureCanvasAgg(fig)
     return fig, fig.subplots(rows, cols, **subplots_kw)
+
+
+def check_plot_path(path: Path) -> Path:
+    """``path`` if a PNG can be written there (a .png name, an existing writable folder), else a DroneraceError."""
+    if path.is_dir():
+        raise DroneraceError(f"plot path {clip(str(path), 200)} is a directory; give a file name such as "
+                             f"{clip(str(path / 'fly.png'), 200)}")
+    if path.suffix.lower() != ".png":  # --plot policy.pt would overwrite a checkpoint with an image
+        raise DroneraceError(f"plot path {clip(str(path), 200)}: the plot is a PNG image, give a .png path")
+    parent = path.parent if str(path.parent) else Path(".")
+    if not parent.is_dir():
+        raise DroneraceError(f"cannot write the plot to {clip(str(path), 200)}: folder {clip(str(parent), 200)} "
+                             "does not exist")
+    if not os.access(parent, os.W_OK):
+        raise DroneraceError(f"cannot write the plot to {clip(str(path), 200)}: folder {clip(str(parent), 200)} "
+                             "is not writable")
+    return path
 
 
 def save_png(fig: Figure, path: Path, dpi: int = DPI) -> Path:
