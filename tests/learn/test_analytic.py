@@ -99,7 +99,7 @@ def test_policy_inputs_from_the_differentiable_state_equal_the_envs(tmp_path: Pa
         for group in ("state", "waypoints", "last_action"):
             assert torch.equal(ours[group], env_obs[group]), group
         action = runner.alg.actor(ours) + 0.3 * torch.randn(8, 4)
-        x, env_obs, step_terms, _ = runner._step(x, action)
+        x, env_obs, step_terms, _, _ = runner._step(x, action)
         resets += int(runner.racing.episode_length_buf.eq(0).sum())
         assert set(step_terms) == set(terms.TERMS)
     assert resets > 0  # the check covered envs that restarted

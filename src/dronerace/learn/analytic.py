@@ -17,9 +17,17 @@ like PPO's. One iteration of ``ppo.num_steps_per_env`` policy steps, after ``ran
    and inside one the gradient through the state shrinks by ``analytic.gradient_decay`` per step;
 4. an env whose episode ends restarts from its real reset state, detached.
 
-Logged per iteration: ``Loss/<term>`` (weighted, mean per env step), ``Loss/total``,
-``Loss/grad_norm`` (before the clip, mean over windows), ``Loss/learning_rate`` and the rollout's
-first-episode success (``Train/first_episode_finish``, as PPO's; the curriculum follows it).
+With ``analytic.critic`` a learned value closes each window instead (:mod:`dronerace.learn.analytic_critic`):
+the window's loss is the discounted sum of its step losses (plus ``crash_cost`` on crash steps) and
+the discounted value of its last state, and the critic is fitted on the window after the policy's
+step; its weights and Adam state are part of the checkpoint.
+
+Logged per iteration: ``Loss/<term>`` (weighted, mean per env step), ``Loss/total`` (the loss
+optimized, mean over windows), ``Loss/grad_norm`` (before the clip, mean over windows),
+``Loss/learning_rate`` and the rollout's first-episode success (``Train/first_episode_finish``, as
+PPO's; the curriculum follows it); with the critic also ``Loss/crash`` (the crash cost per env
+step), ``Loss/critic`` (the fit's mean squared error) and ``Loss/value`` (the critic's mean value
+of the window's states before its fit).
 """
 
 from __future__ import annotations
@@ -33,8 +41,10 @@ from tensordict import TensorDict
 from torch import Tensor, nn
 
 from dronerace.env import observations as obs
+from dronerace.env.step_info import StepInfo
 from dronerace.errors import DroneraceError
 from dronerace.learn import analytic_loss as terms
+from dronerace.learn.analytic_critic import STATE_KEYS, WindowCritic, window_cost
 from dronerace.learn.config import Backward, TrainCfg
 from dronerace.learn.encoded_env import EncodedEnv
 from dronerace.learn.runner import IterationStats, RandomizingRunner, sync_device
@@ -97,6 +107,26 @@ class SurrogateBackward:
 BACKWARD = {Backward.SIMULATOR: SimulatorBackward, Backward.SURROGATE: SurrogateBackward}
 
 
+@dataclass
+class Window:
+    """What one window of H steps flew (N envs); the fields after ``terms`` only with the critic."""
+
+    terms: Tensor
+    """(len(TERMS),) each loss term's mean over envs and steps (differentiable)."""
+    costs: Tensor | None = None
+    """(H, N) loss units, each step's loss per env: its terms' sum plus the crash cost (differentiable)."""
+    ends: Tensor | None = None
+    """(H, N) bool, the episode ended in that step."""
+    observations: TensorDict | None = None
+    """[H + 1, N] the env's observations of the states s_0 .. s_H (detached)."""
+    crash: Tensor | None = None
+    """() loss units, the crash cost's mean over envs and steps."""
+
+
+CRITIC_LOGS = ("crash", "critic", "value")
+"""The critic's log keys (``Loss/<key>``), after the terms, total and grad norm."""
+
+
 def straight_through(real: Tensor, model: Tensor) -> Tensor:
     """``real`` in value, the gradient of ``model``: ``real + model - sg(model)`` (exactly ``real``)."""
     return real + (model - model.detach())
@@ -131,6 +161,13 @@ class AnalyticRunner(RandomizingRunner):
         self.step_dt = self.racing.cfg.sim.dt * self.racing.cfg.sim.substeps
         self.max_grad_norm = cfg.ppo.max_grad_norm
         self.alg.set_learning_rate(cfg.analytic.learning_rate)
+        self.critic: WindowCritic | None = None
+        if cfg.analytic.critic:  # drawn after the actor, from the policy's generator: a warm start leaves it fresh
+            self.critic = WindowCritic(env.get_observations().to(self.device), self.alg.actor.obs_groups,
+                                       cfg.analytic, cfg.policy, generator, self.gpu_world_size,
+                                       self.alg.grad_reduce_bucket_mb)
+            if self.is_distributed:
+                self.critic.broadcast()
 
     # ------------------------------------------------------------------ iteration
 
@@ -144,39 +181,61 @@ class AnalyticRunner(RandomizingRunner):
                 self._episodes.restart()
         env_obs = self.env.get_observations().to(self.device)
         x = self._real_state()
-        sums = torch.zeros(len(terms.TERMS) + 2, device=self.device)  # terms, total, grad norm
+        keys = (*terms.TERMS, "total", "grad_norm", *(CRITIC_LOGS if self.critic is not None else ()))
+        sums = torch.zeros(len(keys), device=self.device)
         steps, windows = self.cfg["num_steps_per_env"], self.cfg["num_steps_per_env"] // self.analytic.horizon
         for _ in range(windows):
             x, env_obs, window, dt = self._fly_window(x.map(Tensor.detach), env_obs)
             env_time += dt
-            loss = window.sum()
+            loss = window.terms.sum() if self.critic is None else self._critic_loss(window, x, env_obs)
             grad_norm = self._optimize(loss)
-            sums += torch.cat((window.detach(), loss.detach().view(1), grad_norm.view(1)))
+            logged = [window.terms.detach(), loss.detach().view(1), grad_norm.view(1)]
+            if self.critic is not None:
+                fit = self.critic.fit(window.observations, window.costs.detach(), window.ends)
+                logged += [window.crash.view(1), fit]
+            sums += torch.cat(logged)
         with torch.no_grad():  # the log reads the (state-independent, unchanged) action std from the distribution
             self.alg.actor.update_distribution(self._policy_obs(x.map(Tensor.detach), env_obs))
         sync_device(self.device)
         total = time.perf_counter() - t0
         means = (sums / windows).tolist()  # one host sync per iteration
-        losses = dict(zip((*terms.TERMS, "total", "grad_norm"), means)) | {"learning_rate": self.alg.learning_rate}
+        losses = dict(zip(keys, means)) | {"learning_rate": self.alg.learning_rate}
         self.current_learning_iteration += 1
         return IterationStats(env_time, total - env_time, self.gpu_world_size * self.env.num_envs * steps, losses,
                               self._episodes.summary())
 
-    def _fly_window(self, x: DiffState, env_obs: TensorDict) -> tuple[DiffState, TensorDict, Tensor, float]:
-        """Fly ``analytic.horizon`` steps from ``x``; the state and observation after them, the window's
-        loss terms ((len(TERMS),), each the mean over envs and steps, differentiable) and the env's wall
-        time (s)."""
-        window = torch.zeros(len(terms.TERMS), device=self.device)
+    def _fly_window(self, x: DiffState, env_obs: TensorDict) -> tuple[DiffState, TensorDict, Window, float]:
+        """Fly ``analytic.horizon`` steps from ``x``; the state and observation after them, what the window
+        flew and the env's wall time (s)."""
+        means = torch.zeros(len(terms.TERMS), device=self.device)
         env_time = 0.0
+        costs, ends, crashes, seen = [], [], [], [env_obs]
         for _ in range(self.analytic.horizon):
-            x, env_obs, step_terms, dt = self._step(x, self.alg.actor(self._policy_obs(x, env_obs)))
+            x, env_obs, step_terms, info, dt = self._step(x, self.alg.actor(self._policy_obs(x, env_obs)))
             env_time += dt
-            window = window + torch.stack([t.mean() for t in step_terms.values()])
-        return x, env_obs, window / self.analytic.horizon, env_time
+            means = means + torch.stack([t.mean() for t in step_terms.values()])
+            if self.critic is not None:
+                crashes.append(self.analytic.crash_cost * info.crashed.to(means.dtype))
+                costs.append(torch.stack(list(step_terms.values())).sum(0) + crashes[-1])
+                ends.append(info.done)
+                seen.append(env_obs)
+        window = Window(means / self.analytic.horizon)
+        if self.critic is not None:
+            window.costs, window.ends, window.crash = torch.stack(costs), torch.stack(ends), torch.stack(crashes).mean()
+            window.observations = torch.stack([o.select(*self.alg.actor.obs_groups) for o in seen])
+        return x, env_obs, window, env_time
 
-    def _step(self, x: DiffState, action: Tensor) -> tuple[DiffState, TensorDict, dict[str, Tensor], float]:
+    def _critic_loss(self, window: Window, x: DiffState, env_obs: TensorDict) -> Tensor:
+        """The window's loss with the critic (0-d): its discounted cost closed by the value of the state
+        ``x`` it ended in (:func:`~dronerace.learn.analytic_critic.window_cost`), the mean over envs,
+        divided by the horizon as the plain loss is."""
+        tail = self.critic.tail_value(self._policy_obs(x, env_obs))
+        return window_cost(window.costs, window.ends, tail, self.analytic.gamma).mean() / self.analytic.horizon
+
+    def _step(self, x: DiffState, action: Tensor) -> tuple[DiffState, TensorDict, dict[str, Tensor], StepInfo, float]:
         """Fly ``action`` (N, 4) in the real env; the next differentiable state, the env's next
-        observation, this step's weighted loss terms (each (N,)) and the env's wall time (s)."""
+        observation, this step's weighted loss terms (each (N,)), the env's step info and its wall
+        time (s)."""
         env = self.racing
         wps, world = env.world.waypoints, env.world
         target = env.state.target.clamp(max=wps.num_waypoints - 1)
@@ -214,7 +273,7 @@ class AnalyticRunner(RandomizingRunner):
             return torch.where(ended.view(-1, *([1] * (f.dim() - 1))), r, f)
 
         return DiffState(tuple(map(pick, flown.quad, restart.quad)), pick(flown.last_action, restart.last_action)), \
-            env_obs, step_terms, dt
+            env_obs, step_terms, info, dt
 
     def _optimize(self, loss: Tensor) -> Tensor:
         """Backward, (all-reduce), clip, Adam step; returns the gradient norm before the clip (0-d)."""
@@ -226,6 +285,28 @@ class AnalyticRunner(RandomizingRunner):
         grad_norm = nn.utils.clip_grad_norm_(params, self.max_grad_norm)
         self.alg.optimizer.step()
         return grad_norm.detach()
+
+    # ------------------------------------------------------------------ checkpoint
+
+    def training_state(self) -> dict:
+        """PPO's training state (the actor and its Adam), and with the critic its weights and Adam."""
+        state = super().training_state()
+        return state if self.critic is None else state | self.critic.state_dict()
+
+    def load_training_state(self, state: dict) -> None:
+        """Inverse of :meth:`training_state`.
+
+        Raises:
+            DroneraceError: the critic is on and the checkpoint holds none.
+        """
+        super().load_training_state(state)
+        if self.critic is None:
+            return
+        if not all(key in state for key in STATE_KEYS):
+            raise DroneraceError("analytic.critic: the checkpoint holds no critic (its run had analytic.critic "
+                                 "off) and cannot resume with one; start a new run from it with "
+                                 "policy.warm_start=CHECKPOINT")
+        self.critic.load_state_dict(state)
 
     # ------------------------------------------------------------------ state and observations
 

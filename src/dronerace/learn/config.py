@@ -225,6 +225,7 @@ class AnalyticCfg(Validated):
     of the drone (:mod:`dronerace.sim.surrogate`, straight-through). An iteration of
     ``ppo.num_steps_per_env`` policy steps is cut into windows of ``horizon`` steps with one
     optimizer step each; the state is detached between windows (:mod:`dronerace.learn.analytic`).
+    With ``critic``, a learned value of the loss-to-go closes each window (:mod:`dronerace.learn.analytic_critic`).
     """
 
     enabled: bool = False
@@ -247,6 +248,31 @@ class AnalyticCfg(Validated):
     """m, the progress term aims this far beyond the gate's plane, along its normal."""
     weights: AnalyticWeights = field(default_factory=AnalyticWeights)
     """Loss term weights."""
+    critic: bool = False
+    """True: a learned value V(s) of the discounted loss-to-go closes every window (SHAC, Xu et al.
+    2022; :mod:`dronerace.learn.analytic_critic`): the window's loss becomes
+    ``sum_t gamma^t l_t + gamma^H V(x_H)`` (the gradient reaching V's input through the state, not its
+    weights) and V is fitted on TD(lambda) targets after each policy step. False: the plain window
+    mean of the step losses, as before (the preset's)."""
+    gamma: float = bounded(0.99, 0.0, 1.0)
+    """With critic: discount per policy step of the window loss and of the critic's targets (0.99: a
+    half-life of 69 steps, 2.8 s at 25 Hz)."""
+    lam: float = bounded(0.95, 0.0, 1.0)
+    """With critic: TD(lambda) of the critic's targets (0: one-step targets c + gamma V(s'); 1: the
+    window's discounted costs to its end, then V there)."""
+    crash_cost: float = bounded(10.0, 0.0, 1e6)
+    """With critic: loss units (the progress term's, m) added on a step that ends in a crash (collision
+    or out of bounds); a constant, so it reaches the policy only through the critic's values (10: the
+    env's collision reward for PPO, -10 against its progress weight 1 per m)."""
+    critic_learning_rate: float = bounded(1e-3, 1e-8, 1.0)
+    """With critic: Adam learning rate of the critic (fixed)."""
+    critic_hidden_dims: tuple[int, ...] = bounded((128, 64), 1, 4096)
+    """With critic: its trunk's layer widths (``policy.activation`` after each; inputs: the actor's
+    observation groups)."""
+    critic_epochs: int = bounded(4, 1, 100)
+    """With critic: passes over a window's num_envs * horizon states per fit."""
+    critic_minibatches: int = bounded(4, 1, 1 << 16)
+    """With critic: Adam steps per pass (at most num_envs * horizon, the window's states)."""
 
 
 @dataclass
@@ -318,6 +344,13 @@ class TrainCfg(Validated):
         if self.analytic.enabled and self.ppo.num_steps_per_env % self.analytic.horizon:
             raise ConfigError(f"{source}: {prefix}analytic.horizon: {self.analytic.horizon} does not divide "
                               f"ppo.num_steps_per_env = {self.ppo.num_steps_per_env}")
+        if self.analytic.critic and not self.analytic.enabled:
+            raise ConfigError(f"{source}: {prefix}analytic.critic: only for the analytic learner; set "
+                              "analytic.enabled=true or drop it")
+        states = self.num_envs * self.analytic.horizon
+        if self.analytic.critic and self.analytic.critic_minibatches > states:
+            raise ConfigError(f"{source}: {prefix}analytic.critic_minibatches: {self.analytic.critic_minibatches} "
+                              f"exceeds the window's states, num_envs * analytic.horizon = {states}")
 
 
 def load_train_cfg(preset: str = "paper", overrides: list[str] | None = None) -> TrainCfg:

@@ -94,6 +94,15 @@ class RandomizingRunner(OnPolicyRunner):
         if not torch.distributed.is_initialized():
             torch.distributed.init_process_group(backend="gloo", rank=self.gpu_global_rank, world_size=world)
 
+    def training_state(self) -> dict:
+        """What a checkpoint holds of the learner: models, optimizer, value normalizer, learning rate and
+        the policy generator's state (:meth:`RacingPPO.save`)."""
+        return self.alg.save()
+
+    def load_training_state(self, state: dict) -> None:
+        """Inverse of :meth:`training_state` (``state``: a loaded checkpoint)."""
+        self.alg.load(state, None, strict=True)
+
     def renew_worlds(self) -> bool:
         """New tracks and spawns before a rollout (``randomize()``), or only new spawns on the fixed
         tracks (``naive`` with ``respawn``), or nothing (``naive``). Returns whether every env starts

@@ -321,8 +321,7 @@ class _Session:
 
     def _checkpoint(self) -> dict:
         """A detached copy of the training state at the end of the last completed iteration."""
-        alg = self.runner.alg
-        state = copy.deepcopy(alg.save())
+        state = copy.deepcopy(self.runner.training_state())
         own = {"generator_states": {k: g.get_state() for k, g in self.generators.items()},
                "track_generator_state": self.track_state}
         state |= {"iter": self.runner.current_learning_iteration, "infos": None, "config": to_dict(self.cfg),
@@ -356,7 +355,7 @@ class _Session:
                                  f"{self.obs_dims} (was config.yaml edited, or the code changed?); it cannot resume. "
                                  "Start a new run from it with policy.warm_start=CHECKPOINT")
         try:  # a damaged or hand-edited checkpoint: a training state that does not fit this run
-            runner.alg.load(state, None, strict=True)
+            runner.load_training_state(state)
             runner.current_learning_iteration = int(state["iter"])
             own = _rank_state(state, _rank(), runner.gpu_world_size, self.run_dir)
             gens = own["generator_states"]
