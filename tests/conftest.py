@@ -22,6 +22,13 @@ def gen() -> torch.Generator:
     return torch.Generator().manual_seed(1234)
 
 
+@pytest.fixture
+def long_path() -> str:
+    """3000 characters of folders that do not exist, under Linux's 4096-byte PATH_MAX (the system says
+    the folder is missing, not that the name is too long): an output path an error message must cut."""
+    return "abcdefghi/" * 300
+
+
 BLOCKED_TRACK = """
 name: blocked
 waypoints:

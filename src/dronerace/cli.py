@@ -17,6 +17,11 @@ from pathlib import Path
 from dronerace import __version__
 from dronerace.cfg import MAX_SEED, clip, shipped_presets, show
 from dronerace.errors import DroneraceError
+from dronerace.learn.shipped import shipped_names
+
+SHIPPED_HELP = (f"{', '.join(shipped_names())} (checkpoints in the package: the shipped policy, "
+                "then the stages of its training chain)")
+"""How the help of every option that takes a policy checkpoint names the shipped ones."""
 
 
 def _threads(args: argparse.Namespace) -> None:
@@ -45,8 +50,9 @@ def _cmd_fly(args: argparse.Namespace) -> None:
 
             base = checkpoint_env_cfg(args.policy)
             if base is None:
-                raise DroneraceError(f"--policy {args.policy}: fly needs 'shipped', a dronerace training "
-                                     "checkpoint (its env config sets the camera) or 'scripted'")
+                raise DroneraceError(f"--policy {clip(args.policy)}: fly needs a shipped name "
+                                     f"({', '.join(shipped_names())}), a dronerace training checkpoint "
+                                     "(its env config sets the camera) or 'scripted'")
             act = resolve_policy(args.policy, None, args.device)
         print(fly_track(track=args.track, policy=args.policy, plot_path=args.plot,
                         device=args.device, seed=args.seed, act=act, base=base,
@@ -155,8 +161,8 @@ def build_parser() -> argparse.ArgumentParser:
                      help="a shipped track name or a track YAML file; without it, fly the built-in "
                           "take-off/hover/roll/yaw manoeuvre")
     fly.add_argument("--policy", default="scripted",
-                     help="policy for --track: scripted, shipped (the policy that ships in the package) "
-                          "or a training checkpoint .pt (default: scripted)")
+                     help=f"policy for --track: scripted, {SHIPPED_HELP} or a training checkpoint .pt "
+                          "(default: scripted)")
     fly.add_argument("--duration", type=float, default=6.0, help="manoeuvre length in s (default 6)")
     fly.add_argument("--plot", type=Path, default=None, help="save a PNG plot of the flight here")
     fly.add_argument("--device", default="cpu", help="torch device (default cpu)")
@@ -204,15 +210,15 @@ def build_parser() -> argparse.ArgumentParser:
     pre.set_defaults(func=_cmd_pretrain)
 
     exp = sub.add_parser("export", help="write a policy checkpoint as ONNX, with its input/output contract")
-    exp.add_argument("policy", help="a training checkpoint (.pt), or shipped (the policy that ships in the package)")
+    exp.add_argument("policy", help=f"a training checkpoint (.pt), or {SHIPPED_HELP}")
     exp.add_argument("--onnx", type=Path, required=True, help="output .onnx file; the contract goes beside it (.json)")
     exp.set_defaults(func=_cmd_export)
 
     ev = sub.add_parser("eval", help="run the paper's evaluation suites and write a report")
     ev.add_argument("--suite", default="all", help="levels, tracks, hard, structured or all (default all)")
     ev.add_argument("--policy", default=None,
-                    help="shipped (the policy that ships in the package), scripted, a checkpoint or "
-                         "TorchScript .pt, or module:function (default: shipped)")
+                    help=f"{SHIPPED_HELP}, scripted, a checkpoint or TorchScript .pt, or module:function "
+                         "(default: shipped)")
     ev.add_argument("--quick", action="store_true", help="fewer tracks and episodes (minutes on a CPU)")
     ev.add_argument("--out", type=Path, default=None,
                     help="run directory (default runs/eval-<suite>[-quick]-<policy>-seed<seed>)")

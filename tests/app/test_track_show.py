@@ -41,6 +41,12 @@ def test_missing_output_folder(tmp_path):
         show_track("kebab", None, 0, tmp_path / "no" / "x.png")
 
 
+def test_a_long_missing_output_folder_is_cut_in_the_message(tmp_path, long_path):
+    with pytest.raises(DroneraceError, match=r"\.\.\.: the folder .*\.\.\. does not exist$") as exc:
+        show_track("kebab", None, 0, tmp_path / long_path / "x.png")
+    assert len(str(exc.value)) < 450
+
+
 def test_cli_track_show(tmp_path):
     from dronerace.cli import main
 

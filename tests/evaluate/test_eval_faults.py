@@ -110,6 +110,14 @@ def test_eval_on_a_full_disk_is_a_one_line_error_and_no_report(tiny_track: Path,
     assert not [p for p in out.iterdir() if p.name.startswith(".")]
 
 
+def test_a_long_run_directory_that_cannot_be_made_is_one_short_line(long_path: str, capsys) -> None:
+    """Issue 36: the message held the 3000-character path twice (the folder, then the OSError's text)."""
+    assert main(["eval", "--policy", "scripted", "--quick", "--track", "kebab", "--out", f"/proc/{long_path}"]) == 2
+    err = capsys.readouterr().err
+    assert err.startswith("dronerace: error: cannot create the run directory /proc/abcdefghi/")
+    assert err.endswith("...: No such file or directory\n") and len(err) < 300
+
+
 # ---------------------------------------------------------------- NaN weights, unsafe pickles
 
 

@@ -154,3 +154,42 @@ def test_cli_fly_takes_the_shipped_policy(tiny_track: Path, tmp_path: Path, monk
     monkeypatch.chdir(tmp_path)
     assert main(["fly", "--track", str(tiny_track), "--policy", "shipped"]) == 0
     assert f"track {tiny_track} with the shipped policy" in capsys.readouterr().out
+
+
+def test_eval_and_fly_take_a_stage_of_the_shipped_chain(tiny_track: Path, tmp_path: Path, monkeypatch,
+                                                        capsys) -> None:
+    """``--policy shipped:depth`` names the chain's stage-2 checkpoint in the package, as
+    ``policy.warm_start`` does (it was read as a module ``shipped`` to import)."""
+    from dronerace.cli import main
+    from dronerace.learn.shipped import shipped_path
+
+    monkeypatch.chdir(tmp_path)
+    assert main(["eval", "--policy", "shipped:depth", "--quick", "--episodes", "1", "--track", str(tiny_track)]) == 0
+    assert f"dronerace eval: policy shipped:depth = {shipped_path('depth')}" in capsys.readouterr().out
+    run = tmp_path / "runs" / "eval-tiny-quick-shipped_depth-seed0"
+    assert '"policy": "shipped:depth"' in (run / "summary.json").read_text()
+    assert main(["fly", "--track", str(tiny_track), "--policy", "shipped:depth"]) == 0
+    assert f"track {tiny_track} with the shipped:depth policy" in capsys.readouterr().out
+
+
+@pytest.mark.parametrize("argv", [["eval", "--quick", "--track", "kebab", "--policy"],
+                                  ["fly", "--track", "kebab", "--policy"], ["export", "--onnx", "p.onnx"]])
+def test_an_unknown_stage_is_one_line_listing_the_shipped_names(argv: list[str], tmp_path: Path, monkeypatch,
+                                                                capsys) -> None:
+    from dronerace.cli import main
+
+    monkeypatch.chdir(tmp_path)
+    assert main([*argv, "shipped:xyz"]) == 2
+    assert capsys.readouterr().err == ("dronerace: error: unknown stage 'xyz' of the shipped chain; the shipped "
+                                       "checkpoints: shipped, shipped:state, shipped:depth, shipped:depth_long, "
+                                       "shipped:depth_union_wide\n")
+    assert not any(tmp_path.iterdir())  # refused before any output
+
+
+def test_fly_lists_the_policies_it_takes(capsys) -> None:
+    """A callable (``module:function``) has no env config to fly it in; the long string is cut."""
+    from dronerace.cli import main
+
+    assert main(["fly", "--track", "kebab", "--policy", "os:" + "g" * 3000]) == 2
+    err = capsys.readouterr().err
+    assert "...: fly needs a shipped name (shipped, shipped:state, shipped:depth, " in err and len(err) < 450

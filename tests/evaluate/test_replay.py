@@ -238,6 +238,22 @@ def test_video_errors(depth_run: Path, tmp_path: Path, monkeypatch, capsys) -> N
         export_video(depth_run, None, tmp_path / "ep.mp4")
 
 
+@pytest.mark.parametrize("video, message", [
+    ("{long}ep.txt", "the file must end in .mp4 or .gif"),
+    ("{long}ep.gif", "... is not a directory"),
+    ("{name}.gif", "...: cannot write the video (File name too long)"),
+    ("/proc/ep.gif", "/proc/ep.gif: cannot write the video (No such file or directory)"),  # root may not either
+])
+def test_video_path_errors_are_one_short_line(video: str, message: str, depth_run: Path, long_path: str,
+                                              tmp_path: Path, monkeypatch, capsys) -> None:
+    """Issue 36: a very long --video path came back whole in the message (thousands of characters)."""
+    monkeypatch.chdir(tmp_path)
+    assert main(["replay", str(depth_run), "--video", video.format(long=long_path, name="v" * 5000)]) == 2
+    err = capsys.readouterr().err
+    assert err.startswith("dronerace: error: ") and message in err and err.count("\n") == 1 and len(err) < 500
+    assert not any(tmp_path.iterdir())
+
+
 # ---------------------------------------------------------------- a real browser
 
 

@@ -64,6 +64,15 @@ def test_bad_export_requests_are_clear_errors(tmp_path: Path) -> None:
         export_onnx(tmp_path / "nope.pt", tmp_path / "p.onnx")
 
 
+@pytest.mark.parametrize("name, message", [("p.onnx", r"\.\.\.: the folder .*\.\.\. does not exist$"),
+                                           ("p.bin", r"\.\.\.: the file name must end in \.onnx$")])
+def test_a_long_onnx_path_is_cut_in_the_message(name: str, message: str, tmp_path: Path, long_path: str) -> None:
+    """Issue 36: the 3000-character path came back whole, twice for a missing folder."""
+    with pytest.raises(DroneraceError, match=message) as exc:
+        export_onnx(SHIPPED, tmp_path / long_path / name)
+    assert len(str(exc.value)) < 450
+
+
 def test_cli_exports_the_shipped_policy_by_name(tmp_path: Path, monkeypatch, capsys) -> None:
     from dronerace.cli import main
 
@@ -71,3 +80,11 @@ def test_cli_exports_the_shipped_policy_by_name(tmp_path: Path, monkeypatch, cap
     assert main(["export", "shipped", "--onnx", "shipped.onnx"]) == 0
     assert (tmp_path / "shipped.onnx").is_file()
     assert json.loads((tmp_path / "shipped.json").read_text())["checkpoint"] == "shipped.pt"
+
+
+def test_cli_exports_a_stage_of_the_shipped_chain(tmp_path: Path, monkeypatch, capsys) -> None:
+    from dronerace.cli import main
+
+    monkeypatch.chdir(tmp_path)
+    assert main(["export", "shipped:depth", "--onnx", "depth.onnx"]) == 0
+    assert json.loads((tmp_path / "depth.json").read_text())["checkpoint"] == "depth.pt"

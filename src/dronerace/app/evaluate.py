@@ -20,12 +20,12 @@ from tqdm import tqdm
 
 from dronerace.app import plots
 from dronerace.atomic import write_atomic
-from dronerace.cfg import parse_overrides, update
+from dronerace.cfg import clip, parse_overrides, update
 from dronerace.env.config import EnvCfg, load_env_cfg
 from dronerace.env.terminations import Termination
 from dronerace.errors import DroneraceError
 from dronerace.evaluate.metrics import episode_metrics
-from dronerace.evaluate.policies import SHIPPED, checkpoint_env_cfg, default_policy, policy_file, policy_label
+from dronerace.evaluate.policies import checkpoint_env_cfg, default_policy, policy_file, policy_label
 from dronerace.evaluate.replay_html import write_replay_html
 from dronerace.evaluate.replays import REPLAY_DIR, save_replay, slug
 from dronerace.evaluate.report import FigureEntry, ReplayLink, build_report, format_summary_table
@@ -35,6 +35,7 @@ from dronerace.evaluate.suites import FULL, QUICK, Case, build_cases
 from dronerace.evaluate.summary import episode_rows, summarize_case, summarize_pool, write_episodes_csv
 from dronerace.evaluate.training import read_scalars
 from dronerace.learn.checkpoint import CHECKPOINT_DIR
+from dronerace.learn.shipped import shipped_names
 
 DEFAULT_OUT = Path("runs")
 """Parent of the default run directories (``runs/eval-...``), relative to the working directory."""
@@ -51,8 +52,9 @@ def evaluate(suite: str = "all", policy: str | None = None, out_dir: Path | None
     Args:
         suite: ``levels``, ``tracks``, ``hard``, ``structured`` or ``all`` (see
             :mod:`dronerace.evaluate.suites`); ignored when ``level`` or ``track`` is given.
-        policy: ``shipped`` (the package's shipped policy), ``scripted``, a checkpoint /
-            TorchScript path, or ``module:function``; None = ``shipped``.
+        policy: ``shipped`` (the package's shipped policy) or ``shipped:STAGE`` (a stage of its
+            chain), ``scripted``, a checkpoint / TorchScript path, or ``module:function``; None =
+            ``shipped``.
         out_dir: run directory (created); default ``runs/eval-<suite>[-quick]-<policy>-seed<seed>``.
         quick: a few tracks and episodes per case (minutes on a CPU).
         device: torch device, e.g. ``cpu`` or ``cuda``.
@@ -86,7 +88,7 @@ def evaluate(suite: str = "all", policy: str | None = None, out_dir: Path | None
     spec = policy if policy is not None else default_policy()
     path = policy_file(spec)  # an unknown policy name or a missing file fails here, before any work
     print(f"dronerace eval: policy {spec}" + ("" if policy is not None else " (default)")
-          + (f" = {path}" if spec == SHIPPED else ""))
+          + (f" = {path}" if spec in shipped_names() else ""))
     cases = build_cases(suite, QUICK if quick else FULL, seed, episodes, tracks_per_level, level, track,
                         without_obstacles, ablate, mirror)
     if ablate:
@@ -101,7 +103,8 @@ def evaluate(suite: str = "all", policy: str | None = None, out_dir: Path | None
     try:
         run_dir.mkdir(parents=True, exist_ok=True)
     except OSError as exc:
-        raise DroneraceError(f"cannot create the run directory {run_dir}: {exc}") from None
+        raise DroneraceError(f"cannot create the run directory {clip(str(run_dir))}: "
+                             f"{exc.strerror or clip(str(exc))}") from None
     try:
         return _evaluate_into(run_dir, cases, label, spec, preset, overrides, device, seed, quick, progress,
                               record)

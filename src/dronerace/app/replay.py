@@ -9,7 +9,8 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from dronerace.cfg import show
+from dronerace.atomic import write_error
+from dronerace.cfg import clip, show
 from dronerace.errors import DroneraceError
 from dronerace.evaluate.replay_html import write_replay_html
 from dronerace.evaluate.replay_video import replay_frames, write_gif, write_mp4
@@ -67,19 +68,19 @@ def export_video(run_dir: Path, episode: str | None, out: Path, chase: ChaseCfg 
 
     Raises:
         DroneraceError: an unknown suffix, no recordings, unknown episode, MP4 without
-            imageio-ffmpeg, unwritable output.
+            imageio-ffmpeg, unwritable output (the messages cut a long path).
     """
     out = Path(out)
     if out.suffix.lower() not in VIDEO_SUFFIXES:
-        raise DroneraceError(f"replay: --video {out}: the file must end in {' or '.join(VIDEO_SUFFIXES)}")
+        raise DroneraceError(f"replay: --video {clip(str(out))}: the file must end in {' or '.join(VIDEO_SUFFIXES)}")
     if not out.parent.is_dir():
-        raise DroneraceError(f"replay: cannot write {out}: {out.parent} is not a directory")
+        raise DroneraceError(f"replay: cannot write {clip(str(out))}: {clip(str(out.parent))} is not a directory")
     replay = load_replay(_replay_path(Path(run_dir), episode))
     writer = write_gif if out.suffix.lower() == ".gif" else write_mp4
     try:
         writer(out, replay_frames(replay, chase or ChaseCfg()), 1.0 / replay.step_dt)
     except OSError as exc:
-        raise DroneraceError(f"replay: cannot write {out}: {exc.strerror or exc}") from None
+        raise write_error(out, exc, "the video") from None
     return out
 
 

@@ -7,7 +7,7 @@ from pathlib import Path
 import torch
 
 from dronerace.app.plots import save_png, track_views
-from dronerace.cfg import show
+from dronerace.cfg import clip, show
 from dronerace.errors import DroneraceError
 from dronerace.evaluate.replays import slug
 from dronerace.world.levels import LEVELS, load_level, random_world
@@ -40,5 +40,5 @@ def show_track(file: str | None, level: int | None, seed: int, out: Path | None)
     if out.is_dir():  # --out DIR: the default file name inside it
         out = out / default
     if not out.parent.is_dir():
-        raise DroneraceError(f"{out}: the folder {out.parent} does not exist")
+        raise DroneraceError(f"{clip(str(out))}: the folder {clip(str(out.parent))} does not exist")
     return save_png(track_views(world, title), out, DPI)

@@ -15,11 +15,13 @@ The contract (``dronerace.env.rollout.Policy``, the one policy interface of the 
 
 Policy strings: ``shipped`` (the default: the project's shipped policy, a training checkpoint that
 ships inside the package as ``dronerace/data/policies/shipped.pt``, found through the installed
-package and never through the working directory: ``dronerace.learn.shipped``), ``scripted`` (the
-env's pursuit pilot, ``dronerace.env.scripted.ScriptedPolicy``), a training checkpoint ``.pt``
-(``dronerace.learn.policy.load_policy``: mean action, DCE latent mean; the env is built from the
-checkpoint's own env config), a TorchScript ``.pt`` exported from the flat ``policy`` group
-((N, 56) -> (N, 4)), or ``package.module:function``.
+package and never through the working directory: ``dronerace.learn.shipped``), ``shipped:STAGE``
+(a stage of the shipped chain, e.g. ``shipped:depth``, as ``policy.warm_start`` names it),
+``scripted`` (the env's pursuit pilot, ``dronerace.env.scripted.ScriptedPolicy``), a training
+checkpoint ``.pt`` (``dronerace.learn.policy.load_policy``: mean action, DCE latent mean; the env
+is built from the checkpoint's own env config), a TorchScript ``.pt`` exported from the flat
+``policy`` group ((N, 56) -> (N, 4)), or ``package.module:function`` (a module named ``shipped``
+is not reachable so: ``shipped:NAME`` always names a stage).
 
 A policy keeps no per-episode state (a recurrent one would need the env's reset signal, which
 this contract does not carry).
@@ -41,9 +43,9 @@ from dronerace.env.rollout import Policy
 from dronerace.env.scripted import SCRIPTED, ScriptedPolicy
 from dronerace.errors import DroneraceError
 from dronerace.learn.checkpoint import check_finite_weights
-from dronerace.learn.shipped import SHIPPED, shipped_file, shipped_path  # noqa: F401 (shipped_path: re-exported)
+from dronerace.learn.shipped import SHIPPED, shipped_checkpoint, shipped_names, shipped_path  # noqa: F401 (shipped_path: re-exported)
 
-NAMES = (SHIPPED, SCRIPTED)
+NAMES = (*shipped_names(), SCRIPTED)
 """The policy strings that are names, not paths."""
 
 
@@ -53,14 +55,16 @@ def default_policy() -> str:
 
 
 def policy_file(spec: str) -> Path | None:
-    """The file a policy string names: the package's checkpoint for ``shipped``, the path itself for
-    a ``.pt`` / ``.pth`` path; None for ``scripted`` and ``module:function``.
+    """The file a policy string names: the package's checkpoint for ``shipped`` and ``shipped:STAGE``,
+    the path itself for a ``.pt`` / ``.pth`` path; None for ``scripted`` and ``module:function``.
 
     Raises:
-        DroneraceError: the file is missing, or ``spec`` is no policy string at all (an unknown name).
+        DroneraceError: the file is missing, an unknown ``shipped:`` stage (the message lists the
+            shipped names), or ``spec`` is no policy string at all (an unknown name).
     """
-    if spec == SHIPPED:
-        return shipped_file()
+    shipped = shipped_checkpoint(spec)
+    if shipped is not None:
+        return shipped
     if spec.endswith((".pt", ".pth")):
         path = Path(spec)
         if not path.is_file():
@@ -83,8 +87,8 @@ def resolve_policy(spec: str, env, device: str) -> Policy:
     """The callable a ``--policy`` string names, bound to ``env`` where it needs the env.
 
     Args:
-        spec: ``shipped`` (the package's shipped checkpoint); ``scripted``; a checkpoint or
-            TorchScript path (``.pt``, ``.pth``); or ``package.module:function`` naming a callable
+        spec: ``shipped`` or ``shipped:STAGE`` (a checkpoint in the package); ``scripted``; a
+            checkpoint or TorchScript path (``.pt``, ``.pth``); or ``package.module:function`` naming a callable
             that follows the contract.
         env: the :class:`~dronerace.env.RacingEnv` it will fly (the scripted baseline reads the
             track from it).
@@ -103,7 +107,7 @@ def resolve_policy(spec: str, env, device: str) -> Policy:
 
 
 def checkpoint_env_cfg(spec: str):
-    """The env config a training checkpoint (``shipped`` or a path) was trained with, or None for any
+    """The env config a training checkpoint (a shipped name or a path) was trained with, or None for any
     other policy."""
     from dronerace.learn.checkpoint import checkpoint_env
 

@@ -18,6 +18,7 @@ import torch
 from torch import Tensor, nn
 
 from dronerace.atomic import atomic_path, write_atomic
+from dronerace.cfg import clip
 from dronerace.env.config import EnvCfg
 from dronerace.errors import DroneraceError
 from dronerace.learn.checkpoint import check_finite_weights, checkpoint_env, load_checkpoint
@@ -69,9 +70,9 @@ def export_onnx(checkpoint: Path, out: Path) -> tuple[Path, Path]:
     examples = example_inputs(policy, state["obs_dims"])
     names = list(examples)
     if out.suffix != ".onnx":
-        raise DroneraceError(f"--onnx {out}: the file name must end in .onnx")
+        raise DroneraceError(f"--onnx {clip(str(out))}: the file name must end in .onnx")
     if not out.parent.is_dir():
-        raise DroneraceError(f"--onnx {out}: the folder {out.parent} does not exist")
+        raise DroneraceError(f"--onnx {clip(str(out))}: the folder {clip(str(out.parent))} does not exist")
     contract_path = out.with_suffix(".json")
     # the graph goes to a temporary file, renamed into place once it and the contract are complete:
     # a full disk leaves no partial .onnx (the contract is renamed into place just before the graph)

@@ -6,7 +6,8 @@ and each run with the train preset of its name: ``state`` -> ``depth`` -> ``dept
 config of its run beside it (``<file>.config.yaml``): ``state.pt``, ``depth.pt``, ``depth_long.pt``
 and, for the last stage, ``shipped.pt``, the shipped policy. They are found through the installed
 package (:func:`dronerace.cfg.data_path`, importlib.resources), never through the working directory,
-so ``--policy shipped`` and a preset's ``policy.warm_start: shipped:depth`` work from any directory.
+so ``--policy shipped:depth`` and a preset's ``policy.warm_start: shipped:depth`` work from any
+directory.
 
 A checkpoint string names a file: ``shipped`` (the shipped policy), ``shipped:STAGE`` (that stage's
 checkpoint, ``shipped:depth_union_wide`` being ``shipped``), or any other string, a path.
@@ -71,12 +72,25 @@ def shipped_file(stage: str = STAGES[-1]) -> Path:
     return path
 
 
+def shipped_checkpoint(spec: str) -> Path | None:
+    """The shipped file (:func:`shipped_file`) a checkpoint string names, ``shipped`` or
+    ``shipped:STAGE``; None for any other string. The one resolver of the shipped names, behind
+    ``policy.warm_start`` and every command's ``--policy``.
+
+    Raises:
+        DroneraceError: an unknown stage (listing the valid names), or a shipped file missing from
+            the installed package.
+    """
+    stage = shipped_stage(spec)
+    return None if stage is None else shipped_file(stage)
+
+
 def checkpoint_file(spec: str) -> Path:
-    """The file a checkpoint string names: a shipped one (:func:`shipped_file`) for ``shipped`` and
-    ``shipped:STAGE``, else the path ``spec`` itself (not checked here).
+    """The file a checkpoint string names: a shipped one (:func:`shipped_checkpoint`), else the path
+    ``spec`` itself (not checked here).
 
     Raises:
         DroneraceError: an unknown stage, or a shipped file missing from the installed package.
     """
-    stage = shipped_stage(spec)
-    return Path(spec) if stage is None else shipped_file(stage)
+    shipped = shipped_checkpoint(spec)
+    return Path(spec) if shipped is None else shipped
