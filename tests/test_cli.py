@@ -27,6 +27,12 @@ def test_entry_point_runs_as_module():
     assert out.returncode == 0 and __version__ in out.stdout
 
 
+@pytest.mark.parametrize("extra", [["--policy", "shipped"], ["--without-obstacles"]])
+def test_fly_refuses_track_options_without_a_track(extra, capsys):
+    """fly --policy X (or --without-obstacles) without --track flew the manoeuvre and ignored them."""
+    assert main(["fly", "--duration", "0.1", *extra]) == 2
+    captured = capsys.readouterr()
+    assert "--track" in captured.err and extra[0] in captured.err and captured.out == ""
 
 
 @pytest.mark.parametrize("argv", [["eval", "--seed", "-1"], ["fly", "--track", "kebab", "--seed", str(2**64)],

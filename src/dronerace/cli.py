@@ -35,6 +35,9 @@ def _threads(args: argparse.Namespace) -> None:
 
 def _cmd_fly(args: argparse.Namespace) -> None:
     _threads(args)
+    if args.track is None and (args.policy != "scripted" or args.without_obstacles):
+        raise DroneraceError("fly: --policy and --without-obstacles fly a --track; without one, fly flies "
+                             "the built-in manoeuvre, which has neither")
     if args.track is None:
         from dronerace.app.manoeuvre import fly_manoeuvre, format_summary
 

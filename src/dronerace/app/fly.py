@@ -142,5 +142,4 @@ def fly_track(track: str, policy: str, plot_path: Path | None, device: str, seed
 def _plot(cfg: EnvCfg, flight: Flight, path: Path, device: str) -> None:
     """Top and side view of env 0's flown path over the track (:func:`dronerace.app.plots.track_views`)."""
     world = flown_world(cfg, 1, device)  # the obstacles flown (and mirror) as flown, not the file's all
-    path.parent.mkdir(parents=True, exist_ok=True)
     save_png(track_views(world, f"{cfg.episode.track}: {flight.reason[0]}", flight.path_w[0]), path, PLOT_DPI)
