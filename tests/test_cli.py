@@ -92,3 +92,21 @@ def test_eval_and_fly_step_the_env_on_one_torch_thread_unless_told(monkeypatch, 
             assert exc.value.code == 2 and "--threads" in capsys.readouterr().err
     finally:
         torch.set_num_threads(before)
+
+
+@pytest.mark.parametrize("command", [["track", "show"], ["replay"]])
+def test_a_system_refusal_is_worded_as_the_commands_errors(command, tmp_path, capsys):
+    """Issue 36: an OSError of a path (here a name over 255 bytes) printed Python's
+    ``[Errno 36] File name too long: '<path>'``; now ``<path, cut>: File name too long``."""
+    from dronerace.cfg import clip
+
+    path = tmp_path / ("x" * 300)
+    assert main([*command, str(path)]) == 2
+    assert capsys.readouterr().err == f"dronerace: error: {clip(str(path))}: File name too long\n"
+
+
+def test_an_os_error_without_a_path_is_its_text_cut():
+    from dronerace.cli import _os_error_line
+
+    assert _os_error_line(OSError("x" * 1000)) == "x" * 397 + "..."
+    assert _os_error_line(OSError(13, "Permission denied", "a", None, "b")) == "a -> b: Permission denied"

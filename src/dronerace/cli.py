@@ -269,6 +269,15 @@ def _interrupt_once(signum: int, frame: object) -> None:
     raise KeyboardInterrupt
 
 
+def _os_error_line(exc: OSError) -> str:
+    """An OSError as the commands word their own errors, ``<path>: File name too long`` (the path
+    cut), not Python's ``[Errno 36] File name too long: '<path>'``; without a path, its text cut."""
+    if exc.filename is None or not exc.strerror:
+        return clip(str(exc), 400)
+    paths = " -> ".join(clip(str(name)) for name in (exc.filename, exc.filename2) if name is not None)
+    return f"{paths}: {exc.strerror}"
+
+
 def main(argv: list[str] | None = None) -> int:
     ours = threading.current_thread() is threading.main_thread() and \
         signal.getsignal(signal.SIGINT) is signal.default_int_handler
@@ -284,7 +293,7 @@ def main(argv: list[str] | None = None) -> int:
         print(f"dronerace: error: {exc}", file=sys.stderr)
         return 2
     except OSError as exc:  # a path the user gave that the system refuses (too long, no permission, ...)
-        print(f"dronerace: error: {clip(str(exc), 400)}", file=sys.stderr)
+        print(f"dronerace: error: {_os_error_line(exc)}", file=sys.stderr)
         return 2
     except KeyboardInterrupt:
         if ours:  # also when a command raised it itself, or train's handler did

@@ -1,7 +1,9 @@
 """eval --record and dronerace replay: the recorded episodes, the viewer page, its errors, a real browser."""
 
 import csv
+import errno
 import json
+import os
 import re
 import shutil
 import subprocess
@@ -252,6 +254,56 @@ def test_video_path_errors_are_one_short_line(video: str, message: str, depth_ru
     err = capsys.readouterr().err
     assert err.startswith("dronerace: error: ") and message in err and err.count("\n") == 1 and len(err) < 500
     assert not any(tmp_path.iterdir())
+
+
+def _fake_frames(counter: list[int]):
+    """A renderer (``replay_frames``) that counts its calls and returns two tiny frames."""
+    def render(replay, chase) -> np.ndarray:
+        counter.append(1)
+        return np.zeros((2, 4, 4, 3), np.uint8)
+    return render
+
+
+@pytest.mark.parametrize("failure", [OSError(errno.ENOSPC, os.strerror(errno.ENOSPC)), KeyboardInterrupt()])
+def test_a_failed_video_write_leaves_the_earlier_file(failure: BaseException, depth_run: Path, tmp_path: Path,
+                                                      monkeypatch, capsys) -> None:
+    """Issue 36: the video was written in place, so a full disk or a Ctrl-C mid-write left a cut file
+    over a good one. Now the encoder writes a temporary file, removed on failure."""
+    def failing_encoder(out: Path, frames: np.ndarray, fps: float) -> None:
+        out.write_bytes(b"GIF89a half a video")
+        raise failure
+
+    monkeypatch.setattr("dronerace.app.replay.replay_frames", _fake_frames([]))
+    monkeypatch.setattr("dronerace.evaluate.replay_video.write_gif", failing_encoder)
+    out = tmp_path / "ep.gif"
+    out.write_bytes(b"the good video")
+    code = main(["replay", str(depth_run), "--video", str(out)])
+    err = capsys.readouterr().err
+    if isinstance(failure, OSError):
+        assert code == 2 and err == f"dronerace: error: no space left on device writing {out}\n"
+    else:
+        assert code == 130 and err == "dronerace: interrupted\n"
+    assert out.read_bytes() == b"the good video" and list(tmp_path.iterdir()) == [out]
+
+
+@pytest.mark.parametrize("video, message", [
+    ("{tmp}/folder.gif", "folder.gif is a directory; give a file name such as"),
+    ("{tmp}/file/ep.gif", "file is not a directory"),
+    ("{tmp}/{name}.gif", "...: cannot write the video (File name too long)"),
+    ("/proc/ep.gif", "/proc/ep.gif: cannot write the video (No such file or directory)"),
+])
+def test_an_unwritable_video_path_fails_before_rendering(video: str, message: str, depth_run: Path,
+                                                         tmp_path: Path, monkeypatch, capsys) -> None:
+    """Issue 36: an unwritable --video path was found only once every frame was rendered."""
+    (tmp_path / "folder.gif").mkdir()
+    (tmp_path / "file").write_bytes(b"a file")
+    renders: list[int] = []
+    monkeypatch.setattr("dronerace.app.replay.replay_frames", _fake_frames(renders))
+    assert main(["replay", str(depth_run), "--video", video.format(tmp=tmp_path, name="v" * 300)]) == 2
+    err = capsys.readouterr().err
+    assert err.startswith("dronerace: error: ") and message in err and err.count("\n") == 1
+    assert renders == [] and sorted(p.name for p in tmp_path.iterdir()) == ["file", "folder.gif"]
+    assert not any((tmp_path / "folder.gif").iterdir())
 
 
 # ---------------------------------------------------------------- a real browser

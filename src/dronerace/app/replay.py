@@ -7,13 +7,14 @@ An episode is named by its id (``<suite>-<case>-env<E>-ep<K>``, the stem of its
 
 from __future__ import annotations
 
+import os
 from pathlib import Path
 
-from dronerace.atomic import write_error
+from dronerace.atomic import atomic_path
 from dronerace.cfg import clip, show
 from dronerace.errors import DroneraceError
 from dronerace.evaluate.replay_html import write_replay_html
-from dronerace.evaluate.replay_video import replay_frames, write_gif, write_mp4
+from dronerace.evaluate.replay_video import replay_frames, video_writer
 from dronerace.evaluate.replays import REPLAY_DIR, load_replay
 from dronerace.sensors.chase import ChaseCfg
 
@@ -68,19 +69,23 @@ def export_video(run_dir: Path, episode: str | None, out: Path, chase: ChaseCfg 
 
     Raises:
         DroneraceError: an unknown suffix, no recordings, unknown episode, MP4 without
-            imageio-ffmpeg, unwritable output (the messages cut a long path).
+            imageio-ffmpeg, unwritable output (the messages cut a long path). Each is found before
+            the frames are rendered, except a failed write (e.g. a full disk), which leaves any
+            earlier file at ``out`` as it was: the video is written beside it and renamed over it.
     """
     out = Path(out)
     if out.suffix.lower() not in VIDEO_SUFFIXES:
         raise DroneraceError(f"replay: --video {clip(str(out))}: the file must end in {' or '.join(VIDEO_SUFFIXES)}")
     if not out.parent.is_dir():
         raise DroneraceError(f"replay: cannot write {clip(str(out))}: {clip(str(out.parent))} is not a directory")
+    if os.path.isdir(out):  # False, not an OSError, for a name too long: the temporary file's message says it
+        raise DroneraceError(f"replay: --video {clip(str(out))} is a directory; give a file name such as "
+                             f"{clip(str(out / 'episode.gif'))}")
     replay = load_replay(_replay_path(Path(run_dir), episode))
-    writer = write_gif if out.suffix.lower() == ".gif" else write_mp4
-    try:
-        writer(out, replay_frames(replay, chase or ChaseCfg()), 1.0 / replay.step_dt)
-    except OSError as exc:
-        raise write_error(out, exc, "the video") from None
+    writer = video_writer(out.suffix)
+    # the temporary file is made before the rendering: a folder that takes no file fails at once
+    with atomic_path(out, "the video") as tmp:
+        writer(tmp, replay_frames(replay, chase or ChaseCfg()), 1.0 / replay.step_dt)
     return out
 
 

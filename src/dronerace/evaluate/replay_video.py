@@ -10,6 +10,7 @@ dronerace[video]``), which ships its own ffmpeg binary.
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from pathlib import Path
 
 import numpy as np
@@ -68,6 +69,23 @@ def replay_frames(replay: Replay, chase: ChaseCfg) -> np.ndarray:
     return np.concatenate(frames)
 
 
+def video_writer(suffix: str) -> Callable[[Path, np.ndarray, float], None]:
+    """The writer (:func:`write_gif` or :func:`write_mp4`) of a video file ending in ``suffix``,
+    asked for before the frames are rendered, so that a missing encoder is found at once.
+
+    Raises:
+        DroneraceError: ``.mp4`` without imageio-ffmpeg (the ``video`` extra).
+    """
+    if suffix.lower() == ".gif":
+        return write_gif
+    try:
+        import imageio_ffmpeg  # noqa: F401
+    except ImportError:
+        raise DroneraceError("replay: --video *.mp4 needs imageio-ffmpeg (pip install 'dronerace[video]'); "
+                             "a .gif needs nothing extra") from None
+    return write_mp4
+
+
 def write_gif(out: Path, frames: np.ndarray, fps: float) -> None:
     """Write ``frames`` ((T, H, W, 3) uint8 RGB) as a looping GIF at ``fps`` frames per second."""
     from PIL import Image
@@ -77,16 +95,10 @@ def write_gif(out: Path, frames: np.ndarray, fps: float) -> None:
 
 
 def write_mp4(out: Path, frames: np.ndarray, fps: float) -> None:
-    """Write ``frames`` ((T, H, W, 3) uint8 RGB) as an H.264 MP4 at ``fps`` frames per second.
+    """Write ``frames`` ((T, H, W, 3) uint8 RGB) as an H.264 MP4 at ``fps`` frames per second (needs
+    imageio-ffmpeg, which :func:`video_writer` checks)."""
+    import imageio_ffmpeg
 
-    Raises:
-        DroneraceError: imageio-ffmpeg is not installed (the ``video`` extra).
-    """
-    try:
-        import imageio_ffmpeg
-    except ImportError:
-        raise DroneraceError("replay: --video *.mp4 needs imageio-ffmpeg (pip install 'dronerace[video]'); "
-                             "a .gif needs nothing extra") from None
     h, w = frames.shape[1:3]
     frames = np.pad(frames, ((0, 0), (0, h % 2), (0, w % 2), (0, 0)), mode="edge")  # yuv420p: even sizes
     writer = imageio_ffmpeg.write_frames(str(out), (frames.shape[2], frames.shape[1]), fps=fps,
