@@ -4,6 +4,7 @@ file or the complete new one, never a truncated one; a failed write is a :class:
 that names the file ("no space left on device writing X"). A temporary file is named
 ``.<name>.<random>.tmp<suffix>`` (the suffix kept for writers that infer a format from it), so a
 caller can find the ones a ``kill -9`` left (``learn.checkpoint.remove_partial_saves``).
+:func:`check_output_folder` is the check an output option makes before any work: its folder exists.
 """
 
 from __future__ import annotations
@@ -35,6 +36,24 @@ def write_error(path: Path, exc: OSError, what: str = "") -> WriteError:
     if exc.errno in NO_SPACE:
         return WriteError(f"{NO_SPACE[exc.errno]} writing {shown}")
     return WriteError(f"{shown}: cannot write{' ' + what if what else ''} ({exc.strerror or clip(str(exc), 200)})")
+
+
+def check_output_folder(path: Path, option: str) -> None:
+    """Refuse an output ``path`` whose folder does not exist (or is a file), before any work is done.
+
+    The message is one line with both paths cut (a path can be thousands of characters) and names
+    the command's option: ``--onnx <path>: the folder <folder> does not exist``.
+
+    Args:
+        path: the output file (its folder, ``.`` for a bare name, must exist).
+        option: the option that gave ``path``, e.g. ``"--onnx"``.
+
+    Raises:
+        DroneraceError: the folder of ``path`` is not an existing folder.
+    """
+    folder = Path(path).parent
+    if not folder.is_dir():
+        raise DroneraceError(f"{option} {clip(str(path))}: the folder {clip(str(folder))} does not exist")
 
 
 @contextmanager

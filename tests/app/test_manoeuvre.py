@@ -45,10 +45,11 @@ def test_bad_device():
 
 
 def test_unwritable_plot_paths(tmp_path):
-    with pytest.raises(DroneraceError, match="does not exist"):
+    with pytest.raises(DroneraceError, match=f"^--plot {tmp_path}/missing/fly.png: the folder {tmp_path}/missing "
+                                             "does not exist$"):
         fly_manoeuvre(1.0, tmp_path / "missing" / "fly.png", "cpu", 0)
     (tmp_path / "afile").write_text("x")
-    with pytest.raises(DroneraceError, match="does not exist"):
+    with pytest.raises(DroneraceError, match="afile does not exist$"):
         fly_manoeuvre(1.0, tmp_path / "afile" / "fly.png", "cpu", 0)
     with pytest.raises(DroneraceError, match="is a directory"):
         fly_manoeuvre(1.0, tmp_path, "cpu", 0)

@@ -37,12 +37,13 @@ def test_bad_requests(tmp_path, file, level, message):
 
 
 def test_missing_output_folder(tmp_path):
-    with pytest.raises(DroneraceError, match="does not exist"):
-        show_track("kebab", None, 0, tmp_path / "no" / "x.png")
+    out = tmp_path / "no" / "x.png"
+    with pytest.raises(DroneraceError, match=f"^--out {out}: the folder {out.parent} does not exist$"):
+        show_track("kebab", None, 0, out)
 
 
 def test_a_long_missing_output_folder_is_cut_in_the_message(tmp_path, long_path):
-    with pytest.raises(DroneraceError, match=r"\.\.\.: the folder .*\.\.\. does not exist$") as exc:
+    with pytest.raises(DroneraceError, match=r"^--out .*\.\.\.: the folder .*\.\.\. does not exist$") as exc:
         show_track("kebab", None, 0, tmp_path / long_path / "x.png")
     assert len(str(exc.value)) < 450
 

@@ -234,7 +234,7 @@ def test_video_errors(depth_run: Path, tmp_path: Path, monkeypatch, capsys) -> N
     with pytest.raises(DroneraceError, match="must end in .mp4 or .gif"):
         export_video(depth_run, None, tmp_path / "ep.avi")
     assert main(["replay", str(depth_run), "--video", str(tmp_path / "no" / "ep.gif")]) == 2
-    assert "is not a directory" in capsys.readouterr().err
+    assert f"--video {tmp_path}/no/ep.gif: the folder {tmp_path}/no does not exist\n" in capsys.readouterr().err
     monkeypatch.setitem(sys.modules, "imageio_ffmpeg", None)  # as if the video extra were not installed
     with pytest.raises(DroneraceError, match=r"needs imageio-ffmpeg \(pip install 'dronerace\[video\]'\)"):
         export_video(depth_run, None, tmp_path / "ep.mp4")
@@ -242,7 +242,7 @@ def test_video_errors(depth_run: Path, tmp_path: Path, monkeypatch, capsys) -> N
 
 @pytest.mark.parametrize("video, message", [
     ("{long}ep.txt", "the file must end in .mp4 or .gif"),
-    ("{long}ep.gif", "... is not a directory"),
+    ("{long}ep.gif", "... does not exist"),
     ("{name}.gif", "...: cannot write the video (File name too long)"),
     ("/proc/ep.gif", "/proc/ep.gif: cannot write the video (No such file or directory)"),  # root may not either
 ])
@@ -288,7 +288,7 @@ def test_a_failed_video_write_leaves_the_earlier_file(failure: BaseException, de
 
 @pytest.mark.parametrize("video, message", [
     ("{tmp}/folder.gif", "folder.gif is a directory; give a file name such as"),
-    ("{tmp}/file/ep.gif", "file is not a directory"),
+    ("{tmp}/file/ep.gif", "--video {tmp}/file/ep.gif: the folder {tmp}/file does not exist"),
     ("{tmp}/{name}.gif", "...: cannot write the video (File name too long)"),
     ("/proc/ep.gif", "/proc/ep.gif: cannot write the video (No such file or directory)"),
 ])
@@ -301,7 +301,7 @@ def test_an_unwritable_video_path_fails_before_rendering(video: str, message: st
     monkeypatch.setattr("dronerace.app.replay.replay_frames", _fake_frames(renders))
     assert main(["replay", str(depth_run), "--video", video.format(tmp=tmp_path, name="v" * 300)]) == 2
     err = capsys.readouterr().err
-    assert err.startswith("dronerace: error: ") and message in err and err.count("\n") == 1
+    assert err.startswith("dronerace: error: ") and message.format(tmp=tmp_path) in err and err.count("\n") == 1
     assert renders == [] and sorted(p.name for p in tmp_path.iterdir()) == ["file", "folder.gif"]
     assert not any((tmp_path / "folder.gif").iterdir())
 

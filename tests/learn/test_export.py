@@ -58,8 +58,9 @@ def test_onnx_matches_the_policy_on_recorded_observations(tmp_path: Path) -> Non
 def test_bad_export_requests_are_clear_errors(tmp_path: Path) -> None:
     with pytest.raises(DroneraceError, match="must end in .onnx"):
         export_onnx(SHIPPED, tmp_path / "policy.bin")
-    with pytest.raises(DroneraceError, match="does not exist"):
-        export_onnx(SHIPPED, tmp_path / "missing" / "p.onnx")
+    out = tmp_path / "missing" / "p.onnx"
+    with pytest.raises(DroneraceError, match=f"^--onnx {out}: the folder {out.parent} does not exist$"):
+        export_onnx(SHIPPED, out)
     with pytest.raises(DroneraceError, match="checkpoint not found"):
         export_onnx(tmp_path / "nope.pt", tmp_path / "p.onnx")
 

@@ -34,7 +34,7 @@ from matplotlib.lines import Line2D
 from matplotlib.patches import Patch
 from torch import Tensor
 
-from dronerace.atomic import atomic_path
+from dronerace.atomic import atomic_path, check_output_folder
 from dronerace.cfg import clip, show
 from dronerace.errors import DroneraceError
 from dronerace.evaluate.recording import Trajectory
@@ -205,12 +205,9 @@ def check_plot_path(path: Path) -> Path:
                              f"{clip(str(path / 'fly.png'), 200)}")
     if path.suffix.lower() != ".png":  # --plot policy.pt would overwrite a checkpoint with an image
         raise DroneraceError(f"plot path {clip(str(path), 200)}: the plot is a PNG image, give a .png path")
-    parent = path.parent if str(path.parent) else Path(".")
-    if not parent.is_dir():
-        raise DroneraceError(f"cannot write the plot to {clip(str(path), 200)}: folder {clip(str(parent), 200)} "
-                             "does not exist")
-    if not os.access(parent, os.W_OK):
-        raise DroneraceError(f"cannot write the plot to {clip(str(path), 200)}: folder {clip(str(parent), 200)} "
+    check_output_folder(path, "--plot")
+    if not os.access(path.parent, os.W_OK):
+        raise DroneraceError(f"cannot write the plot to {clip(str(path), 200)}: folder {clip(str(path.parent), 200)} "
                              "is not writable")
     return path
 

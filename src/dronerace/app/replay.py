@@ -10,7 +10,7 @@ from __future__ import annotations
 import os
 from pathlib import Path
 
-from dronerace.atomic import atomic_path
+from dronerace.atomic import atomic_path, check_output_folder
 from dronerace.cfg import clip, show
 from dronerace.errors import DroneraceError
 from dronerace.evaluate.replay_html import write_replay_html
@@ -76,8 +76,7 @@ def export_video(run_dir: Path, episode: str | None, out: Path, chase: ChaseCfg 
     out = Path(out)
     if out.suffix.lower() not in VIDEO_SUFFIXES:
         raise DroneraceError(f"replay: --video {clip(str(out))}: the file must end in {' or '.join(VIDEO_SUFFIXES)}")
-    if not out.parent.is_dir():
-        raise DroneraceError(f"replay: cannot write {clip(str(out))}: {clip(str(out.parent))} is not a directory")
+    check_output_folder(out, "--video")
     if os.path.isdir(out):  # False, not an OSError, for a name too long: the temporary file's message says it
         raise DroneraceError(f"replay: --video {clip(str(out))} is a directory; give a file name such as "
                              f"{clip(str(out / 'episode.gif'))}")

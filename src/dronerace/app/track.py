@@ -7,7 +7,8 @@ from pathlib import Path
 import torch
 
 from dronerace.app.plots import save_png, track_views
-from dronerace.cfg import clip, show
+from dronerace.atomic import check_output_folder
+from dronerace.cfg import show
 from dronerace.errors import DroneraceError
 from dronerace.evaluate.replays import slug
 from dronerace.world.levels import LEVELS, load_level, random_world
@@ -39,6 +40,5 @@ def show_track(file: str | None, level: int | None, seed: int, out: Path | None)
     out = Path(out) if out is not None else Path.cwd() / default
     if out.is_dir():  # --out DIR: the default file name inside it
         out = out / default
-    if not out.parent.is_dir():
-        raise DroneraceError(f"{clip(str(out))}: the folder {clip(str(out.parent))} does not exist")
+    check_output_folder(out, "--out")
     return save_png(track_views(world, title), out, DPI)

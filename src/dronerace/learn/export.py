@@ -17,7 +17,7 @@ from pathlib import Path
 import torch
 from torch import Tensor, nn
 
-from dronerace.atomic import atomic_path, write_atomic
+from dronerace.atomic import atomic_path, check_output_folder, write_atomic
 from dronerace.cfg import clip
 from dronerace.env.config import EnvCfg
 from dronerace.errors import DroneraceError
@@ -71,8 +71,7 @@ def export_onnx(checkpoint: Path, out: Path) -> tuple[Path, Path]:
     names = list(examples)
     if out.suffix != ".onnx":
         raise DroneraceError(f"--onnx {clip(str(out))}: the file name must end in .onnx")
-    if not out.parent.is_dir():
-        raise DroneraceError(f"--onnx {clip(str(out))}: the folder {clip(str(out.parent))} does not exist")
+    check_output_folder(out, "--onnx")
     contract_path = out.with_suffix(".json")
     # the graph goes to a temporary file, renamed into place once it and the contract are complete:
     # a full disk leaves no partial .onnx (the contract is renamed into place just before the graph)
