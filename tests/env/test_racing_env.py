@@ -10,8 +10,11 @@ from dronerace.env.observations import POLICY_DIM
 from dronerace.env.racing_env import RacingEnv
 from dronerace.env.rewards import TERMS
 from dronerace.env.terminations import Termination
+from dronerace.env.vec_env import RslRlVecEnv
 from dronerace.errors import DroneraceError
 from dronerace.world.collision import GROUND, NO_HIT, collides_along
+from dronerace.world.kind_config import SegmentKind
+from dronerace.world.levels import random_world
 from dronerace.world.scene import Tag
 
 N = 4
@@ -106,6 +109,18 @@ def test_randomize_changes_tracks_and_keeps_obstacle_origins_out_of_free_spheres
     dist = (scene.pos_w.unsqueeze(2) - wps.pos_w[:, :3].unsqueeze(1)).norm(dim=-1)  # (N, P, 3)
     inside = dist < env.world.obstacle_free_radius[:, :3].unsqueeze(1)
     assert not (inside & obstacle.unsqueeze(-1)).any()
+
+
+def test_a_redraw_keeps_each_envs_segment_kind():
+    env = make_env("state", "world.generator.kinds.zigzag.share=0.5", "world.generator.kinds.vertical.share=0.3", n=6)
+    before, drawn_from = env.world.kind.clone(), env.generator.get_state()
+    env.randomize(torch.tensor([1, 4]))
+    # the redraw's first draws are the worlds' (then mounts, spawns)
+    drawn = random_world(env.cfg.world, 2, torch.Generator().set_state(drawn_from), "cpu").kind
+    assert torch.equal(env.world.kind[[1, 4]], drawn) and not torch.equal(drawn, before[[1, 4]])
+    assert torch.equal(env.world.kind[[0, 2, 3, 5]], before[[0, 2, 3, 5]])
+    assert torch.equal(RslRlVecEnv(env).segment_kind, env.world.kind)
+    assert (make_env("state").world.kind == SegmentKind.PAPER).all()
 
 
 def test_same_seed_same_episode_other_seed_differs():

@@ -25,6 +25,7 @@ from dronerace.world.kinds import relative_params
 from dronerace.world.levels import random_world
 from dronerace.world.obstacles import _groups, num_prims, place_obstacles
 from dronerace.world.scene import Scene
+from dronerace.world.tracks import load_track
 
 NAMES = tuple(k.name.lower() for k in SegmentKind if k != SegmentKind.PAPER)
 BAR = ObstacleCfg().gate_bar_width
@@ -112,6 +113,22 @@ def test_kinds_are_drawn_by_their_shares():
     want = torch.tensor([0.3, *shares.values()], dtype=torch.float64)
     assert (freq - want).abs().max() < 4 * math.sqrt(0.25 / n)  # 4 standard errors at most
     assert freq[SegmentKind.SMALL_GATES] == 0.0  # a zero share is never drawn
+
+
+def test_the_world_keeps_each_envs_kind():
+    cfg = _world_cfg(4, {"zigzag": 0.3, "small_gates": 0.3, "walls": 0.2})
+    world = random_world(cfg, 8, torch.Generator().manual_seed(2), "cpu")
+    drawn = _draw(cfg.generator, 8, 2)[1]["kind"]  # the world's first draws are the generator's
+    assert world.kind.dtype == torch.long and torch.equal(world.kind, drawn) and len(set(drawn.tolist())) >= 3
+    fresh = random_world(cfg, 2, torch.Generator().manual_seed(5), "cpu")
+    rest, before = torch.tensor([0, 2, 4, 5, 6, 7]), world.kind.clone()
+    world.assign(torch.tensor([1, 3]), fresh)
+    assert torch.equal(world.kind[[1, 3]], fresh.kind) and torch.equal(world.kind[rest], before[rest])
+    assert torch.equal(world.select(torch.tensor([3, 0])).kind, world.kind[[3, 0]])
+    assert torch.equal(world.mirrored().kind, world.kind)
+    # kinds off, and a track file: every env the paper's
+    assert (random_world(_world_cfg(4, {}), 8, torch.Generator().manual_seed(2), "cpu").kind == SegmentKind.PAPER).all()
+    assert (load_track("kebab").to_world(3).kind == SegmentKind.PAPER).all()
 
 
 @pytest.mark.parametrize("data, message", [

@@ -9,6 +9,7 @@ from __future__ import annotations
 import torch
 
 from dronerace.env.config import EnvCfg, Mode
+from dronerace.world.kind_config import SegmentKind
 from dronerace.world.levels import random_world
 from dronerace.world.tracks import TrackSpec, load_track
 from dronerace.world.world import World
@@ -21,6 +22,16 @@ def new_worlds(cfg: EnvCfg, num_envs: int, generator: torch.Generator, device: t
             return random_world(cfg.world, num_envs, generator, device)
         case Mode.TRACK:
             return track_world(cfg, num_envs, device)
+
+
+def drawn_kinds(cfg: EnvCfg) -> tuple[SegmentKind, ...]:
+    """The segment kinds the worlds of ``cfg`` draw with a share above 0, ``PAPER`` first where the
+    shares leave it some; () with every share 0 or in track mode (then every world is ``PAPER``)."""
+    shares = cfg.world.generator.kinds.shares()
+    if cfg.episode.mode is not Mode.SEGMENT or not any(shares):
+        return ()
+    paper = (SegmentKind.PAPER,) if 1.0 - sum(shares) > 1e-9 else ()  # the shares' own check allows 1 + 1e-9
+    return paper + tuple(SegmentKind(k) for k, share in enumerate(shares, 1) if share > 0)
 
 
 def flown_track(cfg: EnvCfg) -> TrackSpec:

@@ -36,6 +36,11 @@ class RslRlVecEnv(VecEnv):
         # rsl_rl's init_at_random_ep_len assigns a new tensor; copy it into the env's buffer
         self.env.episode_length_buf.copy_(value.to(self.env.episode_length_buf))
 
+    @property
+    def segment_kind(self) -> torch.Tensor:
+        """(N,) long :class:`~dronerace.world.kind_config.SegmentKind` of each env's current world."""
+        return self.env.world.kind
+
     def get_observations(self) -> TensorDict:
         """The current observation groups, batch size [N]."""
         return self.env.get_observations()

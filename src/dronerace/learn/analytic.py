@@ -178,7 +178,7 @@ class AnalyticRunner(RandomizingRunner):
         env_time = 0.0
         with torch.no_grad():
             if self.renew_worlds():
-                self._episodes.restart()
+                self._episodes.restart(self.world_kinds())
         env_obs = self.env.get_observations().to(self.device)
         x = self._real_state()
         keys = (*terms.TERMS, "total", "grad_norm", *(CRITIC_LOGS if self.critic is not None else ()))

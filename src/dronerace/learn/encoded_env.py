@@ -79,6 +79,11 @@ class EncodedEnv(VecEnv):
     def episode_length_buf(self, value: Tensor) -> None:
         self.env.episode_length_buf = value
 
+    @property
+    def segment_kind(self) -> Tensor:
+        """(N,) long :class:`~dronerace.world.kind_config.SegmentKind` of each env's current world."""
+        return self.env.segment_kind
+
     def get_observations(self) -> TensorDict:
         """Current observations with ``latent`` (N, F) in place of ``depth``."""
         return self.encode(self.env.get_observations())

@@ -21,15 +21,24 @@ import torch
 from rsl_rl.runners import OnPolicyRunner
 from torch import Tensor
 
+from dronerace.env.randomize import drawn_kinds
 from dronerace.errors import DroneraceError
 from dronerace.learn.config import TrainCfg
 from dronerace.learn.encoded_env import LATENT, EncodedEnv
 from dronerace.learn.ppo import RacingPPO
+from dronerace.world.kind_config import SegmentKind
 
 FIRST_EPISODE_FINISH = "Train/first_episode_finish"
 """Log key: share of the envs whose first episode after randomize() finished, among those whose first
 episode ended in the rollout. Unlike ``Episode_Termination/finish`` (a share of all ended episodes),
 an env that crashes again and again counts once, so it tracks the success on fresh tracks."""
+
+
+def kind_finish_key(kind: SegmentKind) -> str:
+    """Log key of :data:`FIRST_EPISODE_FINISH` among the envs whose world is of segment kind ``kind``
+    (``Train/first_episode_finish/zigzag``); logged with the kinds on, for each kind of a share above 0."""
+    return f"{FIRST_EPISODE_FINISH}/{kind.name.lower()}"
+
 
 ACTOR_GROUPS = (LATENT, "state", "waypoints", "last_action")
 """Policy input groups in the paper's order (latent 64 + state 18 + waypoints 34 + last action 4)."""
@@ -75,7 +84,8 @@ class RandomizingRunner(OnPolicyRunner):
                      "actor": {}, "critic": {}, "policy": cfg.policy, "ppo": cfg.ppo, "generator": generator}
         super().__init__(env, train_cfg, log_dir=None, device=device)
         self.naive, self.respawn = cfg.run.naive, cfg.run.respawn
-        self._episodes = _EpisodeTracker(env.num_envs, device, reduce=self.is_distributed)
+        self._episodes = _EpisodeTracker(env.num_envs, device, self.is_distributed, drawn_kinds(cfg.env))
+        self._episodes.restart(self.world_kinds())  # the first rollout flies the worlds drawn before the runner
 
     def _configure_multi_gpu(self) -> None:
         """rsl_rl's setup (NCCL, ``cuda:LOCAL_RANK``) on GPUs; CPU processes use the gloo backend.
@@ -103,6 +113,10 @@ class RandomizingRunner(OnPolicyRunner):
         """Inverse of :meth:`training_state` (``state``: a loaded checkpoint)."""
         self.alg.load(state, None, strict=True)
 
+    def world_kinds(self) -> Tensor | None:
+        """(N,) long :class:`SegmentKind` of each env's world, on the policy's device; None with the kinds off."""
+        return self.env.segment_kind.to(self.device) if self._episodes.kinds else None
+
     def renew_worlds(self) -> bool:
         """New tracks and spawns before a rollout (``randomize()``), or only new spawns on the fixed
         tracks (``naive`` with ``respawn``), or nothing (``naive``). Returns whether every env starts
@@ -119,7 +133,7 @@ class RandomizingRunner(OnPolicyRunner):
         start = time.perf_counter()
         with torch.inference_mode():
             if self.renew_worlds():
-                self._episodes.restart()
+                self._episodes.restart(self.world_kinds())
             obs = self.env.get_observations().to(self.device)
             for _ in range(self.cfg["num_steps_per_env"]):
                 actions = self.alg.act(obs)
@@ -144,13 +158,21 @@ class _EpisodeTracker:
     """Device-side sums of finished-episode returns / lengths and of the env's ``extras["log"]``.
 
     With ``reduce`` (torchrun) the episode counts, returns,
-    lengths and first-episode successes are summed over the ranks, so that every rank's curriculum
-    moves on the same success and the log describes all envs; the env's ``extras["log"]`` means
-    stay this rank's (their keys differ between ranks: a key appears when an episode ends with it).
+    lengths and first-episode successes (per segment kind too) are summed over the ranks, so that every
+    rank's curriculum moves on the same success and the log describes all envs; the env's ``extras["log"]``
+    means stay this rank's (their keys differ between ranks: a key appears when an episode ends with it).
     """
 
-    def __init__(self, num_envs: int, device: str, reduce: bool = False) -> None:
+    def __init__(self, num_envs: int, device: str, reduce: bool = False,
+                 kinds: tuple[SegmentKind, ...] = ()) -> None:
+        """Args:
+            num_envs: N envs of this rank.
+            device: torch device of the sums.
+            reduce: sum the counts over the torchrun ranks in :meth:`summary`.
+            kinds: the segment kinds whose first-episode success is logged one by one (none: kinds off).
+        """
         self.reduce = reduce
+        self.kinds = kinds
         self.ret = torch.zeros(num_envs, device=device)
         self.len = torch.zeros(num_envs, device=device)
         self.sums: dict[str, Tensor] = {}
@@ -159,12 +181,21 @@ class _EpisodeTracker:
         self.first = torch.ones(num_envs, dtype=torch.bool, device=device)
         """(N,) the env's first episode of this rollout has not ended yet."""
         self.first_counts = torch.zeros(2, device=device)  # first episodes ended, finished
+        self.kind = torch.zeros(num_envs, dtype=torch.long, device=device)
+        """(N,) long :class:`SegmentKind` of each env's world at the last :meth:`restart` (its first episode's)."""
+        self.kind_counts = torch.zeros(len(SegmentKind), 2, device=device)  # per kind: first episodes ended, finished
 
-    def restart(self) -> None:
-        """randomize() starts new episodes everywhere: drop the partial ones."""
+    def restart(self, kind: Tensor | None = None) -> None:
+        """randomize() starts new episodes everywhere: drop the partial ones.
+
+        kind: (N,) long :class:`SegmentKind` of the new worlds (needed with ``kinds``), copied: a world
+        redrawn when an episode ends changes the env's kind, not its first episode's.
+        """
         self.ret.zero_()
         self.len.zero_()
         self.first.fill_(True)
+        if self.kinds:
+            self.kind.copy_(kind)
 
     def add(self, rewards: Tensor, dones: Tensor, extras: dict) -> None:
         """Per step: rewards (N,) unscaled, dones (N,)."""
@@ -180,7 +211,10 @@ class _EpisodeTracker:
             finished = torch.zeros_like(done).masked_scatter(
                 ended, torch.as_tensor(finish, device=done.device, dtype=done.dtype))
             first = (self.first & ended).float()
-            self.first_counts += torch.stack((first.sum(), (first * finished).sum()))
+            counts = torch.stack((first, first * finished), -1)  # (N, 2): first episode ended, finished
+            self.first_counts += counts.sum(0)
+            if self.kinds:
+                self.kind_counts.index_add_(0, self.kind, counts)
             self.first &= ~ended
         for key, value in extras.get("log", {}).items():
             # the env logs one value per ended episode (K,), or a scalar; weight by element
@@ -191,18 +225,22 @@ class _EpisodeTracker:
     def summary(self) -> dict[str, float]:
         """Means since the last summary, then reset the sums."""
         if self.reduce:  # one collective of fixed size, in the same order on every rank
-            totals = torch.cat((self.finished, self.first_counts))
+            totals = torch.cat((self.finished, self.first_counts, self.kind_counts.flatten()))
             torch.distributed.all_reduce(totals)
             self.finished.copy_(totals[:3])
-            self.first_counts.copy_(totals[3:])
+            self.first_counts.copy_(totals[3:5])
+            self.kind_counts.copy_(totals[5:].view_as(self.kind_counts))
         n, ret, length = self.finished.tolist()
         out = {"Train/episodes": n}
         if n > 0:
             out |= {"Train/mean_reward": ret / n, "Train/mean_episode_length": length / n}
-        firsts, first_finished = self.first_counts.tolist()
-        if firsts > 0:
-            out[FIRST_EPISODE_FINISH] = first_finished / firsts
+        keys = [FIRST_EPISODE_FINISH, *map(kind_finish_key, self.kinds)]
+        counts = torch.cat((self.first_counts.unsqueeze(0), self.kind_counts[list(self.kinds)]))  # (1 + K, 2)
+        for key, (firsts, first_finished) in zip(keys, counts.tolist(), strict=True):
+            if firsts > 0:
+                out[key] = first_finished / firsts
         self.first_counts.zero_()
+        self.kind_counts.zero_()
         for key, total in self.sums.items():
             if self.counts[key]:
                 out[key if "/" in key.strip("/") else f"Episode/{key.strip('/')}"] = float(total) / self.counts[key]

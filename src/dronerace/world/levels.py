@@ -46,7 +46,8 @@ def random_world(cfg: WorldCfg, num_envs: int, generator: torch.Generator,
     """One random track segment with obstacles per env.
 
     ``waypoints.gate`` is True exactly where bars were placed (waypoints 1..G-2 whose flag was drawn).
-    The envs of the ``low`` segment kind get their ground, side walls and ceiling closed in last.
+    The envs of the ``low`` segment kind get their ground, side walls and ceiling closed in last;
+    ``kind`` is each env's drawn kind (``params["kind"]`` of the generator).
     """
     waypoints, params = generate_waypoints(cfg.generator, num_envs, generator, device,
                                            gate_bar_width=cfg.obstacles.gate_bar_width)
@@ -67,4 +68,5 @@ def random_world(cfg: WorldCfg, num_envs: int, generator: torch.Generator,
                                 gate_half_extents(waypoints.width, waypoints.height, cfg.obstacles), kinds.approach)
         scene.ground_z, lo, hi = close_in(kinds.low, boxes, params["kind"] == SegmentKind.LOW, scene.ground_z, lo, hi,
                                           cfg.obstacles.ground, generator)
-    return World(waypoints=waypoints, scene=scene, bounds_lo_w=lo, bounds_hi_w=hi, obstacle_free_radius=rho)
+    return World(waypoints=waypoints, scene=scene, bounds_lo_w=lo, bounds_hi_w=hi, obstacle_free_radius=rho,
+                 kind=params["kind"])

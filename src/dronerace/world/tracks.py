@@ -20,6 +20,7 @@ from dronerace.sim.frames import quat_from_euler
 from dronerace.world import shapes
 from dronerace.world.collision import collision_info
 from dronerace.world.config import ObstacleCfg, TreeCfg
+from dronerace.world.kind_config import SegmentKind
 from dronerace.world.obstacles import free_radius
 from dronerace.world.scene import Scene, Tag
 from dronerace.world.shapes import Prims
@@ -84,7 +85,8 @@ class TrackSpec:
         return labels
 
     def to_world(self, num_envs: int, device: torch.device | str = "cpu") -> World:
-        """The same track in every env. Gate frames first (Tag.GATE), then obstacles (Tag.TRACK)."""
+        """The same track in every env. Gate frames first (Tag.GATE), then obstacles (Tag.TRACK); every
+        env's segment kind ``PAPER`` (a track file draws no kind)."""
         n = num_envs
         f32 = dict(dtype=torch.float32, device=device)
         pos = torch.tensor([w.pos for w in self.waypoints], **f32)
@@ -115,6 +117,7 @@ class TrackSpec:
             bounds_lo_w=torch.tensor(lo, **f32).expand(n, 3).clone(),
             bounds_hi_w=torch.tensor(hi, **f32).expand(n, 3).clone(),
             obstacle_free_radius=free_radius(waypoints, ObstacleCfg().extra_clearance),
+            kind=torch.full((n,), int(SegmentKind.PAPER), dtype=torch.long, device=device),
         )
 
 

@@ -26,6 +26,10 @@ class World:
     """(N, 3) m, world frame: upper corner of the virtual walls."""
     obstacle_free_radius: Tensor
     """(N, G) m: radius of each waypoint's obstacle-free sphere (the drone may spawn inside the first)."""
+    kind: Tensor
+    """(N,) long :class:`~dronerace.world.kind_config.SegmentKind` of each env's segment chain, as the
+    generator drew it (``PAPER`` = 0: the paper's segments, every env with the kinds off and every env
+    of a track file), so the training log can tell the kinds apart."""
 
     @property
     def num_envs(self) -> int:
@@ -40,7 +44,7 @@ class World:
         return World(
             waypoints=self.waypoints.select(env_ids), scene=self.scene.select(env_ids),
             bounds_lo_w=self.bounds_lo_w[env_ids], bounds_hi_w=self.bounds_hi_w[env_ids],
-            obstacle_free_radius=self.obstacle_free_radius[env_ids],
+            obstacle_free_radius=self.obstacle_free_radius[env_ids], kind=self.kind[env_ids],
         )
 
     def assign(self, env_ids: Tensor, other: World) -> None:
@@ -52,6 +56,7 @@ class World:
         self.bounds_lo_w[env_ids] = other.bounds_lo_w.to(self.device)
         self.bounds_hi_w[env_ids] = other.bounds_hi_w.to(self.device)
         self.obstacle_free_radius[env_ids] = other.obstacle_free_radius.to(self.device)
+        self.kind[env_ids] = other.kind.to(self.device)
 
     def mirrored(self) -> World:
         """The mirror image in the world xz-plane (y -> -y; a copy): every primitive kind here
@@ -67,12 +72,12 @@ class World:
                         ground_z=sc.ground_z.clone()),
             bounds_lo_w=torch.stack((lo[:, 0], -hi[:, 1], lo[:, 2]), -1),
             bounds_hi_w=torch.stack((hi[:, 0], -lo[:, 1], hi[:, 2]), -1),
-            obstacle_free_radius=self.obstacle_free_radius.clone(),
+            obstacle_free_radius=self.obstacle_free_radius.clone(), kind=self.kind.clone(),
         )
 
     def to(self, device: torch.device | str) -> World:
         return World(
             waypoints=self.waypoints.to(device), scene=self.scene.to(device),
             bounds_lo_w=self.bounds_lo_w.to(device), bounds_hi_w=self.bounds_hi_w.to(device),
-            obstacle_free_radius=self.obstacle_free_radius.to(device),
+            obstacle_free_radius=self.obstacle_free_radius.to(device), kind=self.kind.to(device),
         )
