@@ -33,7 +33,8 @@ SOURCES = {
     "shipped_hard_mirror": "policies/eval/shipped-hard-mirror.json",
     "shipped_hard_gates_only": "policies/eval/shipped-hard-gates-only.json",
     "shipped_hard_gates_only_mirror": "policies/eval/shipped-hard-gates-only-mirror.json",
-    **{f"shipped_structured_seed{s}": f"policies/eval/shipped-structured-seed{s}.json" for s in (0, 1, 2)},
+    **{f"{who}_structured_seed{s}": f"policies/eval/{who}-structured-seed{s}.json"
+       for who in ("shipped", "scripted") for s in (0, 1, 2)},
 }
 """Name -> repo-relative result file."""
 STAGES = (  # stage, preset, what it learns, progress log and resolved config of the run (None: stage 1, see
@@ -163,16 +164,21 @@ def results_table() -> str:
 
 def structured_row() -> tuple[str, ...]:
     """The structured suite's tracks, each pooled over the spawn seeds 0, 1 and 2."""
-    runs = [cases(load(f"shipped_structured_seed{s}")) for s in (0, 1, 2)]
-    pooled = {t: (sum(r[t]["success"]["successes"] for r in runs), sum(r[t]["success"]["trials"] for r in runs))
-              for t in runs[0]}
+    shipped, scripted = (_structured_rates(who) for who in ("shipped", "scripted"))
     must, stretch = GOALS["structured"]
-    rates = {t: k / n for t, (k, n) in pooled.items()}
-    per = runs[0][next(iter(runs[0]))]["success"]["trials"]
+    per = cases(load("shipped_structured_seed0"))[next(iter(shipped))]["success"]["trials"]
     return (f"structured tracks ({per} episodes x spawn seeds 0-2 each)", "—",
-            ", ".join(f"{t} {r:.2f}" for t, r in rates.items()), "not measured",
-            f"≥ {must:.2f} each / ≥ {stretch:.2f} — must met on {sum(r >= must for r in rates.values())} of "
-            f"{len(rates)}, stretch on {sum(r >= stretch for r in rates.values())}")
+            ", ".join(f"{t} {r:.2f}" for t, r in shipped.items()),
+            ", ".join(f"{t} {r:.2f}" for t, r in scripted.items()),
+            f"≥ {must:.2f} each / ≥ {stretch:.2f} — must met on {sum(r >= must for r in shipped.values())} of "
+            f"{len(shipped)}, stretch on {sum(r >= stretch for r in shipped.values())}")
+
+
+def _structured_rates(who: str) -> dict[str, float]:
+    """track -> success rate of ``who`` (shipped, scripted) on the structured suite, seeds 0-2 pooled."""
+    runs = [cases(load(f"{who}_structured_seed{s}")) for s in (0, 1, 2)]
+    return {t: sum(r[t]["success"]["successes"] for r in runs) / sum(r[t]["success"]["trials"] for r in runs)
+            for t in runs[0]}
 
 
 def compute_table() -> str:
