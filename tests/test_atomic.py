@@ -1,10 +1,12 @@
-"""atomic.check_output_folder: the one check behind every output option's "the folder does not exist"."""
+"""atomic: the one check behind every output option's "the folder does not exist"; atomic writes of
+names up to the file system's limit."""
 
+import os
 from pathlib import Path
 
 import pytest
 
-from dronerace.atomic import check_output_folder
+from dronerace.atomic import NAME_MAX, atomic_path, check_output_folder, write_atomic
 from dronerace.cfg import MAX_SHOWN
 from dronerace.errors import DroneraceError
 
@@ -21,3 +23,32 @@ def test_check_output_folder(tmp_path: Path, long_path: str) -> None:
         check_output_folder(tmp_path / long_path / "x.png", "--plot")
     shown = str(tmp_path / long_path)[:MAX_SHOWN - 3] + "..."
     assert str(exc.value) == f"--plot {shown}: the folder {shown} does not exist"
+
+
+LONG_NAMES = ["a" * 245 + ".onnx", "ü" * 123 + ".pdf", "😀" * 61 + "ab.png"]
+"""250-byte names, legal as final names: ASCII, 2-byte and 4-byte UTF-8 characters (a cut falls within one)."""
+
+
+@pytest.mark.parametrize("name", LONG_NAMES)
+def test_long_name_writes_atomically(tmp_path: Path, name: str) -> None:
+    assert len(os.fsencode(name)) == 250
+    path = tmp_path / name
+    with atomic_path(path) as tmp:
+        assert len(os.fsencode(tmp.name)) <= NAME_MAX
+        assert tmp.name.endswith(f".tmp{path.suffix}")  # the suffix kept, for writers that infer a format
+        assert tmp.name.startswith(f".{name[:50]}")
+        tmp.write_bytes(b"first")
+    assert write_atomic(path, "second") == path
+    assert path.read_text() == "second"
+    assert os.listdir(tmp_path) == [name]  # no temporary file left
+
+
+@pytest.mark.parametrize("name", LONG_NAMES)
+def test_long_name_failed_write_leaves_old_file(tmp_path: Path, name: str) -> None:
+    path = tmp_path / name
+    path.write_text("old")
+    with pytest.raises(RuntimeError, match="midway"), atomic_path(path) as tmp:
+        tmp.write_bytes(b"half")
+        raise RuntimeError("midway")
+    assert path.read_text() == "old"
+    assert os.listdir(tmp_path) == [name]

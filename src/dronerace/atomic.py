@@ -2,8 +2,9 @@
 the target (``os.replace``). A full disk, a crash or ``kill -9`` therefore leaves either the previous
 file or the complete new one, never a truncated one; a failed write is a :class:`WriteError`
 that names the file ("no space left on device writing X"). A temporary file is named
-``.<name>.<random>.tmp<suffix>`` (the suffix kept for writers that infer a format from it), so a
-caller can find the ones a ``kill -9`` left (``learn.checkpoint.remove_partial_saves``).
+``.<name>.<random>.tmp<suffix>`` (the suffix kept for writers that infer a format from it; a long
+name's stem is cut so that the temporary name fits the file system's limit), so a caller can find
+the ones a ``kill -9`` left with :func:`temp_glob` (``learn.checkpoint.remove_partial_saves``).
 :func:`check_output_folder` is the check an output option makes before any work: its folder exists.
 """
 
@@ -56,17 +57,58 @@ def check_output_folder(path: Path, option: str) -> None:
         raise DroneraceError(f"{option} {clip(str(path))}: the folder {clip(str(folder))} does not exist")
 
 
+NAME_MAX = 255
+"""The longest file name (one path component, in bytes) of the common file systems (ext4, xfs, btrfs, tmpfs)."""
+_RANDOM = 8  # the characters tempfile.mkstemp puts between its prefix and suffix
+_SUFFIX_MAX = 32  # a longer "suffix" (``a.<240 characters>``) is no format's: such a name is cut as a whole
+
+
+def _cut(text: str, limit: int) -> str:
+    """The longest start of ``text`` of at most ``limit`` bytes in the file system's encoding, cut
+    between characters (never within a multi-byte UTF-8 one)."""
+    text = text[:limit]  # no character is under one byte
+    while len(os.fsencode(text)) > limit:
+        text = text[:-1]
+    return text
+
+
+def _temp_affixes(name: str) -> tuple[str, str]:
+    """The ``mkstemp`` prefix and suffix of a temporary file for the destination ``name``:
+    ``.<name>.`` and ``.tmp<suffix>``, where a long name's stem is cut (its suffix kept) so that the
+    whole temporary name is at most :data:`NAME_MAX` bytes."""
+    suffix = Path(name).suffix
+    if len(os.fsencode(suffix)) > _SUFFIX_MAX:
+        suffix = ""
+    stem = name[:len(name) - len(suffix)]
+    tail = f".tmp{suffix}"
+    # the bytes left for the stem: two dots around the name, the random part, the tail and the suffix in the name
+    room = NAME_MAX - 2 - _RANDOM - len(os.fsencode(tail)) - len(os.fsencode(suffix))
+    return f".{_cut(stem, room)}{suffix}.", tail
+
+
+def temp_glob(pattern: str) -> str:
+    """The glob of the temporary files :func:`atomic_path` makes for the destination names that match
+    ``pattern`` (a literal name, or a short glob such as ``model_*.pt``), e.g. to delete the ones a
+    ``kill -9`` left. A long literal name is cut as in its temporary names; a cut name keeps its
+    suffix, so ``<start>*<suffix>`` matches the cut ones too. The end is ``.tmp*``: a temporary name
+    without the suffix is matched as well."""
+    prefix, _ = _temp_affixes(pattern)
+    return f"{prefix}*.tmp*"
+
+
 @contextmanager
 def atomic_path(path: Path, what: str = "") -> Iterator[Path]:
     """A temporary path beside ``path`` (same suffix, so writers that infer a format from the name
-    work) to write the whole file to; on a clean exit it is fsynced and renamed over ``path``.
+    work) to write the whole file to; on a clean exit it is fsynced and renamed over ``path``. Its name
+    is at most :data:`NAME_MAX` bytes, whatever the length of ``path``'s name.
 
     On any error the temporary file is removed and ``path`` is left as it was; an :class:`OSError`
     becomes a :class:`DroneraceError` naming ``path``.
     """
     path = Path(path)
     try:
-        fd, name = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=f".tmp{path.suffix}")
+        prefix, suffix = _temp_affixes(path.name)
+        fd, name = tempfile.mkstemp(dir=path.parent, prefix=prefix, suffix=suffix)
     except OSError as exc:
         raise write_error(path, exc, what) from None
     os.close(fd)

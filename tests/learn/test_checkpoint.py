@@ -7,6 +7,7 @@ from pathlib import Path
 import pytest
 import torch
 
+from dronerace.atomic import atomic_path
 from dronerace.cfg import RETIRED_AT_COMMIT, data_path, to_dict
 from dronerace.errors import ConfigError, DroneraceError
 from dronerace.learn.checkpoint import (
@@ -17,6 +18,7 @@ from dronerace.learn.checkpoint import (
     list_checkpoints,
     load_checkpoint,
     prune_checkpoints,
+    remove_partial_saves,
 )
 from dronerace.learn.policy import policy_from_state
 
@@ -46,6 +48,23 @@ def test_discovery_and_pruning(tmp_path: Path) -> None:
     with pytest.raises(DroneraceError, match="no checkpoint"):
         latest_checkpoint(tmp_path / "empty")
 
+
+
+def test_remove_partial_saves_long_name(tmp_path: Path) -> None:
+    long_ckpt = checkpoint_path(tmp_path, 10**240)  # a 250-byte checkpoint name: its temporary name is cut
+    assert len(long_ckpt.name) == 250
+    atomic_save({"iter": 1}, checkpoint_path(tmp_path, 1))
+    saving = atomic_path(long_ckpt)  # a save that a kill -9 cut off: entered, never left
+    orphan = saving.__enter__()
+    orphan.write_bytes(b"partial")
+    run_orphan = tmp_path / ".config.yaml.abc12345.tmp.yaml"
+    others = [tmp_path / "checkpoints" / name for name in
+              (".notes.txt.abc12345.tmp.txt", ".model_000001.pt.bak", "model_000001.pt")]
+    others += [tmp_path / ".other.yaml.abc12345.tmp.yaml", tmp_path / "config.yaml"]
+    for path in (run_orphan, *others):
+        path.touch()
+    assert remove_partial_saves(tmp_path) == [orphan, run_orphan]
+    assert all(path.exists() for path in others)  # not ours: untouched
 
 ROOT = Path(__file__).resolve().parents[2]
 KEPT = sorted([*ROOT.glob("experiments/*/*.pt"), *ROOT.glob("policies/**/*.pt"), *data_path("policies").glob("*.pt")])

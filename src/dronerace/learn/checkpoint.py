@@ -21,14 +21,14 @@ from pathlib import Path
 
 import torch
 
-from dronerace.atomic import write_atomic, write_error
+from dronerace.atomic import temp_glob, write_atomic, write_error
 from dronerace.cfg import clip, show, update
 from dronerace.env.config import EnvCfg
 from dronerace.errors import DroneraceError
 
 CHECKPOINT_DIR = "checkpoints"
 RUN_FILES = ("config.yaml", "meta.json", "progress.jsonl")
-"""The files of a run directory that are rewritten atomically (their temporary files are ``.<name>.*.tmp*``)."""
+"""The files of a run directory that are rewritten atomically (temporary files: :func:`dronerace.atomic.temp_glob`)."""
 _NAME = re.compile(r"^model_(\d{6,})\.pt$")
 LOAD_ERRORS = (pickle.UnpicklingError, RuntimeError, EOFError, ValueError, OSError, AttributeError, TypeError,
                struct.error, KeyError, IndexError, OverflowError, NotImplementedError, zipfile.BadZipFile)
@@ -57,9 +57,9 @@ def remove_partial_saves(run_dir: Path) -> list[Path]:
     :func:`atomic_save`). Only safe while no other process saves there: call it under the run's
     lock. Returns the deleted paths."""
     folder = run_dir / CHECKPOINT_DIR
-    stale = sorted(folder.glob(".model_*.pt.*.tmp*")) if folder.is_dir() else []
+    stale = sorted(folder.glob(temp_glob("model_*.pt"))) if folder.is_dir() else []
     if run_dir.is_dir():  # the run's atomically written small files (config.yaml, meta.json, ...)
-        stale += sorted(p for name in RUN_FILES for p in run_dir.glob(f".{name}.*.tmp*"))
+        stale += sorted(p for name in RUN_FILES for p in run_dir.glob(temp_glob(name)))
     for path in stale:
         path.unlink(missing_ok=True)
     return stale
