@@ -1,9 +1,12 @@
-"""Stage 2 with the structured segment kinds against the shipped chain's stage 2 (issue 34).
+"""The structured segment kinds against the shipped chain, stage by stage (issue 34).
 
-Pools the evaluation summaries (``dronerace eval ... --seed N --out DIR``: DIR/summary.json) of
-each policy over seeds 0-2, per case: successes / trials. Writes ``compare.json`` next to this
-file and prints the markdown table that docs/tracks.md quotes (between ``<!-- structured_stage2:begin -->``
-and ``<!-- structured_stage2:end -->``, rewritten in place).
+Pools evaluation summaries (``dronerace eval ... --seed N --out DIR``: DIR/summary.json, copied
+to ``eval/NAME-SUITE-sN.json``, each holding its own seed) of each policy over their seeds, per
+case and per suite: successes / trials. Two tables, each between its markers in docs/tracks.md
+(rewritten in place): ``structured_stage2`` (stage 2 with and without the kinds) and
+``structured_stage4`` (the shipped policy against stage 4 of the chain with the kinds, from
+``eval_chain.sh``; the shipped policy's summaries are the model card's, policies/eval/, and its
+level 4 at seeds 1-2 from here). Writes ``compare.json`` next to this file.
 
     python experiments/structured/compare.py
 """
@@ -15,46 +18,68 @@ import sys
 from pathlib import Path
 
 HERE = Path(__file__).parent
-DOC = HERE.parent.parent / "docs" / "tracks.md"
-sys.path.insert(0, str(HERE.parent.parent / "scripts"))
+ROOT = HERE.parent.parent
+DOC = ROOT / "docs" / "tracks.md"
+sys.path.insert(0, str(ROOT / "scripts"))
 from sb3_curves import replace_block  # noqa: E402
-POLICIES = {"stage 2 (shipped chain, `shipped:depth`)": "stage2",
-            "stage 2 with kinds (`depth_structured`)": "structured2"}
-SUITES = ("structured", "hard", "l4")
-SEEDS = (0, 1, 2)
+
+EVAL = HERE / "eval"
+SHIPPED = [*(ROOT / "policies" / "eval").glob("shipped-structured-seed*.json"),
+           *(ROOT / "policies" / "eval" / f"shipped-{s}.json" for s in
+             ("hard", "hard-seed1", "hard-seed2", "levels", "tracks")),
+           *EVAL.glob("shipped-levels-s*.json")]
+TABLES = {
+    "structured_stage2": {"stage 2 (shipped chain, `shipped:depth`)": sorted(EVAL.glob("stage2-*.json")),
+                          "stage 2 with kinds (`depth_structured`)": sorted(EVAL.glob("structured2-*.json"))},
+    "structured_stage4": {"shipped (stage 4, `shipped`)": sorted(SHIPPED),
+                          "stage 4 with kinds (`depth_union_wide_structured`)":
+                              sorted(EVAL.glob("structured4-*.json"))},
+}
+POOLED = ("structured", "hard")
+"""Suites whose cases also pool into one row."""
 
 
-def pooled(name: str) -> dict[str, dict]:
-    """case -> {"successes", "trials", "rate", "seeds"} pooled over :data:`SEEDS`."""
+def pooled(summaries: list[Path]) -> dict[str, dict]:
+    """case (and ``SUITE, pooled`` for :data:`POOLED`) -> {"successes", "trials", "rate", "seeds"}."""
     out: dict[str, dict] = {}
-    for suite in SUITES:
-        for seed in SEEDS:
-            path = HERE / "eval" / f"{name}-{suite}-s{seed}.json"
-            if not path.exists():
+    counted: set[tuple[str, int]] = set()  # (case, seed): a track in two suites (tracks, hard) counts once
+    for path in summaries:
+        summary = json.loads(path.read_text())
+        for case in summary["cases"]:
+            if (case["case"], summary["seed"]) in counted:
                 continue
-            for case in json.loads(path.read_text())["cases"]:
-                row = out.setdefault(case["case"], {"successes": 0, "trials": 0, "seeds": []})
+            counted.add((case["case"], summary["seed"]))
+            keys = [case["case"]] + ([f"{summary['suite']}, pooled"] if summary["suite"] in POOLED else [])
+            for key in keys:
+                row = out.setdefault(key, {"successes": 0, "trials": 0, "seeds": []})
                 row["successes"] += case["success"]["successes"]
                 row["trials"] += case["success"]["trials"]
-                row["seeds"].append(seed)
+                row["seeds"] = sorted({*row["seeds"], summary["seed"]})
     for row in out.values():
         row["rate"] = row["successes"] / row["trials"]
     return out
 
 
-def main() -> None:
-    result = {label: pooled(name) for label, name in POLICIES.items()}
-    (HERE / "compare.json").write_text(json.dumps(result, indent=1) + "\n")
+def table(result: dict[str, dict[str, dict]]) -> str:
+    """The markdown table of one comparison: a row per case, a column per policy (seeds pooled)."""
     cases = sorted({c for rows in result.values() for c in rows})
-    labels = list(result)
-    lines = ["| case | " + " | ".join(labels) + " |", "|---|" + "---|" * len(labels)]
+    lines = ["| case | " + " | ".join(result) + " |", "|---|" + "---|" * len(result)]
     for c in cases:
-        cells = [f"{r[c]['rate']:.2f} ({r[c]['successes']}/{r[c]['trials']})" if c in r else "–"
-                 for r in result.values()]
+        cells = [f"{r[c]['rate']:.2f} ({r[c]['successes']}/{r[c]['trials']}; seeds "
+                 f"{','.join(map(str, r[c]['seeds']))})" if c in r else "–" for r in result.values()]
         lines.append(f"| {c} | " + " | ".join(cells) + " |")
-    table = "\n".join(lines)
-    DOC.write_text(replace_block(DOC.read_text(), "structured_stage2", table, DOC))
-    print(table)
+    return "\n".join(lines)
+
+
+def main() -> None:
+    result = {name: {label: pooled(files) for label, files in policies.items()}
+              for name, policies in TABLES.items()}
+    (HERE / "compare.json").write_text(json.dumps(result, indent=1) + "\n")
+    text = DOC.read_text()
+    for name, rows in result.items():
+        text = replace_block(text, name, table(rows), DOC)
+        print(f"{name}:\n{table(rows)}\n")
+    DOC.write_text(text)
 
 
 if __name__ == "__main__":
