@@ -52,3 +52,12 @@ def test_long_name_failed_write_leaves_old_file(tmp_path: Path, name: str) -> No
         raise RuntimeError("midway")
     assert path.read_text() == "old"
     assert os.listdir(tmp_path) == [name]
+
+
+def test_a_name_longer_than_the_limit_fails_before_the_write(tmp_path: Path) -> None:
+    """The temporary name is cut to fit, the final one cannot be: refused on entry, not after the write."""
+    entered = []
+    with pytest.raises(DroneraceError, match="File name too long"):
+        with atomic_path(tmp_path / ("v" * (NAME_MAX - 3) + ".gif")):
+            entered.append(True)
+    assert entered == [] and list(tmp_path.iterdir()) == []

@@ -100,13 +100,16 @@ def temp_glob(pattern: str) -> str:
 def atomic_path(path: Path, what: str = "") -> Iterator[Path]:
     """A temporary path beside ``path`` (same suffix, so writers that infer a format from the name
     work) to write the whole file to; on a clean exit it is fsynced and renamed over ``path``. Its name
-    is at most :data:`NAME_MAX` bytes, whatever the length of ``path``'s name.
+    is at most :data:`NAME_MAX` bytes, whatever the length of ``path``'s name; a ``path`` whose own name
+    is longer fails at once.
 
     On any error the temporary file is removed and ``path`` is left as it was; an :class:`OSError`
     becomes a :class:`DroneraceError` naming ``path``.
     """
     path = Path(path)
     try:
+        if len(os.fsencode(path.name)) > NAME_MAX:  # the rename would refuse it, after the whole write
+            raise OSError(errno.ENAMETOOLONG, os.strerror(errno.ENAMETOOLONG), str(path))
         prefix, suffix = _temp_affixes(path.name)
         fd, name = tempfile.mkstemp(dir=path.parent, prefix=prefix, suffix=suffix)
     except OSError as exc:
