@@ -7,7 +7,6 @@ from __future__ import annotations
 import fcntl
 import json
 import math
-import os
 import re
 import shlex
 import signal
@@ -138,7 +137,7 @@ class _SecondCtrlC:
             self.seen += 1
             if self.seen == self.k:
                 self.where = f"{frame.f_code.co_name}:{frame.f_lineno}"
-                os.kill(os.getpid(), signal.SIGINT)
+                signal.raise_signal(signal.SIGINT)  # to this thread: handled at the next line, whatever the load
         return self._line
 
 
@@ -153,7 +152,7 @@ class _CtrlCEnv(PointMassEnv):
         self.steps += 1
         if self.steps == 12:
             self.injector.start()
-            os.kill(os.getpid(), signal.SIGINT)
+            signal.raise_signal(signal.SIGINT)  # to this thread: handled at the next line, whatever the load
         return super().step(actions)
 
 
@@ -164,6 +163,19 @@ def test_a_second_ctrl_c_at_any_moment_before_the_save_does_not_lose_it(tmp_path
     handler to the interrupt save."""
     overrides = tiny + ["run.iterations=3", "run.save_interval=100"]
     places = []
+    # a terminal's Ctrl-C handler, whatever an earlier test left (an ignored SIGINT stays ignored in train)
+    previous = signal.signal(signal.SIGINT, signal.default_int_handler)
+    try:
+        _each_second_ctrl_c(tmp_path, overrides, places)
+        assert signal.getsignal(signal.SIGINT) is signal.default_int_handler, "train left its handler"
+    finally:
+        signal.signal(signal.SIGINT, previous)
+    assert any(p.startswith("run:") for p in places), places
+
+
+def _each_second_ctrl_c(tmp_path: Path, overrides: list[str], places: list[str]) -> None:
+    """Train with the second Ctrl-C at the k-th watched line, k = 1, 2, ... up to the save; ``places``
+    collects where each came."""
     for k in range(1, 60):
         injector = _SecondCtrlC(k)
 
@@ -183,7 +195,6 @@ def test_a_second_ctrl_c_at_any_moment_before_the_save_does_not_lose_it(tmp_path
         assert [p.name for p in list_checkpoints(run)] == ["model_000001.pt"], f"second Ctrl-C at {injector.where}"
         if injector.where.startswith("_save:"):
             break  # from here on the save runs with the signals ignored (test_train.py tests a Ctrl-C in it)
-    assert any(p.startswith("run:") for p in places), places
 
 
 # ---- 3. a full disk ---------------------------------------------------------------------------
