@@ -4,12 +4,12 @@ from __future__ import annotations
 
 import json
 import math
-import shutil
 from pathlib import Path
 
 import pytest
 import torch
 from fake_env import fake_factory
+from resumed import resumed
 
 from dronerace.errors import ConfigError, DroneraceError
 from dronerace.learn import analytic_loss as terms
@@ -122,11 +122,7 @@ def test_two_iterations_learn_and_log(tmp_path: Path, tiny: list[str], backward:
 
 def test_resume_continues_bit_for_bit(tmp_path: Path, tiny: list[str]) -> None:
     full = train("state", tiny + ANALYTIC + ["run.iterations=3", "run.save_interval=1"], run_dir=tmp_path / "full")
-    part = tmp_path / "part"
-    shutil.copytree(full, part)
-    (part / "checkpoints" / "model_000003.pt").unlink()
-    train("state", [], resume=part)
-    a, b = (load_checkpoint(r / "checkpoints" / "model_000003.pt") for r in (full, part))
+    a, b = resumed(full, tmp_path / "part")
     for name, value in a["actor_state_dict"].items():
         assert torch.equal(value, b["actor_state_dict"][name]), name
     for idx, moments in a["optimizer_state_dict"]["state"].items():

@@ -4,11 +4,11 @@ from __future__ import annotations
 
 import json
 import math
-import shutil
 from pathlib import Path
 
 import pytest
 import torch
+from resumed import resumed
 from tensordict import TensorDict
 
 from dronerace.errors import ConfigError, DroneraceError
@@ -121,11 +121,7 @@ def test_two_iterations_with_the_critic_learn_and_log(tmp_path: Path, tiny: list
 
 def test_resume_with_the_critic_continues_bit_for_bit(tmp_path: Path, tiny: list[str]) -> None:
     full = train("state", tiny + CRITIC + ["run.iterations=3", "run.save_interval=1"], run_dir=tmp_path / "full")
-    part = tmp_path / "part"
-    shutil.copytree(full, part)
-    (part / "checkpoints" / "model_000003.pt").unlink()
-    train("state", [], resume=part)
-    a, b = (load_checkpoint(r / "checkpoints" / "model_000003.pt") for r in (full, part))
+    a, b = resumed(full, tmp_path / "part")
     for key in ("actor_state_dict", STATE_KEYS[0]):
         for name, value in a[key].items():
             assert torch.equal(value, b[key][name]), (key, name)

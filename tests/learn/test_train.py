@@ -4,7 +4,6 @@ from __future__ import annotations
 
 import json
 import os
-import shutil
 import signal
 import subprocess
 import sys
@@ -16,6 +15,7 @@ import pytest
 import torch
 import yaml
 from fake_env import PointMassEnv, fake_factory
+from resumed import resumed
 
 from dronerace.errors import ConfigError, DroneraceError
 from dronerace.learn.checkpoint import list_checkpoints, load_checkpoint
@@ -67,11 +67,7 @@ def test_smoke_real_state_env(tmp_path: Path, tiny: list[str]) -> None:
 def test_resume_continues_bit_for_bit(tmp_path: Path, tiny: list[str]) -> None:
     full = _run(tmp_path, "full", tiny + ["run.iterations=3", "run.save_interval=1"], depth=True)
     part = tmp_path / "part"
-    shutil.copytree(full, part)
-    (part / "checkpoints" / "model_000003.pt").unlink()
-    train("state", [], resume=part, env_factory=fake_factory(DEPTH_HW))
-    _assert_same_training_state(load_checkpoint(full / "checkpoints" / "model_000003.pt"),
-                                load_checkpoint(part / "checkpoints" / "model_000003.pt"))
+    _assert_same_training_state(*resumed(full, part, env_factory=fake_factory(DEPTH_HW)))
     lines = [json.loads(ln)["iteration"] for ln in (part / "progress.jsonl").read_text().splitlines()]
     assert lines == [1, 2, 3]
     assert len(json.loads((part / "meta.json").read_text())["starts"]) == 2
