@@ -3,11 +3,30 @@
 from __future__ import annotations
 
 import os
+import signal
+from collections.abc import Iterator
 
 import pytest
 import torch
 
 torch.set_num_threads(min(2, os.cpu_count() or 1))
+
+
+@pytest.fixture(autouse=True)
+def _signal_handlers_kept(request: pytest.FixtureRequest) -> Iterator[None]:
+    """A test (or the code it runs in-process: train, the commands) that leaves the SIGINT or SIGTERM
+    handler changed fails, and the handler is put back for the tests after it. (A suite started in the
+    background with ``&`` inherits an ignored SIGINT: a test that sends a Ctrl-C sets its own handler.)"""
+    before = {sig: signal.getsignal(sig) for sig in (signal.SIGINT, signal.SIGTERM)}
+    yield
+    left = {sig: signal.getsignal(sig) for sig in before}
+    changed = [f"{signal.Signals(sig).name} handler {left[sig]!r} (was {before[sig]!r})"
+               for sig in before if left[sig] != before[sig]]
+    for sig, handler in before.items():
+        if handler is not None:
+            signal.signal(sig, handler)
+    if changed:
+        pytest.fail(f"{request.node.nodeid} left the {'; '.join(changed)}", pytrace=False)
 
 
 @pytest.fixture
