@@ -6,7 +6,7 @@ from pathlib import Path
 
 import pytest
 
-from dronerace.atomic import NAME_MAX, atomic_path, check_output_folder, write_atomic
+from dronerace.atomic import NAME_MAX, atomic_path, check_output_folder, name_max, temp_glob, write_atomic
 from dronerace.cfg import MAX_SHOWN
 from dronerace.errors import DroneraceError
 
@@ -61,3 +61,43 @@ def test_a_name_longer_than_the_limit_fails_before_the_write(tmp_path: Path) -> 
         with atomic_path(tmp_path / ("v" * (NAME_MAX - 3) + ".gif")):
             entered.append(True)
     assert entered == [] and list(tmp_path.iterdir()) == []
+
+
+def test_temporary_names_fit_the_folders_own_limit(tmp_path: Path, monkeypatch) -> None:
+    """Issue 36: the limit was a fixed 255 bytes; a file system with shorter names (eCryptfs: 143)
+    refused the temporary file of a name it takes."""
+    asked = []
+
+    def pathconf(folder, name: str) -> int:
+        asked.append((Path(folder), name))
+        return 40
+
+    monkeypatch.setattr(os, "pathconf", pathconf)
+    assert name_max(tmp_path) == 40
+    name = "a" * 35 + ".onnx"  # 40 bytes: as long as the folder takes
+    with atomic_path(tmp_path / name) as tmp:
+        assert len(os.fsencode(tmp.name)) == 40 and tmp.name.endswith(".tmp.onnx")
+        tmp.write_bytes(b"graph")
+    assert (tmp_path / name).read_bytes() == b"graph" and os.listdir(tmp_path) == [name]
+    assert asked[-1] == (tmp_path, "PC_NAME_MAX")
+    assert temp_glob(name, tmp_path) == f".{'a' * 16}.onnx.*.tmp*"
+    with pytest.raises(DroneraceError, match="File name too long"), atomic_path(tmp_path / ("b" + name)):
+        pass
+
+
+@pytest.mark.parametrize("fault", [OSError(95, "Operation not supported"), ValueError("unrecognized"), None])
+def test_name_max_is_255_where_the_file_system_cannot_say(tmp_path: Path, monkeypatch, fault: Exception | None) -> None:
+    """pathconf raising (a file system or platform without the name), or missing (Windows): 255 bytes."""
+    if fault is None:
+        monkeypatch.delattr(os, "pathconf")
+    else:
+        def pathconf(folder, name: str) -> int:
+            raise fault
+
+        monkeypatch.setattr(os, "pathconf", pathconf)
+    assert name_max(tmp_path) == NAME_MAX == 255
+    name = "a" * 245 + ".onnx"
+    with atomic_path(tmp_path / name) as tmp:
+        assert len(os.fsencode(tmp.name)) == 255
+        tmp.write_bytes(b"graph")
+    assert os.listdir(tmp_path) == [name]

@@ -3,8 +3,9 @@ the target (``os.replace``). A full disk, a crash or ``kill -9`` therefore leave
 file or the complete new one, never a truncated one; a failed write is a :class:`WriteError`
 that names the file ("no space left on device writing X"). A temporary file is named
 ``.<name>.<random>.tmp<suffix>`` (the suffix kept for writers that infer a format from it; a long
-name's stem is cut so that the temporary name fits the file system's limit), so a caller can find
-the ones a ``kill -9`` left with :func:`temp_glob` (``learn.checkpoint.remove_partial_saves``).
+name's stem is cut so that the temporary name fits the destination file system's limit,
+:func:`name_max`), so a caller can find the ones a ``kill -9`` left with :func:`temp_glob`
+(``learn.checkpoint.remove_partial_saves``).
 :func:`check_output_folder` is the check an output option makes before any work: its folder exists.
 """
 
@@ -58,9 +59,21 @@ def check_output_folder(path: Path, option: str) -> None:
 
 
 NAME_MAX = 255
-"""The longest file name (one path component, in bytes) of the common file systems (ext4, xfs, btrfs, tmpfs)."""
+"""The longest file name (one path component, in bytes) of the common file systems (ext4, xfs, btrfs,
+tmpfs): :func:`name_max` where the file system cannot be asked."""
 _RANDOM = 8  # the characters tempfile.mkstemp puts between its prefix and suffix
 _SUFFIX_MAX = 32  # a longer "suffix" (``a.<240 characters>``) is no format's: such a name is cut as a whole
+
+
+def name_max(folder: Path) -> int:
+    """The longest file name (one path component, in bytes) in ``folder``: its file system's
+    ``PC_NAME_MAX`` (e.g. 143 for eCryptfs, 255 for ext4), or :data:`NAME_MAX` where the platform has
+    no ``os.pathconf`` (Windows), the folder is missing or the file system sets no limit."""
+    try:
+        limit = os.pathconf(folder, "PC_NAME_MAX")
+    except (OSError, ValueError, AttributeError):
+        return NAME_MAX
+    return limit if limit > 0 else NAME_MAX  # -1: no limit, and 255 is safe everywhere
 
 
 def _cut(text: str, limit: int) -> str:
@@ -72,50 +85,62 @@ def _cut(text: str, limit: int) -> str:
     return text
 
 
-def _temp_affixes(name: str) -> tuple[str, str]:
+def _temp_affixes(name: str, limit: int) -> tuple[str, str]:
     """The ``mkstemp`` prefix and suffix of a temporary file for the destination ``name``:
     ``.<name>.`` and ``.tmp<suffix>``, where a long name's stem is cut (its suffix kept) so that the
-    whole temporary name is at most :data:`NAME_MAX` bytes."""
+    whole temporary name is at most ``limit`` bytes (:func:`name_max`)."""
     suffix = Path(name).suffix
-    if len(os.fsencode(suffix)) > _SUFFIX_MAX:
+    fixed = 2 + _RANDOM + len(".tmp")  # the two dots around the name, the random part, ".tmp"
+    # the suffix appears twice (name and tail); POSIX allows no limit under 14 bytes, so room >= 0
+    if len(os.fsencode(suffix)) > min(_SUFFIX_MAX, (limit - fixed) // 2):  # no format's, or no room for it twice
         suffix = ""
     stem = name[:len(name) - len(suffix)]
-    tail = f".tmp{suffix}"
-    # the bytes left for the stem: two dots around the name, the random part, the tail and the suffix in the name
-    room = NAME_MAX - 2 - _RANDOM - len(os.fsencode(tail)) - len(os.fsencode(suffix))
-    return f".{_cut(stem, room)}{suffix}.", tail
+    room = limit - fixed - 2 * len(os.fsencode(suffix))  # the bytes left for the stem
+    return f".{_cut(stem, room)}{suffix}.", f".tmp{suffix}"
 
 
-def temp_glob(pattern: str) -> str:
-    """The glob of the temporary files :func:`atomic_path` makes for the destination names that match
-    ``pattern`` (a literal name, or a short glob such as ``model_*.pt``), e.g. to delete the ones a
-    ``kill -9`` left. A long literal name is cut as in its temporary names; a cut name keeps its
-    suffix, so ``<start>*<suffix>`` matches the cut ones too. The end is ``.tmp*``: a temporary name
-    without the suffix is matched as well."""
-    prefix, _ = _temp_affixes(pattern)
+def temp_glob(pattern: str, folder: Path) -> str:
+    """The glob of the temporary files :func:`atomic_path` makes in ``folder`` for the destination
+    names that match ``pattern`` (a literal name, or a short glob such as ``model_*.pt``), e.g. to
+    delete the ones a ``kill -9`` left. A long literal name is cut as in its temporary names (to
+    ``folder``'s limit); a cut name keeps its suffix, so ``<start>*<suffix>`` matches the cut ones
+    too. The end is ``.tmp*``: a temporary name without the suffix is matched as well."""
+    prefix, _ = _temp_affixes(pattern, name_max(folder))
     return f"{prefix}*.tmp*"
+
+
+def temp_file(path: Path) -> Path:
+    """A new empty file (mode 0600) beside ``path`` under a temporary name: ``.<name>.<random>.tmp<suffix>``,
+    cut to the folder's limit (:func:`name_max`, bytes) and found by :func:`temp_glob`.
+
+    Raises:
+        OSError: ``path``'s own name is over the limit (ENAMETOOLONG: a rename onto it would fail
+            only after the whole write), or the folder takes no new file.
+    """
+    limit = name_max(path.parent)
+    if len(os.fsencode(path.name)) > limit:
+        raise OSError(errno.ENAMETOOLONG, os.strerror(errno.ENAMETOOLONG), str(path))
+    prefix, suffix = _temp_affixes(path.name, limit)
+    fd, name = tempfile.mkstemp(dir=path.parent, prefix=prefix, suffix=suffix)
+    os.close(fd)
+    return Path(name)
 
 
 @contextmanager
 def atomic_path(path: Path, what: str = "") -> Iterator[Path]:
     """A temporary path beside ``path`` (same suffix, so writers that infer a format from the name
-    work) to write the whole file to; on a clean exit it is fsynced and renamed over ``path``. Its name
-    is at most :data:`NAME_MAX` bytes, whatever the length of ``path``'s name; a ``path`` whose own name
-    is longer fails at once.
+    work; :func:`temp_file`) to write the whole file to; on a clean exit it is fsynced and renamed over
+    ``path``. Its name fits the folder's limit (:func:`name_max`, bytes), whatever the length of
+    ``path``'s name; a ``path`` whose own name is longer fails at once.
 
     On any error the temporary file is removed and ``path`` is left as it was; an :class:`OSError`
     becomes a :class:`DroneraceError` naming ``path``.
     """
     path = Path(path)
     try:
-        if len(os.fsencode(path.name)) > NAME_MAX:  # the rename would refuse it, after the whole write
-            raise OSError(errno.ENAMETOOLONG, os.strerror(errno.ENAMETOOLONG), str(path))
-        prefix, suffix = _temp_affixes(path.name)
-        fd, name = tempfile.mkstemp(dir=path.parent, prefix=prefix, suffix=suffix)
+        tmp = temp_file(path)
     except OSError as exc:
         raise write_error(path, exc, what) from None
-    os.close(fd)
-    tmp = Path(name)
     try:
         yield tmp
         with open(tmp, "rb+") as f:

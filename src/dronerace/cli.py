@@ -2,7 +2,8 @@
 the command layer (:mod:`dronerace.app`) or the library.
 
 User errors (:class:`dronerace.errors.DroneraceError`, and an ``OSError`` of a path the system
-refuses, e.g. a name over 255 bytes) are printed as one line and exit with 2.
+refuses, e.g. a name over the file system's limit, 255 bytes on most) are printed as one line and
+exit with 2.
 """
 
 from __future__ import annotations

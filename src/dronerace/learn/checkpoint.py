@@ -57,9 +57,9 @@ def remove_partial_saves(run_dir: Path) -> list[Path]:
     :func:`atomic_save`). Only safe while no other process saves there: call it under the run's
     lock. Returns the deleted paths."""
     folder = run_dir / CHECKPOINT_DIR
-    stale = sorted(folder.glob(temp_glob("model_*.pt"))) if folder.is_dir() else []
+    stale = sorted(folder.glob(temp_glob("model_*.pt", folder))) if folder.is_dir() else []
     if run_dir.is_dir():  # the run's atomically written small files (config.yaml, meta.json, ...)
-        stale += sorted(p for name in RUN_FILES for p in run_dir.glob(temp_glob(name)))
+        stale += sorted(p for name in RUN_FILES for p in run_dir.glob(temp_glob(name, run_dir)))
     for path in stale:
         path.unlink(missing_ok=True)
     return stale
