@@ -1,6 +1,9 @@
 """`dronerace export` on a full disk and with NaN weights (issue "Hostile inputs and faults, second round")."""
 
 import errno
+import hashlib
+import json
+import os
 import re
 from pathlib import Path
 
@@ -30,8 +33,6 @@ def test_export_on_a_full_disk_leaves_no_partial_onnx(tmp_path: Path, monkeypatc
 def test_export_keeps_a_previous_graph_when_the_contract_cannot_be_written(tmp_path: Path, monkeypatch) -> None:
     out = tmp_path / "policy.onnx"
     out.write_bytes(b"the previous graph")
-    import os
-
     real = os.fsync
 
     def fsync(fd: int) -> None:
@@ -58,3 +59,40 @@ def test_export_refuses_nan_weights(tmp_path: Path, key: str) -> None:
                                              rf"entries of \S*{re.escape(key)}\)"):
         export_onnx(checkpoint, tmp_path / "p.onnx")
     assert not (tmp_path / "p.onnx").exists()
+
+
+@pytest.mark.parametrize("fault", [OSError(errno.EIO, "Input/output error"), KeyboardInterrupt()])
+def test_a_failed_last_rename_keeps_the_previous_pair(tmp_path: Path, monkeypatch, capsys, fault) -> None:
+    """Issue 36: the contract was renamed into place before the graph, so a failed (or interrupted)
+    second rename left a new contract beside the previous graph. Now the graph goes first and the
+    contract, which holds the graph's sha256, last; a failure there puts the previous graph back."""
+    out, contract_path = tmp_path / "policy.onnx", tmp_path / "policy.json"
+    out.write_bytes(b"the previous graph")
+    os.chmod(out, 0o600)
+    previous = json.dumps({"graph_sha256": hashlib.sha256(b"the previous graph").hexdigest()})
+    contract_path.write_text(previous)
+    real, renames = os.replace, []
+
+    def replace(src, dst) -> None:
+        renames.append(Path(dst).name)
+        if len(renames) == 2:  # the last rename of the pair
+            raise fault
+        real(src, dst)
+
+    monkeypatch.setattr(os, "replace", replace)
+    status = main(["export", "shipped", "--onnx", str(out)])
+    err = capsys.readouterr().err
+    assert renames == ["policy.onnx", "policy.json", "policy.onnx"]  # the graph, the contract, the graph put back
+    if isinstance(fault, OSError):
+        assert status == 2
+        assert err == f"dronerace: error: {contract_path}: cannot write the contract (Input/output error)\n"
+    else:
+        assert status == 130 and err == "dronerace: interrupted\n"
+    assert out.read_bytes() == b"the previous graph" and contract_path.read_text() == previous
+    assert out.stat().st_mode & 0o777 == 0o600
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["policy.json", "policy.onnx"]  # no temporary file left
+
+    monkeypatch.setattr(os, "replace", real)  # a clean export: the new pair, the contract naming its graph
+    assert main(["export", "shipped", "--onnx", str(out)]) == 0
+    assert json.loads(contract_path.read_text())["graph_sha256"] == hashlib.sha256(out.read_bytes()).hexdigest()
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["policy.json", "policy.onnx"]

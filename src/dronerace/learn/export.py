@@ -5,19 +5,25 @@ then ``state``, ``waypoints``, ``last_action``, each with a free batch dimension
 ``action`` (B, 4): the deterministic AETR command, the mean of the trained Gaussian policy, before
 the env's clip to [-1, 1]. The contract (``<out>.json``) states everything the inputs and the
 output assume: names, shapes, normalizations, frames, the AETR order, the rate controller's
-curves and the control rate.
+curves and the control rate; its ``graph_sha256`` is the graph's, so a reader can tell the two
+files belong together.
 """
 
 from __future__ import annotations
 
+import hashlib
 import json
+import os
+import shutil
+from collections.abc import Iterator
+from contextlib import contextmanager
 from dataclasses import asdict
 from pathlib import Path
 
 import torch
 from torch import Tensor, nn
 
-from dronerace.atomic import atomic_path, check_output_folder, write_atomic
+from dronerace.atomic import atomic_path, check_output_folder, temp_file, write_error
 from dronerace.cfg import clip
 from dronerace.env.config import EnvCfg
 from dronerace.errors import DroneraceError
@@ -50,12 +56,14 @@ class ExportedPolicy(nn.Module):
 
 
 def export_onnx(checkpoint: Path, out: Path) -> tuple[Path, Path]:
-    """Write ``out`` (ONNX) and ``out`` with suffix ``.json`` (the contract). Returns both paths.
+    """Write ``out`` (ONNX) and ``out`` with suffix ``.json`` (the contract, holding the graph's
+    sha256). Returns both paths.
 
     Raises:
         DroneraceError: unreadable or unsafe checkpoint, weights holding NaN or inf, missing ``onnx``
             package, or an unwritable output (a full disk: "no space left on device writing OUT"; the
-            writes are atomic, so no partial file is left).
+            writes are atomic and the pair is replaced whole or not at all, so no partial file and no
+            new graph beside an old contract is left).
     """
     checkpoint, out = Path(checkpoint), Path(out)
     state = load_checkpoint(checkpoint)
@@ -73,15 +81,54 @@ def export_onnx(checkpoint: Path, out: Path) -> tuple[Path, Path]:
         raise DroneraceError(f"--onnx {clip(str(out))}: the file name must end in .onnx")
     check_output_folder(out, "--onnx")
     contract_path = out.with_suffix(".json")
-    # the graph goes to a temporary file, renamed into place once it and the contract are complete:
-    # a full disk leaves no partial .onnx (the contract is renamed into place just before the graph)
-    with atomic_path(out, "the ONNX graph") as graph_tmp:
-        torch.onnx.export(model, tuple(examples.values()), str(graph_tmp), input_names=names,
-                          output_names=["action"], dynamic_axes={n: {0: "batch"} for n in [*names, "action"]},
-                          opset_version=OPSET, dynamo=False)
-        write_atomic(contract_path, json.dumps(contract(checkpoint, env, examples, policy), indent=2) + "\n",
-                     "the contract")
+    # both files are written to temporaries; the graph is renamed into place first, the contract last
+    # (it names the graph's sha256: the pair is complete once it is in place), and a failure or Ctrl-C
+    # at the contract puts the previous graph back, so the folder holds the old pair or the new one
+    # (a kill -9 between the renames can still pair the new graph with the old contract: the sha256 tells)
+    with _restored_on_error(out, "the ONNX graph"), atomic_path(contract_path, "the contract") as contract_tmp:
+        with atomic_path(out, "the ONNX graph") as graph_tmp:
+            torch.onnx.export(model, tuple(examples.values()), str(graph_tmp), input_names=names,
+                              output_names=["action"], dynamic_axes={n: {0: "batch"} for n in [*names, "action"]},
+                              opset_version=OPSET, dynamo=False)
+            digest = hashlib.sha256(graph_tmp.read_bytes()).hexdigest()
+            try:  # written before the graph is renamed; named in the error (not the graph this block names)
+                contract_tmp.write_text(json.dumps(contract(checkpoint, env, examples, policy, digest), indent=2)
+                                        + "\n", encoding="utf-8")
+            except OSError as exc:
+                raise write_error(contract_path, exc, "the contract") from None
     return out, contract_path
+
+
+@contextmanager
+def _restored_on_error(path: Path, what: str) -> Iterator[None]:
+    """Put the file at ``path`` back as it was on entry (content and mode) if the block raises, an
+    error or Ctrl-C; no file on entry: remove the one the block made. The previous file is copied to
+    a temporary beside ``path`` (removed on exit) that one rename puts back whole."""
+    previous = None
+    if path.is_file():
+        try:
+            previous = temp_file(path)
+            shutil.copy2(path, previous)
+        except OSError as exc:
+            if previous is not None:
+                previous.unlink(missing_ok=True)
+            raise write_error(path, exc, what) from None
+    try:
+        yield
+    except BaseException:
+        try:
+            if previous is None:
+                path.unlink(missing_ok=True)
+            else:
+                with open(previous, "rb+") as f:
+                    os.fsync(f.fileno())
+                os.replace(previous, path)
+        except OSError:
+            pass  # the first error is the one to report; the contract's sha256 still tells the graph apart
+        raise
+    finally:
+        if previous is not None:
+            previous.unlink(missing_ok=True)
 
 
 def example_inputs(policy: Policy, obs_dims: dict[str, int]) -> dict[str, Tensor]:
@@ -94,8 +141,9 @@ def example_inputs(policy: Policy, obs_dims: dict[str, int]) -> dict[str, Tensor
     return inputs
 
 
-def contract(checkpoint: Path, env: EnvCfg, inputs: dict[str, Tensor], policy: Policy) -> dict:
-    """What the graph's inputs and output mean (units, frames, normalization) and what the actions drive."""
+def contract(checkpoint: Path, env: EnvCfg, inputs: dict[str, Tensor], policy: Policy, graph_sha256: str) -> dict:
+    """What the graph's inputs and output mean (units, frames, normalization) and what the actions
+    drive; ``graph_sha256``: the graph file's SHA-256 (64 hex digits), which ties the contract to it."""
     o, cam, sim = env.obs, env.camera, env.sim
     ctl = sim.controller
     shapes = {k: ["batch", *v.shape[1:]] for k, v in inputs.items()}
@@ -113,6 +161,7 @@ def contract(checkpoint: Path, env: EnvCfg, inputs: dict[str, Tensor], policy: P
     }
     return {
         "checkpoint": checkpoint.name,
+        "graph_sha256": graph_sha256,
         "inputs": {k: {"shape": shapes[k], "dtype": "float32", "meaning": described[k]} for k in inputs},
         "output": {"action": {"shape": ["batch", 4], "dtype": "float32",
                               "meaning": "AETR: aileron (roll rate), elevator (pitch rate), throttle, rudder (yaw "
