@@ -5,7 +5,7 @@ to ``eval/NAME-SUITE-sN.json``, each holding its own seed) of each policy over t
 case and per suite: successes / trials. Two tables, each between its markers in docs/tracks.md
 (rewritten in place): ``structured_stage2`` (stage 2 with and without the kinds) and
 ``structured_stage4`` (the shipped policy against stage 4 of the chain with the kinds, from
-``eval_chain.sh``; the shipped policy's summaries are the model card's, policies/eval/, and its
+``eval_chain.sh``, and its stage 5; the shipped policy's summaries are the model card's, policies/eval/, and its
 level 4 at seeds 1-2 from here). Writes ``compare.json`` next to this file.
 
     python experiments/structured/compare.py
@@ -33,7 +33,9 @@ TABLES = {
                           "stage 2 with kinds (`depth_structured`)": sorted(EVAL.glob("structured2-*.json"))},
     "structured_stage4": {"shipped (stage 4, `shipped`)": sorted(SHIPPED),
                           "stage 4 with kinds (`depth_union_wide_structured`)":
-                              sorted(EVAL.glob("structured4-*.json"))},
+                              sorted(EVAL.glob("structured4-*.json")),
+                          "stage 5: denser, kinds halved (`depth_union_wide_structured_dense`)":
+                              sorted(EVAL.glob("structured5-*.json"))},
 }
 POOLED = ("structured", "hard")
 """Suites whose cases also pool into one row."""

@@ -1,15 +1,26 @@
 #!/usr/bin/env bash
-# Stages 3-4 of the structured chain (issue 34): the shipped chain's stages 3 and 4 with the kinds and
-# 4x depth of `depth_structured`, from this folder's stage-2 checkpoint (stage2_structured.pt), two
+# Stages 3-5 of the structured chain (issue 34), from this folder's stage-2 checkpoint
+# (stage2_structured.pt): the shipped chain's stages 3 and 4 with the kinds and 4x depth of
+# `depth_structured`, then stage 5 (stage 4 on denser worlds, the kinds' shares halved); two
 # processes each (scripts/stages.sh). Re-running resumes the stage it was in.
-# Usage: experiments/structured/train_chain.sh [RUNS_DIR]
+# Usage: experiments/structured/train_chain.sh [RUNS_DIR] [FIRST_STAGE]  (5: stage 5 alone, from the committed
+# stage-4 checkpoint)
 set -euo pipefail
 cd "$(dirname "$0")/../.."
 runs=${1:-runs/structured}
 here=experiments/structured
 . scripts/stages.sh
 export RANKS=${RANKS:-2}
-stage depth_long_structured "$here/configs/depth_long_structured.yaml" "policy.warm_start=$here/stage2_structured.pt"
-stage depth_union_wide_structured "$here/configs/depth_union_wide_structured.yaml" \
-  "policy.warm_start=$(newest depth_long_structured)"
-echo "stage 4: $(newest depth_union_wide_structured)"
+first=${2:-3}
+if [ "$first" -le 4 ]; then
+  stage depth_long_structured "$here/configs/depth_long_structured.yaml" "policy.warm_start=$here/stage2_structured.pt"
+  stage depth_union_wide_structured "$here/configs/depth_union_wide_structured.yaml" \
+    "policy.warm_start=$(newest depth_long_structured)"
+  stage4=$(newest depth_union_wide_structured)
+else
+  stage4=$here/stage4_structured.pt
+fi
+echo "stage 4: $stage4"
+stage depth_union_wide_structured_dense "$here/configs/depth_union_wide_structured_dense.yaml" \
+  "policy.warm_start=$stage4"
+echo "stage 5: $(newest depth_union_wide_structured_dense)"
