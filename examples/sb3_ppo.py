@@ -13,7 +13,10 @@ of ``--eval-episodes`` fresh segments (a seed training never drew), the first-ep
 Plain SB3 PPO with the recipe's sizes only learns to hover here (0 % success after 30 min). What
 the shipped rsl_rl recipe (``configs/train/state.yaml``) has and SB3 lacks is added below, each
 piece in its own class: time-outs treated as failures, rsl_rl's per-minibatch KL-adaptive learning
-rate, a shared actor-critic trunk and a value head on normalized returns (docs/gymnasium.md).
+rate, a shared actor-critic trunk, a value head on normalized returns and advantages normalized
+over the whole rollout; SB3's value clip is left off (it keeps only the clipped error). With the
+clip and per-minibatch advantages (the two changes were measured together) every seed broke out of
+hovering 2-4 M env steps later and two of three missed 80 % success at 12.5 M (docs/gymnasium.md).
 """
 
 from __future__ import annotations
@@ -133,7 +136,8 @@ class RecipePPO(PPO):
     Measured: a fixed lr 1e-3 (SB3's only built-in choice besides a progress schedule) only hovers,
     and SB3's sampled ``approx_kl`` estimator in this rule spikes on a few tail actions, so the lr
     ratchets down to lr_min for the rest of an update (docs/gymnasium.md, issue 38). With
-    :class:`NormalizedValuePolicy` it also normalizes each rollout."""
+    :class:`NormalizedValuePolicy` it also normalizes each rollout; it normalizes the advantages over
+    the whole rollout (rsl_rl) before SB3's update (built with ``normalize_advantage=False``)."""
 
     def __init__(self, *args, desired_kl: float = 0.016, lr_min: float = 1e-6, lr_max: float = 1e-2, **kwargs):
         self.desired_kl, self.lr_min, self.lr_max = desired_kl, lr_min, lr_max
@@ -169,6 +173,8 @@ class RecipePPO(PPO):
     def train(self) -> None:
         if isinstance(self.policy, NormalizedValuePolicy):
             self.policy.normalize_rollout(self.rollout_buffer)
+        advantages = self.rollout_buffer.advantages  # over the whole rollout, as rsl_rl (SB3: per minibatch)
+        self.rollout_buffer.advantages = (advantages - advantages.mean()) / (advantages.std() + 1e-8)
         self.rollout_policy.load_state_dict(self.policy.state_dict())  # the policy that collected the rollout
         self.kls = []
         super().train()
@@ -273,7 +279,8 @@ def main(argv: list[str] | None = None) -> dict:
         n_epochs=5,                           # ... times 5 epochs
         learning_rate=args.lr,                # the start; RecipePPO adapts it per minibatch
         vf_coef=1.0,                          # SB3: coef * MSE; rl_games critic_coef 2: 2 * 0.5 * MSE
-        clip_range_vf=0.2,                    # rl_games clip_value (in normalized-return units)
+        clip_range_vf=None,                   # SB3's clip keeps only the clipped error (no gradient past the clip)
+        normalize_advantage=False,            # RecipePPO.train normalizes over the whole rollout instead
         max_grad_norm=1.0,                    # one global gradient-norm clip at 1
         policy_kwargs={"features_extractor_class": SharedTrunk,  # shared 256-128-128-64 ELU trunk
                        "net_arch": [],                           # heads straight on the trunk

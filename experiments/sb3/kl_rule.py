@@ -27,9 +27,9 @@ RUNS = {  # label -> (the KL the rule read, log)
     "approx_kl seed 0": ("approx_kl", HERE / "approx_kl" / "seed0.sb3.log.gz"),
     "approx_kl seed 1": ("approx_kl", HERE / "approx_kl" / "seed1.sb3.log.gz"),
     "approx_kl seed 2": ("approx_kl", HERE / "approx_kl" / "seed2.sb3.log.gz"),
-    "exact seed 0": ("kl_exact", HERE / "seed0" / "sb3.log.gz"),
-    "exact seed 1": ("kl_exact", HERE / "seed1" / "sb3.log.gz"),
-    "exact seed 2": ("kl_exact", HERE / "seed2" / "sb3.log.gz"),
+    "exact seed 0": ("kl_exact", HERE / "clipped_value" / "seed0" / "sb3.log.gz"),
+    "exact seed 1": ("kl_exact", HERE / "clipped_value" / "seed1" / "sb3.log.gz"),
+    "exact seed 2": ("kl_exact", HERE / "clipped_value" / "seed2" / "sb3.log.gz"),
 }
 WINDOWS = ((0.0, 2.5e6), (2.5e6, 6e6), (6e6, 9e6), (9e6, 12.6e6))
 """env steps: the windows counted (hovering begins near 2.5 M; the approx_kl runs of seeds 1 and 2 stop near 9 M)."""

@@ -93,7 +93,7 @@ def test_example_trains_saves_and_reports_success_in_miniature(tmp_path):
 
 LEARNING_STEPS = 6 * 256 * 160
 """Six PPO updates of the example's own configuration (256 envs x 160 steps, eager physics)."""
-MIN_LATE_RETURN = -31.4
+MIN_LATE_RETURN = -31.6
 """Mean episode return of the 5th and 6th rollouts (seed 0) that learning must reach (see the test)."""
 
 
@@ -103,9 +103,9 @@ def test_example_learns_in_its_first_updates(tmp_path):
 
     The threshold comes from the curve logs (``curve.jsonl``) of the three 12.5 M-step runs of the
     example (issue 38; experiments/sb3/seed{0,1,2}/): the mean return of the episodes ended in
-    rollouts 5-6 was -30.16 (seed 0, what this test flies), -31.11 (seed 1) and -30.13 (seed 2),
+    rollouts 5-6 was -30.91 (seed 0, what this test flies), -31.97 (seed 1) and -30.44 (seed 2),
     while the same run with the policy frozen (``--lr 0``, seed 0; experiments/sb3/early/) got
-    -32.38. :data:`MIN_LATE_RETURN` = -31.4 sits 1.2 below seed 0's value and 1.0 above the frozen
+    -32.38. :data:`MIN_LATE_RETURN` = -31.6 sits 0.7 below seed 0's value and 0.8 above the frozen
     policy's, so a change to the env, the adapters or the example that stops learning fails here.
     """
     spec = importlib.util.spec_from_file_location("sb3_ppo", EXAMPLE)
