@@ -4,6 +4,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
+from dronerace.cfg import clip
 from dronerace.errors import DroneraceError
 from dronerace.learn.train import train
 
@@ -25,14 +26,15 @@ def train_policy(config: str | None, overrides: list[str], resume: Path | None, 
         seed: ``--seed`` of a new run.
 
     Raises:
-        DroneraceError: ``--config`` or ``--run-dir`` with ``--resume``, and every refusal of ``train``.
+        DroneraceError: ``--config`` or ``--run-dir`` with ``--resume``, and every refusal of ``train``
+            (the messages cut a long path).
     """
     if resume is not None:
         given = [flag for flag, value in (("--config", config), ("--run-dir", run_dir)) if value is not None]
         if given:
             raise DroneraceError(
                 f"{' and '.join(given)} cannot be given with --resume: a resumed run keeps its own directory and "
-                f"its saved config ({resume / 'config.yaml'}; only run.* overrides apply); to start a new run "
+                f"its saved config ({clip(str(resume / 'config.yaml'))}; only run.* overrides apply); to start a new run "
                 "from its checkpoint, leave out --resume and give policy.warm_start=CHECKPOINT")
     return train(config=config or DEFAULT_CONFIG, overrides=overrides, resume=resume, run_dir=run_dir,
                  device=device, seed=seed)

@@ -84,7 +84,7 @@ def train(config: str = "cpu", overrides: list[str] | None = None, resume: Path 
         raise DroneraceError("--seed cannot change a resumed run (its generators continue from the checkpoint)")
     if resume is not None and run_dir is not None:
         raise DroneraceError(f"--run-dir cannot be given with --resume: a resumed run stays in its own "
-                             f"directory ({resume}); to start a new run elsewhere from its checkpoint, use "
+                             f"directory ({clip(str(resume))}); to start a new run elsewhere from its checkpoint, use "
                              "--run-dir with policy.warm_start=CHECKPOINT instead of --resume")
     if resume is None:
         run_dir = Path(run_dir) if run_dir is not None else default_run_dir(config)
@@ -95,7 +95,7 @@ def train(config: str = "cpu", overrides: list[str] | None = None, resume: Path 
     else:
         run_dir = Path(resume)
         if not (run_dir / "config.yaml").is_file():
-            raise DroneraceError(f"{run_dir}: not a run directory (no config.yaml)")
+            raise DroneraceError(f"{clip(str(run_dir))}: not a run directory (no config.yaml)")
     with run_lock(run_dir) if _rank() == 0 else contextlib.nullcontext():  # the other ranks share the run
         remove_partial_saves(run_dir)
         if resume is not None:
@@ -107,12 +107,13 @@ def train(config: str = "cpu", overrides: list[str] | None = None, resume: Path 
             bad = _nonfinite(state)
             if bad:
                 raise DroneraceError(
-                    f"{path}: {_listed(bad)} not finite (saved by a run that diverged); --resume would diverge "
+                    f"{clip(str(path))}: {_listed(bad)} not finite (saved by a run that diverged); --resume would diverge "
                     f"again at once. Start a new run from an older, finite checkpoint with a lower learning "
-                    f"rate: --config {run_dir / 'config.yaml'} policy.warm_start=CHECKPOINT ppo.learning_rate=...")
+                    f"rate: --config {clip(str(run_dir / 'config.yaml'))} policy.warm_start=CHECKPOINT ppo.learning_rate=...")
         else:
             if list_checkpoints(run_dir):
-                raise DroneraceError(f"{run_dir}: already holds checkpoints; continue it with --resume {run_dir}")
+                raise DroneraceError(f"{clip(str(run_dir))}: already holds checkpoints; continue it with "
+                                     f"--resume {clip(str(run_dir))}")
             state = None
         if cfg.run.torch_threads:
             torch.set_num_threads(cfg.run.torch_threads)
@@ -303,20 +304,21 @@ class _Session:
 
     def _diverged(self, what: str) -> str:
         """The message of a diverged run, whose last finite iteration :meth:`_save` just wrote."""
-        path = checkpoint_path(self.run_dir, self.snapshot["iter"])
+        path = clip(str(checkpoint_path(self.run_dir, self.snapshot["iter"])))  # a run directory can be long
         analytic = self.cfg.analytic.enabled  # its learning rate is its own, and fixed
         field, rate = ("analytic", self.cfg.analytic.learning_rate) if analytic else ("ppo", self.cfg.ppo.learning_rate)
         return (f"training diverged at iteration {self.runner.current_learning_iteration}: {what} not finite; "
                 f"saved the last finite iteration ({self.snapshot['iter']}) to {path}. --resume keeps the "
                 f"learning rate and would diverge again: start a new run from that checkpoint with a lower one, "
-                f"e.g. dronerace train --config {self.run_dir / 'config.yaml'} policy.warm_start={path} "
+                f"e.g. dronerace train --config {clip(str(self.run_dir / 'config.yaml'))} policy.warm_start={path} "
                 f"{field}.learning_rate={rate / 3:.3g}" + ("" if analytic else " (or ppo.schedule=adaptive)"))
 
     def _write_failed(self, exc: WriteError, prefix: str = "") -> WriteError:
         """``exc`` with what the run kept and how to go on."""
         kept = list_checkpoints(self.run_dir) if self.main else []
-        then = (f"{self.run_dir} keeps its last good checkpoint {kept[-1].name}; free some space, then continue "
-                f"with --resume {self.run_dir}") if kept else "no checkpoint was written; free some space and start again"
+        run_dir = clip(str(self.run_dir))
+        then = (f"{run_dir} keeps its last good checkpoint {kept[-1].name}; free some space, then continue "
+                f"with --resume {run_dir}") if kept else "no checkpoint was written; free some space and start again"
         return WriteError(f"{prefix}{exc}; {then}")
 
     def _checkpoint(self) -> dict:
@@ -351,7 +353,7 @@ class _Session:
         runner = self.runner
         saved = state.get("obs_dims")
         if saved is not None and saved != self.obs_dims:
-            raise DroneraceError(f"{self.run_dir}: the checkpoint's observation sizes {saved} differ from the env's "
+            raise DroneraceError(f"{clip(str(self.run_dir))}: the checkpoint's observation sizes {saved} differ from the env's "
                                  f"{self.obs_dims} (was config.yaml edited, or the code changed?); it cannot resume. "
                                  "Start a new run from it with policy.warm_start=CHECKPOINT")
         try:  # a damaged or hand-edited checkpoint: a training state that does not fit this run
@@ -370,7 +372,7 @@ class _Session:
         except (KeyError, TypeError, ValueError, RuntimeError, IndexError, AttributeError) as exc:
             first = str(exc).splitlines()[0] if str(exc) else ""
             raise DroneraceError(
-                f"{latest_checkpoint(self.run_dir)}: its training state is damaged and cannot resume "
+                f"{clip(str(latest_checkpoint(self.run_dir)))}: its training state is damaged and cannot resume "
                 f"({type(exc).__name__}: {clip(first, 200)}); resume "
                 "from an older checkpoint (move this one away) or start a new run from it with "
                 "policy.warm_start=CHECKPOINT") from None
@@ -435,7 +437,7 @@ def _rank_state(state: dict, rank: int, world: int, run_dir: Path) -> dict:
     ranks = state.get("rank_states") or [state]
     if world > len(ranks):
         raise DroneraceError(
-            f"{run_dir}: its checkpoint was written by {len(ranks)} process{'es' if len(ranks) > 1 else ''}, "
+            f"{clip(str(run_dir))}: its checkpoint was written by {len(ranks)} process{'es' if len(ranks) > 1 else ''}, "
             f"so {world} processes cannot each continue their own generators; resume it with at most "
             f"{len(ranks)} (torchrun --nproc_per_node), or start a new run from it with policy.warm_start=CHECKPOINT")
     return state if rank == 0 else ranks[rank]
