@@ -6,7 +6,7 @@ from pathlib import Path
 
 import pytest
 
-from dronerace.atomic import NAME_MAX, atomic_path, check_output_folder, name_max, temp_glob, write_atomic
+from dronerace.atomic import NAME_MAX, atomic_path, check_output_folder, check_suffix, name_max, temp_glob, write_atomic
 from dronerace.cfg import MAX_SHOWN
 from dronerace.errors import DroneraceError
 
@@ -24,6 +24,21 @@ def test_check_output_folder(tmp_path: Path, long_path: str) -> None:
     shown = str(tmp_path / long_path)[:MAX_SHOWN - 3] + "..."
     assert str(exc.value) == f"--plot {shown}: the folder {shown} does not exist"
 
+
+
+def test_check_suffix(tmp_path: Path, long_path: str) -> None:
+    """The one suffix rule of the outputs whose format the command fixes (track show --out, fly --plot,
+    replay --video and --out, export --onnx): case-insensitive, one line, the path cut."""
+    for name in ("x.png", "X.PNG", "dir.d/x.Png"):
+        check_suffix(tmp_path / name, (".png",), "--out", "a PNG image")
+    check_suffix("ep.GIF", (".mp4", ".gif"), "--video", "a video")
+    for name in ("x.pt", "x.png.bak", "x", ".png", "x.pngg"):
+        with pytest.raises(DroneraceError) as exc:
+            check_suffix(tmp_path / name, (".png",), "--out", "track show writes a PNG image")
+        assert str(exc.value) == f"--out {tmp_path / name}: the file name must end in .png (track show writes a PNG image)"
+    with pytest.raises(DroneraceError, match=r"^--video .*\.\.\.: the file name must end in \.mp4 or \.gif \(v\)$") as exc:
+        check_suffix(tmp_path / long_path / "ep.avi", (".mp4", ".gif"), "--video", "v")
+    assert len(str(exc.value)) < MAX_SHOWN + 60
 
 LONG_NAMES = ["a" * 245 + ".onnx", "ü" * 123 + ".pdf", "😀" * 61 + "ab.png"]
 """250-byte names, legal as final names: ASCII, 2-byte and 4-byte UTF-8 characters (a cut falls within one)."""

@@ -326,7 +326,7 @@ def test_fly_plot_must_be_a_png_path(tmp_path: Path, capsys, track: list[str]) -
     checkpoint = tmp_path / "policy.pt"
     checkpoint.write_bytes(b"a checkpoint")
     assert main(["fly", "--duration", "1", *track, "--plot", str(checkpoint)]) == 2
-    assert "the plot is a PNG image, give a .png path" in capsys.readouterr().err
+    assert "policy.pt: the file name must end in .png (the plot is a PNG image)" in capsys.readouterr().err
     assert checkpoint.read_bytes() == b"a checkpoint"
     assert main(["fly", "--duration", "1", *track, "--plot", str(tmp_path / ("x" * 3000 + ".png"))]) == 2
     err = capsys.readouterr().err

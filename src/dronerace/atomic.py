@@ -6,7 +6,8 @@ that names the file ("no space left on device writing X"). A temporary file is n
 name's stem is cut so that the temporary name fits the destination file system's limit,
 :func:`name_max`), so a caller can find the ones a ``kill -9`` left with :func:`temp_glob`
 (``learn.checkpoint.remove_partial_saves``).
-:func:`check_output_folder` is the check an output option makes before any work: its folder exists.
+:func:`check_output_folder` is the check an output option makes before any work: its folder exists;
+:func:`check_suffix` the one of an option whose file format the command fixes (``--out x.png``).
 """
 
 from __future__ import annotations
@@ -56,6 +57,26 @@ def check_output_folder(path: Path, option: str) -> None:
     folder = Path(path).parent
     if not folder.is_dir():
         raise DroneraceError(f"{option} {clip(str(path))}: the folder {clip(str(folder))} does not exist")
+
+
+def check_suffix(path: Path | str, suffixes: tuple[str, ...], option: str, what: str) -> None:
+    """Refuse an output ``path`` whose suffix (case-insensitive) is none of ``suffixes``, before any
+    work is done: the command writes one format whatever the name, so ``--out policy.pt`` would
+    overwrite a checkpoint with an image. One line, the path cut:
+    ``--out <path>: the file name must end in .png (track show writes a PNG image)``.
+
+    Args:
+        path: the output file.
+        suffixes: the accepted suffixes, lower case with their dot, e.g. ``(".mp4", ".gif")``.
+        option: the option that gave ``path``, e.g. ``"--out"``.
+        what: what the command writes there, e.g. ``"track show writes a PNG image"``.
+
+    Raises:
+        DroneraceError: the suffix of ``path`` is not one of ``suffixes``.
+    """
+    if Path(path).suffix.lower() not in suffixes:
+        raise DroneraceError(f"{option} {clip(str(path))}: the file name must end in {' or '.join(suffixes)} "
+                             f"({what})")
 
 
 NAME_MAX = 255

@@ -114,3 +114,34 @@ def test_cli_bad_track_name_is_one_line_exit_2(tmp_path, capsys):
     err = capsys.readouterr().err
     assert err.count("\n") == 1 and f"{track}: name: 'a\\x00b' holds the control character" in err
     assert not list(tmp_path.glob("*.png"))
+
+
+@pytest.mark.parametrize("name", ["nope.pt", "shipped.PT", "k.png.bak", "no_suffix"])
+def test_out_must_be_a_png_path(tmp_path, monkeypatch, capsys, name):
+    """Found by the fuzzer: `track show T --out nope.pt` wrote a PNG named nope.pt (so `--out
+    policies/shipped.pt` overwrote a checkpoint with the image). Refused before anything is drawn."""
+    from dronerace.app import track as track_module
+    from dronerace.cli import main
+
+    def no_drawing(*args, **kwargs):
+        raise AssertionError("the track was drawn")
+
+    monkeypatch.setattr(track_module, "track_views", no_drawing)
+    existing = tmp_path / name
+    existing.write_bytes(b"a checkpoint")
+    assert main(["track", "show", "kebab", "--out", str(existing)]) == 2
+    err = capsys.readouterr().err
+    assert err == f"dronerace: error: --out {existing}: the file name must end in .png (track show writes a PNG image)\n"
+    assert existing.read_bytes() == b"a checkpoint"
+    assert main(["track", "show", "kebab", "--out", str(tmp_path / "new.pt")]) == 2
+    assert sorted(p.name for p in tmp_path.iterdir()) == [name]
+
+
+def test_out_suffix_is_case_insensitive_and_a_long_bad_one_is_cut(tmp_path, long_path, capsys):
+    from dronerace.cli import main
+
+    assert show_track("kebab", None, 0, tmp_path / "K.PNG").read_bytes()[:4] == PNG_MAGIC
+    assert main(["track", "show", "kebab", "--out", str(tmp_path / long_path / "x.pt")]) == 2
+    err = capsys.readouterr().err
+    assert err.startswith("dronerace: error: --out ") and "...: the file name must end in .png" in err
+    assert err.count("\n") == 1 and len(err) < 450, len(err)

@@ -169,7 +169,7 @@ def _bad_inputs(depth_run: Path, tmp: Path) -> dict[str, tuple[list[str], str]]:
         "unknown episode": (["replay", d, "--episode", "custom-tiny-env7-ep0"], "no episode 'custom-tiny-env7-ep0'"),
         "output is a directory": (["replay", d, "--out", str(tmp / "page.html")], "cannot write"),
         "output not a page": (["replay", d, "--out", str(tmp / "model.pt"), "--video", str(tmp / "v.gif")],
-                              "give a .html path, got"),
+                              "model.pt: the file name must end in .html or .htm (the viewer is a web page)"),
         "output dir missing": (["replay", d, "--out", str(tmp / "no" / "x.html")], "cannot write"),
         "corrupt file": (["replay", str(tmp / "corrupt"), "--list"], "cannot read the replay file"),
     }
@@ -241,7 +241,7 @@ def test_video_errors(depth_run: Path, tmp_path: Path, monkeypatch, capsys) -> N
 
 
 @pytest.mark.parametrize("video, message", [
-    ("{long}ep.txt", "the file must end in .mp4 or .gif"),
+    ("{long}ep.txt", "...: the file name must end in .mp4 or .gif"),
     ("{long}ep.gif", "... does not exist"),
     ("{name}.gif", "...: cannot write the video (File name too long)"),
     ("/proc/ep.gif", "/proc/ep.gif: cannot write the video (No such file or directory)"),  # root may not either

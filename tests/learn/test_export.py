@@ -65,8 +65,21 @@ def test_bad_export_requests_are_clear_errors(tmp_path: Path) -> None:
         export_onnx(tmp_path / "nope.pt", tmp_path / "p.onnx")
 
 
+@pytest.mark.parametrize("name", ["p.bin", "shipped.pt", "p.onnx.bak"])
+def test_the_onnx_suffix_is_refused_before_the_checkpoint_is_read(name: str, tmp_path: Path) -> None:
+    """Same rule as track show --out (which wrote a PNG over `--out shipped.pt`): a name that is no
+    .onnx is refused first, whatever the checkpoint, and an existing file there is left alone; the
+    suffix's case does not matter (it was `!= ".onnx"`)."""
+    existing = tmp_path / name
+    existing.write_bytes(b"a checkpoint")
+    with pytest.raises(DroneraceError, match=f"^--onnx {existing}: the file name must end in .onnx "):
+        export_onnx(tmp_path / "nope.pt", existing)
+    assert existing.read_bytes() == b"a checkpoint"
+    with pytest.raises(DroneraceError, match="checkpoint not found"):  # the name passed
+        export_onnx(tmp_path / "nope.pt", tmp_path / "P.ONNX")
+
 @pytest.mark.parametrize("name, message", [("p.onnx", r"\.\.\.: the folder .*\.\.\. does not exist$"),
-                                           ("p.bin", r"\.\.\.: the file name must end in \.onnx$")])
+                                           ("p.bin", r"\.\.\.: the file name must end in \.onnx \(export writes an ONNX graph\)$")])
 def test_a_long_onnx_path_is_cut_in_the_message(name: str, message: str, tmp_path: Path, long_path: str) -> None:
     """Issue 36: the 3000-character path came back whole, twice for a missing folder."""
     with pytest.raises(DroneraceError, match=message) as exc:

@@ -34,7 +34,7 @@ from matplotlib.lines import Line2D
 from matplotlib.patches import Patch
 from torch import Tensor
 
-from dronerace.atomic import atomic_path, check_output_folder
+from dronerace.atomic import atomic_path, check_output_folder, check_suffix
 from dronerace.cfg import clip, show
 from dronerace.errors import DroneraceError
 from dronerace.evaluate.recording import Trajectory
@@ -203,8 +203,7 @@ def check_plot_path(path: Path) -> Path:
     if path.is_dir():
         raise DroneraceError(f"plot path {clip(str(path), 200)} is a directory; give a file name such as "
                              f"{clip(str(path / 'fly.png'), 200)}")
-    if path.suffix.lower() != ".png":  # --plot policy.pt would overwrite a checkpoint with an image
-        raise DroneraceError(f"plot path {clip(str(path), 200)}: the plot is a PNG image, give a .png path")
+    check_suffix(path, (".png",), "--plot", "the plot is a PNG image")  # --plot policy.pt overwrote a checkpoint
     check_output_folder(path, "--plot")
     if not os.access(path.parent, os.W_OK):
         raise DroneraceError(f"cannot write the plot to {clip(str(path), 200)}: folder {clip(str(path.parent), 200)} "

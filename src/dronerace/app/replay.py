@@ -10,7 +10,7 @@ from __future__ import annotations
 import os
 from pathlib import Path
 
-from dronerace.atomic import atomic_path, check_output_folder
+from dronerace.atomic import atomic_path, check_output_folder, check_suffix
 from dronerace.cfg import clip, show
 from dronerace.errors import DroneraceError
 from dronerace.evaluate.replay_html import write_replay_html
@@ -20,6 +20,8 @@ from dronerace.sensors.chase import ChaseCfg
 
 VIDEO_SUFFIXES = (".mp4", ".gif")
 """The video formats, by file suffix."""
+PAGE_SUFFIXES = (".html", ".htm")
+"""The suffixes of a viewer page (``--out``)."""
 
 
 def format_listing(run_dir: Path) -> str:
@@ -54,8 +56,7 @@ def export_replay(run_dir: Path, episode: str | None = None, out: Path | None = 
 def check_page_path(out: Path | str) -> None:
     """Refuse a viewer-page path that does not end in ``.html``: ``--out model.pt`` would overwrite a
     checkpoint (or any other file the user meant to keep) with a web page."""
-    if Path(out).suffix.lower() not in (".html", ".htm"):
-        raise DroneraceError(f"replay --out: the viewer is a web page, give a .html path, got {show(str(out), 60)}")
+    check_suffix(out, PAGE_SUFFIXES, "--out", "the viewer is a web page")
 
 
 def export_video(run_dir: Path, episode: str | None, out: Path, chase: ChaseCfg | None = None) -> Path:
@@ -74,8 +75,7 @@ def export_video(run_dir: Path, episode: str | None, out: Path, chase: ChaseCfg 
             earlier file at ``out`` as it was: the video is written beside it and renamed over it.
     """
     out = Path(out)
-    if out.suffix.lower() not in VIDEO_SUFFIXES:
-        raise DroneraceError(f"replay: --video {clip(str(out))}: the file must end in {' or '.join(VIDEO_SUFFIXES)}")
+    check_suffix(out, VIDEO_SUFFIXES, "--video", "the video is MP4 or GIF, by its suffix")
     check_output_folder(out, "--video")
     if os.path.isdir(out):  # False, not an OSError, for a name too long: the temporary file's message says it
         raise DroneraceError(f"replay: --video {clip(str(out))} is a directory; give a file name such as "

@@ -7,7 +7,7 @@ from pathlib import Path
 import torch
 
 from dronerace.app.plots import save_png, track_views
-from dronerace.atomic import check_output_folder
+from dronerace.atomic import check_output_folder, check_suffix
 from dronerace.cfg import show
 from dronerace.errors import DroneraceError
 from dronerace.evaluate.replays import slug
@@ -22,7 +22,9 @@ def show_track(file: str | None, level: int | None, seed: int, out: Path | None)
     """Save a PNG with a top and a side view of a track file / shipped track, or of a random
     level-N world drawn with ``seed``. Returns the PNG path (default ``<name>.png`` in the cwd, or
     in ``out`` when that is a folder; the name made safe by :func:`slug`, so that a track name
-    such as ``/etc/x`` or ``../x`` never writes outside that folder)."""
+    such as ``/etc/x`` or ``../x`` never writes outside that folder). An ``out`` file not ending in
+    ``.png`` is refused before the track is drawn (``--out policy.pt`` overwrote a checkpoint with the
+    image)."""
     if (file is None) == (level is None):
         raise DroneraceError("track show: give either a track file/name or a level (not both)")
     if file is not None:
@@ -40,5 +42,6 @@ def show_track(file: str | None, level: int | None, seed: int, out: Path | None)
     out = Path(out) if out is not None else Path.cwd() / default
     if out.is_dir():  # --out DIR: the default file name inside it
         out = out / default
+    check_suffix(out, (".png",), "--out", "track show writes a PNG image")
     check_output_folder(out, "--out")
     return save_png(track_views(world, title), out, DPI)

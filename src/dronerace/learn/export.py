@@ -23,8 +23,7 @@ from pathlib import Path
 import torch
 from torch import Tensor, nn
 
-from dronerace.atomic import atomic_path, check_output_folder, temp_file, write_error
-from dronerace.cfg import clip
+from dronerace.atomic import atomic_path, check_output_folder, check_suffix, temp_file, write_error
 from dronerace.env.config import EnvCfg
 from dronerace.errors import DroneraceError
 from dronerace.learn.checkpoint import check_finite_weights, checkpoint_env, load_checkpoint
@@ -60,12 +59,15 @@ def export_onnx(checkpoint: Path, out: Path) -> tuple[Path, Path]:
     sha256). Returns both paths.
 
     Raises:
-        DroneraceError: unreadable or unsafe checkpoint, weights holding NaN or inf, missing ``onnx``
+        DroneraceError: an ``out`` not ending in ``.onnx`` or in a missing folder (both before the
+            checkpoint is read), unreadable or unsafe checkpoint, weights holding NaN or inf, missing ``onnx``
             package, or an unwritable output (a full disk: "no space left on device writing OUT"; the
             writes are atomic and the pair is replaced whole or not at all, so no partial file and no
             new graph beside an old contract is left).
     """
     checkpoint, out = Path(checkpoint), Path(out)
+    check_suffix(out, (".onnx",), "--onnx", "export writes an ONNX graph")  # before the checkpoint is read
+    check_output_folder(out, "--onnx")
     state = load_checkpoint(checkpoint)
     policy = policy_from_state(state, str(checkpoint))
     check_finite_weights(policy, str(checkpoint))  # a diverged run, as eval refuses it (its std too)
@@ -77,9 +79,6 @@ def export_onnx(checkpoint: Path, out: Path) -> tuple[Path, Path]:
     model = ExportedPolicy(policy).eval()
     examples = example_inputs(policy, state["obs_dims"])
     names = list(examples)
-    if out.suffix != ".onnx":
-        raise DroneraceError(f"--onnx {clip(str(out))}: the file name must end in .onnx")
-    check_output_folder(out, "--onnx")
     contract_path = out.with_suffix(".json")
     # both files are written to temporaries; the graph is renamed into place first, the contract last
     # (it names the graph's sha256: the pair is complete once it is in place), and a failure or Ctrl-C
