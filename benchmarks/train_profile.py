@@ -147,7 +147,7 @@ def main() -> None:
     parser.add_argument("--threads", type=int, default=1)
     parser.add_argument("--set", nargs="*", default=[], dest="overrides", metavar="KEY=VALUE")
     parser.add_argument("--name", default="train_profile")
-    parser.add_argument("--beside", default="nothing else (a file editor)", help="what else ran, for the record")
+    parser.add_argument("--beside", default="not recorded (--beside)", help="what else ran, for the record")
     args = parser.parse_args()
     load = os.getloadavg()[0]
     timers = Timers()

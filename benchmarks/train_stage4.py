@@ -56,7 +56,7 @@ def main() -> None:
     parser.add_argument("--baseline", default="d7b7d38", help="commit of the code before the throughput work")
     parser.add_argument("--iterations", type=int, default=3)
     parser.add_argument("--repeats", type=int, default=2)
-    parser.add_argument("--beside", default="nothing else", help="what else ran, for the record")
+    parser.add_argument("--beside", default="not recorded (--beside)", help="what else ran, for the record")
     args = parser.parse_args()
     load = os.getloadavg()[0]
     with tempfile.TemporaryDirectory() as tmp:
