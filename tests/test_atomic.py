@@ -25,7 +25,6 @@ def test_check_output_folder(tmp_path: Path, long_path: str) -> None:
     assert str(exc.value) == f"--plot {shown}: the folder {shown} does not exist"
 
 
-
 def test_check_suffix(tmp_path: Path, long_path: str) -> None:
     """The one suffix rule of the outputs whose format the command fixes (track show --out, fly --plot,
     replay --video and --out, export --onnx): case-insensitive, one line, the path cut."""
@@ -39,6 +38,7 @@ def test_check_suffix(tmp_path: Path, long_path: str) -> None:
     with pytest.raises(DroneraceError, match=r"^--video .*\.\.\.: the file name must end in \.mp4 or \.gif \(v\)$") as exc:
         check_suffix(tmp_path / long_path / "ep.avi", (".mp4", ".gif"), "--video", "v")
     assert len(str(exc.value)) < MAX_SHOWN + 60
+
 
 LONG_NAMES = ["a" * 245 + ".onnx", "ü" * 123 + ".pdf", "😀" * 61 + "ab.png"]
 """250-byte names, legal as final names: ASCII, 2-byte and 4-byte UTF-8 characters (a cut falls within one)."""

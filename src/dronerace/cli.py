@@ -168,7 +168,8 @@ def build_parser() -> argparse.ArgumentParser:
                      help=f"policy for --track: scripted, {SHIPPED_HELP} or a training checkpoint .pt "
                           "(default: scripted)")
     fly.add_argument("--duration", type=float, default=6.0, help="manoeuvre length in s (default 6)")
-    fly.add_argument("--plot", type=Path, default=None, help="save a PNG plot of the flight here (a .png file; another suffix is refused)")
+    fly.add_argument("--plot", type=Path, default=None,
+                     help="save a PNG plot of the flight here (a .png file; another suffix is refused)")
     fly.add_argument("--device", default="cpu", help="torch device (default cpu)")
     fly.add_argument("--seed", type=_seed, default=0)
     fly.add_argument("--without-obstacles", action="store_true",
@@ -184,8 +185,9 @@ def build_parser() -> argparse.ArgumentParser:
     show.add_argument("file", nargs="?", default=None, help="a shipped track name or a track YAML file")
     show.add_argument("--level", type=_integer, default=None, help="draw a random track of difficulty level 1-4")
     show.add_argument("--seed", type=_seed, default=0, help="seed for --level (default 0)")
-    show.add_argument("--out", type=Path, default=None, help="output .png file, or a folder for <name>.png (default: ./<name>.png; another suffix "
-                           "is refused, nothing written)")
+    show.add_argument("--out", type=Path, default=None,
+                      help="output .png file, or a folder for <name>.png (default: ./<name>.png; another suffix is "
+                           "refused, nothing written)")
     show.set_defaults(func=_cmd_track_show)
 
     train = sub.add_parser("train", help="train a racing policy with PPO (new random tracks every rollout)")
@@ -216,7 +218,8 @@ def build_parser() -> argparse.ArgumentParser:
 
     exp = sub.add_parser("export", help="write a policy checkpoint as ONNX, with its input/output contract")
     exp.add_argument("policy", help=f"a training checkpoint (.pt), or {SHIPPED_HELP}")
-    exp.add_argument("--onnx", type=Path, required=True, help="output .onnx file (another suffix is refused); the contract goes beside it (.json)")
+    exp.add_argument("--onnx", type=Path, required=True,
+                     help="output .onnx file (another suffix is refused); the contract goes beside it (.json)")
     exp.set_defaults(func=_cmd_export)
 
     ev = sub.add_parser("eval", help="run the paper's evaluation suites and write a report")
@@ -254,7 +257,8 @@ def build_parser() -> argparse.ArgumentParser:
     rp = sub.add_parser("replay", help="write a recorded episode (eval --record) as a self-contained HTML viewer")
     rp.add_argument("run_dir", type=Path, metavar="RUN_DIR", help="an eval run directory made with --record")
     rp.add_argument("--episode", default=None, metavar="ID", help="episode id (default: the first one of --list)")
-    rp.add_argument("--out", type=Path, default=None, help="output .html file (default RUN_DIR/replays/<ID>.html; another suffix is refused)")
+    rp.add_argument("--out", type=Path, default=None,
+                    help="output .html file (default RUN_DIR/replays/<ID>.html; another suffix is refused)")
     rp.add_argument("--list", action="store_true", help="list the recorded episodes: id, case, outcome")
     rp.add_argument("--video", type=Path, default=None, metavar="FILE",
                     help="write a chase-view video beside the depth frames instead of the HTML: a .mp4 (needs "

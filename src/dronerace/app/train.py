@@ -34,7 +34,7 @@ def train_policy(config: str | None, overrides: list[str], resume: Path | None, 
         if given:
             raise DroneraceError(
                 f"{' and '.join(given)} cannot be given with --resume: a resumed run keeps its own directory and "
-                f"its saved config ({clip(str(resume / 'config.yaml'))}; only run.* overrides apply); to start a new run "
-                "from its checkpoint, leave out --resume and give policy.warm_start=CHECKPOINT")
+                f"its saved config ({clip(str(resume / 'config.yaml'))}; only run.* overrides apply); to start a new "
+                "run from its checkpoint, leave out --resume and give policy.warm_start=CHECKPOINT")
     return train(config=config or DEFAULT_CONFIG, overrides=overrides, resume=resume, run_dir=run_dir,
                  device=device, seed=seed)

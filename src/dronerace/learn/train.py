@@ -107,9 +107,10 @@ def train(config: str = "cpu", overrides: list[str] | None = None, resume: Path 
             bad = _nonfinite(state)
             if bad:
                 raise DroneraceError(
-                    f"{clip(str(path))}: {_listed(bad)} not finite (saved by a run that diverged); --resume would diverge "
-                    f"again at once. Start a new run from an older, finite checkpoint with a lower learning "
-                    f"rate: --config {clip(str(run_dir / 'config.yaml'))} policy.warm_start=CHECKPOINT ppo.learning_rate=...")
+                    f"{clip(str(path))}: {_listed(bad)} not finite (saved by a run that diverged); --resume would "
+                    f"diverge again at once. Start a new run from an older, finite checkpoint with a lower learning "
+                    f"rate: --config {clip(str(run_dir / 'config.yaml'))} policy.warm_start=CHECKPOINT "
+                    "ppo.learning_rate=...")
         else:
             if list_checkpoints(run_dir):
                 raise DroneraceError(f"{clip(str(run_dir))}: already holds checkpoints; continue it with "
@@ -353,9 +354,9 @@ class _Session:
         runner = self.runner
         saved = state.get("obs_dims")
         if saved is not None and saved != self.obs_dims:
-            raise DroneraceError(f"{clip(str(self.run_dir))}: the checkpoint's observation sizes {saved} differ from the env's "
-                                 f"{self.obs_dims} (was config.yaml edited, or the code changed?); it cannot resume. "
-                                 "Start a new run from it with policy.warm_start=CHECKPOINT")
+            raise DroneraceError(f"{clip(str(self.run_dir))}: the checkpoint's observation sizes {saved} differ from "
+                                 f"the env's {self.obs_dims} (was config.yaml edited, or the code changed?); it cannot "
+                                 "resume. Start a new run from it with policy.warm_start=CHECKPOINT")
         try:  # a damaged or hand-edited checkpoint: a training state that does not fit this run
             runner.load_training_state(state)
             runner.current_learning_iteration = int(state["iter"])
@@ -437,9 +438,10 @@ def _rank_state(state: dict, rank: int, world: int, run_dir: Path) -> dict:
     ranks = state.get("rank_states") or [state]
     if world > len(ranks):
         raise DroneraceError(
-            f"{clip(str(run_dir))}: its checkpoint was written by {len(ranks)} process{'es' if len(ranks) > 1 else ''}, "
-            f"so {world} processes cannot each continue their own generators; resume it with at most "
-            f"{len(ranks)} (torchrun --nproc_per_node), or start a new run from it with policy.warm_start=CHECKPOINT")
+            f"{clip(str(run_dir))}: its checkpoint was written by {len(ranks)} "
+            f"process{'es' if len(ranks) > 1 else ''}, so {world} processes cannot each continue their own "
+            f"generators; resume it with at most {len(ranks)} (torchrun --nproc_per_node), or start a new run "
+            "from it with policy.warm_start=CHECKPOINT")
     return state if rank == 0 else ranks[rank]
 
 
