@@ -1,10 +1,10 @@
 #!/usr/bin/env bash
-# Stages 3-5 of the structured chain (issue 34), from this folder's stage-2 checkpoint
+# Stages 3-5 and 4b of the structured chain (issue 34), from this folder's stage-2 checkpoint
 # (stage2_structured.pt): the shipped chain's stages 3 and 4 with the kinds and 4x depth of
 # `depth_structured`, then stage 5 (stage 4 on denser worlds, the kinds' shares halved); two
 # processes each (scripts/stages.sh). Re-running resumes the stage it was in.
-# Usage: experiments/structured/train_chain.sh [RUNS_DIR] [FIRST_STAGE]  (5: stage 5 alone, from the committed
-# stage-4 checkpoint)
+# Usage: experiments/structured/train_chain.sh [RUNS_DIR] [FIRST_STAGE]  (5: stage 5 alone, 4b: stage 4b
+# alone, stage 4 continued at the same mix; each from the committed stage-4 checkpoint)
 set -euo pipefail
 cd "$(dirname "$0")/../.."
 runs=${1:-runs/structured}
@@ -12,6 +12,12 @@ here=experiments/structured
 . scripts/stages.sh
 export RANKS=${RANKS:-2}
 first=${2:-3}
+if [ "$first" = 4b ]; then
+  stage depth_union_wide_structured_more "$here/configs/depth_union_wide_structured_more.yaml" \
+    "policy.warm_start=$here/stage4_structured.pt"
+  echo "stage 4b: $(newest depth_union_wide_structured_more)"
+  exit 0
+fi
 if [ "$first" -le 4 ]; then
   stage depth_long_structured "$here/configs/depth_long_structured.yaml" "policy.warm_start=$here/stage2_structured.pt"
   stage depth_union_wide_structured "$here/configs/depth_union_wide_structured.yaml" \
