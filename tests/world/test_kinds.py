@@ -104,7 +104,7 @@ def test_kinds_off_draw_nothing_and_add_no_slots():
 
 
 def test_kinds_are_drawn_by_their_shares():
-    assert [f.name for f in dataclasses.fields(SegmentKindsCfg) if f.name != "approach"] == list(NAMES)
+    assert [f.name for f in dataclasses.fields(SegmentKindsCfg) if f.name not in ("approach", "share_scale")] == list(NAMES)
     shares = dict(zip(NAMES, (0.05, 0.1, 0.0, 0.15, 0.05, 0.1, 0.05, 0.1, 0.1)))
     cfg = _world_cfg(4, shares).generator
     n = 2000
@@ -113,6 +113,14 @@ def test_kinds_are_drawn_by_their_shares():
     want = torch.tensor([0.3, *shares.values()], dtype=torch.float64)
     assert (freq - want).abs().max() < 4 * math.sqrt(0.25 / n)  # 4 standard errors at most
     assert freq[SegmentKind.SMALL_GATES] == 0.0  # a zero share is never drawn
+
+
+def test_share_scale_multiplies_every_share():
+    halved = dict(zip(NAMES, (0.04, 0.035, 0.025, 0.025, 0.025, 0.04, 0.02, 0.02, 0.02)))
+    doubled = _world_cfg(4, {k: 2 * v for k, v in halved.items()}).generator
+    scaled = dataclasses.replace(doubled, kinds=dataclasses.replace(doubled.kinds, share_scale=0.5))
+    assert scaled.kinds.shares() == tuple(halved.values())  # halving is exact in binary
+    assert torch.equal(_draw(scaled, 256, 3)[1]["kind"], _draw(_world_cfg(4, halved).generator, 256, 3)[1]["kind"])
 
 
 def test_the_world_keeps_each_envs_kind():
@@ -137,6 +145,9 @@ def test_the_world_keeps_each_envs_kind():
     ({"zigzag": {"r_range": [6.0, 3.0]}}, r"x\.yaml: generator\.kinds\.zigzag\.r_range: lower bound 6 exceeds upper"),
     ({"wide_entry": {"angle_range": [0.0, 4.0]}},
      r"generator\.kinds\.wide_entry\.angle_range\[1\]: 4\.0 is out of range \[0, 3\.14159\]"),
+    ({"zigzag": {"share": 0.3}, "walls": {"share": 0.3}, "share_scale": 2.0},
+     r"generator\.kinds: the kinds' shares times share_scale 2 sum to 1\.2, above 1"),
+    ({"share_scale": 0.0}, r"generator\.kinds\.share_scale: 0\.0 is out of range \[0\.001, 1000\]"),
     ({"cages": {"share": 1.5}}, r"generator\.kinds\.cages\.share: 1\.5 is out of range \[0, 1\]"),
     ({"frames": {"colour": 1}}, r"generator\.kinds\.frames\.colour: unknown field"),
 ])

@@ -8,15 +8,7 @@ env:
   world:
     generator:
       kinds:
-        zigzag: {share: 0.04}
-        wide_entry: {share: 0.035}
-        small_gates: {share: 0.025}
-        vertical: {share: 0.025}
-        low: {share: 0.025}
-        line_poles: {share: 0.04}
-        frames: {share: 0.02}
-        cages: {share: 0.02}
-        walls: {share: 0.02}
+        share_scale: 0.5       # every share of stage 4 halved (bit for bit: tests/world/test_kinds.py)
 curriculum:
   start: 0.65
 run:

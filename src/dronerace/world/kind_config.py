@@ -197,14 +197,20 @@ class SegmentKindsCfg(Validated):
     approach: float = bounded(1.0, 0.0, 20.0)
     """m: straight run in front of every gate, along its normal, that the frames, floors, ground and
     walls of the kinds keep free (the line obstacles, poles and blockers, may stand in it)."""
+    share_scale: float = bounded(1.0, 1e-3, 1000.0)
+    """factor on every kind's ``share`` (their sum times it must stay at most 1): a preset that shifts
+    the mix between the kinds and the paper's segments states one number instead of every share."""
 
     def shares(self) -> tuple[float, ...]:
-        """Share of each structured kind, in :class:`SegmentKind` order from ``ZIGZAG``."""
-        return (self.zigzag.share, self.wide_entry.share, self.small_gates.share, self.vertical.share,
-                self.low.share, self.line_poles.share, self.frames.share, self.cages.share, self.walls.share)
+        """Probability of each structured kind per env and draw (its ``share`` times ``share_scale``), in
+        :class:`SegmentKind` order from ``ZIGZAG``."""
+        own = (self.zigzag.share, self.wide_entry.share, self.small_gates.share, self.vertical.share,
+               self.low.share, self.line_poles.share, self.frames.share, self.cages.share, self.walls.share)
+        return tuple(s * self.share_scale for s in own)
 
     def check(self, source: str, prefix: str) -> None:
         total = sum(self.shares())
         if total > 1.0 + 1e-9:
-            raise ConfigError(f"{source}: {prefix.rstrip('.') or 'kinds'}: the kinds' shares sum to {total:g}, above "
-                              "1 (the paper's segments take 1 minus the sum)")
+            scaled = f" times share_scale {self.share_scale:g}" if self.share_scale != 1.0 else ""
+            raise ConfigError(f"{source}: {prefix.rstrip('.') or 'kinds'}: the kinds' shares{scaled} sum to {total:g}, "
+                              "above 1 (the paper's segments take 1 minus the sum)")
