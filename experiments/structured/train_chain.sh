@@ -4,7 +4,8 @@
 # `depth_structured`, then stage 5 (stage 4 on denser worlds, the kinds' shares halved); two
 # processes each (scripts/stages.sh). Re-running resumes the stage it was in.
 # Usage: experiments/structured/train_chain.sh [RUNS_DIR] [FIRST_STAGE]  (5: stage 5 alone, 4b: stage 4b
-# alone, stage 4 continued at the same mix; each from the committed stage-4 checkpoint)
+# alone, a new run warm-started from the committed stage-4 checkpoint at density 0.80; 4+: stage 4
+# itself resumed from that checkpoint, its optimizer and curriculum included, to iteration 390)
 set -euo pipefail
 cd "$(dirname "$0")/../.."
 runs=${1:-runs/structured}
@@ -12,6 +13,17 @@ here=experiments/structured
 . scripts/stages.sh
 export RANKS=${RANKS:-2}
 first=${2:-3}
+if [ "$first" = 4+ ]; then  # the committed files of stage 4's run are a run directory again
+  dir=$runs/stage4_resumed
+  if [ ! -d "$dir" ]; then
+    mkdir -p "$dir/checkpoints"
+    for f in config.yaml meta.json progress.jsonl; do cp "$here/stage4_structured.$f" "$dir/$f"; done
+    cp "$here/stage4_structured.pt" "$dir/checkpoints/model_000270.pt"
+  fi
+  train --resume "$dir" run.iterations=390 run.progress_bar=false
+  echo "stage 4, longer: $(newest stage4_resumed)"
+  exit 0
+fi
 if [ "$first" = 4b ]; then
   stage depth_union_wide_structured_more "$here/configs/depth_union_wide_structured_more.yaml" \
     "policy.warm_start=$here/stage4_structured.pt"
