@@ -13,10 +13,14 @@ pure-Python busy loop (one core at 100 %) beside it. Commands and what is timed:
 * ``gym``: ``dronerace.gym.make_vector_env`` (64 envs, ``cpu`` preset, 36 x 64 depth), random
   actions, env-steps/s.
 
-    .venv/bin/python benchmarks/threads.py [--quick] [--commands train eval fly gym]
+    .venv/bin/python benchmarks/threads.py [--quick] [--commands train eval fly gym] [--repeats 3]
+        [--settings 1/1 1/2 2/2/PASSIVE] [--beside "what else ran"]
 
-Writes results/threads.json and the threads section of BENCHMARKS.md (ratio = beside / idle of
-the same setting; the defaults the commands use are marked).
+Each case is measured ``--repeats`` times, idle and beside the spinning process in turn; a row
+gives the medians (ratio = median beside / median idle of the same setting) and the JSON every
+measurement. Writes results/threads.json and the threads section of BENCHMARKS.md; cases not
+measured in this run (other commands or settings) keep their earlier rows, with their own date,
+repeats, load and what ran beside them.
 """
 
 from __future__ import annotations
@@ -33,7 +37,7 @@ from pathlib import Path
 
 HERE = Path(__file__).resolve().parent
 sys.path.insert(0, str(HERE))
-from _common import machine_info, write_results  # noqa: E402
+from _common import RESULTS, machine_info, write_results  # noqa: E402
 
 SETTINGS = [  # (torch threads, camera threads, OMP_WAIT_POLICY)
     (1, 1, ""), (2, 2, ""), (2, 2, "PASSIVE"), (1, 2, ""), (2, 1, "")]
@@ -112,18 +116,66 @@ def spinner() -> subprocess.Popen:
     return subprocess.Popen([sys.executable, "-c", "while True: pass"])
 
 
-def markdown(rows: list[dict], info: dict, load: float) -> str:
+def parse_setting(text: str) -> tuple[int, int, str]:
+    """``T/C`` or ``T/C/WAIT`` (torch threads, camera threads, OMP_WAIT_POLICY) as a setting."""
+    parts = text.split("/")
+    if len(parts) not in (2, 3) or not all(p.isdigit() and int(p) > 0 for p in parts[:2]):
+        raise argparse.ArgumentTypeError(f"{text!r}: expected TORCH/CAMERA[/OMP_WAIT_POLICY], e.g. 1/2 or 2/2/PASSIVE")
+    return int(parts[0]), int(parts[1]), parts[2] if len(parts) == 3 else ""
+
+
+def measure_case(command: str, setting: tuple[int, int, str], repeats: int, quick: bool) -> dict:
+    """Medians of ``repeats`` idle and busy measurements, taken in turn (so a change of the machine's
+    load during the case shows in both)."""
+    idle, busy, loads = [], [], []
+    for _ in range(repeats):
+        loads.append(os.getloadavg()[0])
+        idle.append(measure(command, setting, quick))
+        spin = spinner()
+        try:
+            time.sleep(0.5)
+            busy.append(measure(command, setting, quick))
+        finally:
+            spin.kill()
+            spin.wait()
+    row = {"command": command, "torch_threads": setting[0], "camera_threads": setting[1], "wait": setting[2],
+           "repeats": repeats, "idle_runs": idle, "busy_runs": busy, "load_before": loads,
+           "idle": statistics.median(idle), "busy": statistics.median(busy)}
+    row["ratio"] = row["busy"] / row["idle"]
+    return row
+
+
+def key(row: dict) -> tuple:
+    return row["command"], row["torch_threads"], row["camera_threads"], row["wait"]
+
+
+def merged(new: list[dict], old: list[dict]) -> list[dict]:
+    """This run's rows, and the earlier rows of the cases it did not measure, in command then setting order."""
+    measured = {key(r) for r in new}
+    rows = new + [r for r in old if key(r) not in measured]
+    commands = ["train", "eval", "fly", "gym"]
+    settings = [(t, c, w) for t, c, w in SETTINGS]
+    return sorted(rows, key=lambda r: (commands.index(r["command"]) if r["command"] in commands else 99,
+                                       settings.index(key(r)[1:]) if key(r)[1:] in settings else 99, key(r)[1:]))
+
+
+def markdown(rows: list[dict], info: dict) -> str:
     lines = ["## threads", "",
-             f"Throughput idle and beside one spinning process (a Python busy loop on one core), per torch threads x "
-             f"Warp camera threads x OMP_WAIT_POLICY; each case in its own process. {info['cpu']}, {info['cores']} "
-             f"cores, torch {info['torch']}; 1-min load {load:.1f} at start (other agents' jobs may have shared the "
-             "machine: see the JSON's load per case). Units: samples/s (train) or env-steps/s. Script: "
-             "benchmarks/threads.py.", "",
-             "| command | torch threads | camera threads | OMP_WAIT_POLICY | idle | beside a busy process | ratio |",
-             "|---|---|---|---|---|---|---|"]
+             "Throughput idle and beside one spinning process (a Python busy loop on one core), per torch threads x "
+             f"Warp camera threads x OMP_WAIT_POLICY; each measurement in its own process, idle and beside in turn. "
+             f"{info['cpu']}, {info['cores']} cores, torch {info['torch']}. Idle and beside are medians over the "
+             "row's repeats (ratio = median beside / median idle); the load column is the 1-min load before each "
+             "repeat, and *else* says what else ran (a row measured beside other jobs is noisy). Units: samples/s "
+             "(train) or env-steps/s. Script: benchmarks/threads.py.", "",
+             "| command | torch threads | camera threads | OMP_WAIT_POLICY | idle | beside a busy process | ratio "
+             "| repeats | date | load | else |",
+             "|---|---|---|---|---|---|---|---|---|---|---|"]
     for r in rows:
+        loads = r["load_before"] if isinstance(r["load_before"], list) else [r["load_before"]]
         lines.append(f"| {r['command']} | {r['torch_threads']} | {r['camera_threads']} | {r['wait'] or 'default'} "
-                     f"| {r['idle']:,.0f} | {r['busy']:,.0f} | {r['ratio']:.2f} |")
+                     f"| {r['idle']:,.0f} | {r['busy']:,.0f} | {r['ratio']:.2f} | {r.get('repeats', 1)} "
+                     f"| {r.get('date', '')} | {'–'.join(f'{x:.1f}' for x in (min(loads), max(loads)))} "
+                     f"| {r.get('beside', 'not recorded')} |")
     return "\n".join(lines)
 
 
@@ -131,29 +183,28 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--quick", action="store_true")
     parser.add_argument("--commands", nargs="*", default=["train", "eval", "fly", "gym"])
+    parser.add_argument("--settings", nargs="*", type=parse_setting, default=SETTINGS,
+                        help="TORCH/CAMERA[/OMP_WAIT_POLICY] settings (default: all five)")
+    parser.add_argument("--repeats", type=int, default=3, help="measurements per case, idle and beside each")
+    parser.add_argument("--beside", default="not recorded (--beside)", help="what else ran, for the record")
     args = parser.parse_args()
-    load = os.getloadavg()[0]
+    if args.repeats < 1:
+        parser.error("--repeats must be at least 1")
+    info = machine_info()
     rows = []
     for command in args.commands:
-        for setting in SETTINGS:
-            row = {"command": command, "torch_threads": setting[0], "camera_threads": setting[1], "wait": setting[2],
-                   "load_before": os.getloadavg()[0]}
-            row["idle"] = measure(command, setting, args.quick)
-            spin = spinner()
-            try:
-                time.sleep(0.5)
-                row["busy"] = measure(command, setting, args.quick)
-            finally:
-                spin.kill()
-                spin.wait()
-            row["ratio"] = row["busy"] / row["idle"]
+        for setting in args.settings:
+            row = measure_case(command, setting, args.repeats, args.quick) | {"date": info["date"],
+                                                                             "beside": args.beside}
             rows.append(row)
             print(row, flush=True)
-    info = machine_info()
     if args.quick:
-        print(markdown(rows, info, load))
+        print(markdown(rows, info))
         return
-    write_results("threads", {"machine": info, "load_1min_at_start": load, "rows": rows}, markdown(rows, info, load))
+    path = RESULTS / "threads.json"
+    old = json.loads(path.read_text())["rows"] if path.exists() else []
+    rows = merged(rows, old)
+    write_results("threads", {"machine": info, "rows": rows}, markdown(rows, info))
 
 
 if __name__ == "__main__":
