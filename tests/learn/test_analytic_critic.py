@@ -1,4 +1,5 @@
-"""The analytic learner's critic (``analytic.critic``, SHAC): targets and window cost by hand, runs, resumes."""
+"""The analytic learner's critic (``analytic.critic``, SHAC): targets and window cost by hand, runs, resumes,
+two ranks."""
 
 from __future__ import annotations
 
@@ -8,6 +9,7 @@ from pathlib import Path
 
 import pytest
 import torch
+from ranks import alone, same, script, states, torchrun
 from resumed import resumed
 from tensordict import TensorDict
 
@@ -117,6 +119,28 @@ def test_two_iterations_with_the_critic_learn_and_log(tmp_path: Path, tiny: list
     assert all(key in state for key in STATE_KEYS)
     env, _ = make_env(load_train_cfg("state", tiny), 4, "cpu", 0)
     assert load_policy(run)(env.get_observations()).isfinite().all()  # still evaluates as a PPO checkpoint
+
+
+def test_two_cpu_ranks_keep_one_critic_and_differ_from_one(tmp_path: Path, tiny: list[str]) -> None:
+    """torchrun, 2 ranks on gloo: the critic's gradients are averaged like the actor's. One window per
+    iteration (4 steps, horizon 4), so iteration 1's critic fit reads rank 0's window alone but for
+    rank 1's gradients."""
+    run = script(tmp_path, tiny + CRITIC, 2, ("ppo.num_steps_per_env=4",), fake_env=False)
+    two = torchrun(run, str(tmp_path / "two"))
+    assert two.returncode == 0, two.stderr[-3000:]
+    one = alone(run, str(tmp_path / "one"))
+    assert one.returncode == 0, one.stderr[-3000:]
+
+    rank0, rank1 = states(tmp_path / "two", 0, 2), states(tmp_path / "two", 1, 2)
+    for it, (a, b) in enumerate(zip(rank0, rank1), 1):
+        assert a["critic_adam"], "the critic's Adam never stepped"
+        for part in ("actor", "critic", "critic_adam"):
+            assert same(a, b, part), f"{part} diverged after iteration {it}"
+    assert not same(rank0[0], rank0[1], "critic"), "iteration 2's fit left the critic as it was"
+    # the single process is rank 0 alone (same seeds, same env, same first window): any difference is rank 1's
+    single = states(tmp_path / "one", 0, 1)[0]
+    for part in ("actor", "critic"):
+        assert not same(single, rank0[0], part), f"rank 1's {part} gradients were ignored"
 
 
 def test_resume_with_the_critic_continues_bit_for_bit(tmp_path: Path, tiny: list[str]) -> None:
