@@ -42,6 +42,21 @@ def test_a_checkpoint_with_flipped_bytes_is_not_a_readable_checkpoint(tmp_path: 
         load_checkpoint(path)
 
 
+def test_a_checkpoint_whose_storage_reference_is_not_a_tuple_is_not_a_readable_checkpoint(tmp_path: Path) -> None:
+    """Found (checkpoint fuzzer, 2026-12-25, case 'bytes flipped' on `eval --policy`): torch.load's own
+    check of a tensor's storage reference raised AssertionError ('saved_id must be a tuple'), a traceback."""
+    path = tmp_path / "model.pt"
+    torch.save({"actor_state_dict": {"w": torch.zeros(2)}, "config": {}, "obs_dims": {}, "iter": 1}, path)
+    data = bytearray(path.read_bytes())
+    pid = data.index(b"Q", data.index(b"storage"))  # BINPERSID: the storage reference (a tuple) is loaded
+    assert data[pid - 5:pid - 2] == b"K\x02t"  # ... numel 2, TUPLE, (BINPUT), BINPERSID
+    data[pid - 5:pid - 2] = b"tK\x02"  # the tuple built one item early: the reference read is the int 2
+    path.write_bytes(bytes(data))
+    with pytest.raises(DroneraceError, match=r"model.pt: not a readable checkpoint \(AssertionError: saved_id must be a "
+                                             r"tuple"):
+        load_checkpoint(path)
+
+
 @pytest.mark.parametrize("protocol", [3, 4, 5])
 def test_a_raw_pickle_is_not_a_readable_checkpoint_in_one_short_line(tmp_path: Path, protocol: int, capsys) -> None:
     """A protocol-4 raw pickle (not a torch.save file) was "not a readable checkpoint" followed by

@@ -31,9 +31,11 @@ RUN_FILES = ("config.yaml", "meta.json", "progress.jsonl")
 """The files of a run directory that are rewritten atomically (temporary files: :func:`dronerace.atomic.temp_glob`)."""
 _NAME = re.compile(r"^model_(\d{6,})\.pt$")
 LOAD_ERRORS = (pickle.UnpicklingError, RuntimeError, EOFError, ValueError, OSError, AttributeError, TypeError,
-               struct.error, KeyError, IndexError, OverflowError, NotImplementedError, zipfile.BadZipFile)
+               struct.error, KeyError, IndexError, OverflowError, NotImplementedError, zipfile.BadZipFile,
+               AssertionError)
 """What ``torch.load`` raises for a truncated, foreign or unsafe file (a few junk bytes: struct.error;
-flipped bytes in the pickle: KeyError for a memo entry never stored, IndexError for an empty stack)."""
+flipped bytes in the pickle: KeyError for a memo entry never stored, IndexError for an empty stack,
+AssertionError for a tensor's storage reference that is not a tuple, torch's own check)."""
 
 
 def atomic_save(obj: object, path: Path) -> Path:
