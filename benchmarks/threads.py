@@ -154,9 +154,8 @@ def merged(new: list[dict], old: list[dict]) -> list[dict]:
     measured = {key(r) for r in new}
     rows = new + [r for r in old if key(r) not in measured]
     commands = ["train", "eval", "fly", "gym"]
-    settings = [(t, c, w) for t, c, w in SETTINGS]
     return sorted(rows, key=lambda r: (commands.index(r["command"]) if r["command"] in commands else 99,
-                                       settings.index(key(r)[1:]) if key(r)[1:] in settings else 99, key(r)[1:]))
+                                       SETTINGS.index(key(r)[1:]) if key(r)[1:] in SETTINGS else 99, key(r)[1:]))
 
 
 def markdown(rows: list[dict], info: dict) -> str:
@@ -171,11 +170,10 @@ def markdown(rows: list[dict], info: dict) -> str:
              "| repeats | date | load | else |",
              "|---|---|---|---|---|---|---|---|---|---|---|"]
     for r in rows:
-        loads = r["load_before"] if isinstance(r["load_before"], list) else [r["load_before"]]
+        loads = r["load_before"]
         lines.append(f"| {r['command']} | {r['torch_threads']} | {r['camera_threads']} | {r['wait'] or 'default'} "
-                     f"| {r['idle']:,.0f} | {r['busy']:,.0f} | {r['ratio']:.2f} | {r.get('repeats', 1)} "
-                     f"| {r.get('date', '')} | {'–'.join(f'{x:.1f}' for x in (min(loads), max(loads)))} "
-                     f"| {r.get('beside', 'not recorded')} |")
+                     f"| {r['idle']:,.0f} | {r['busy']:,.0f} | {r['ratio']:.2f} | {r['repeats']} "
+                     f"| {r['date']} | {'–'.join(f'{x:.1f}' for x in (min(loads), max(loads)))} | {r['beside']} |")
     return "\n".join(lines)
 
 
