@@ -5,8 +5,9 @@ to ``eval/NAME-SUITE-sN.json``, each holding its own seed) of each policy over t
 case and per suite: successes / trials. Two tables, each between its markers in docs/tracks.md
 (rewritten in place): ``structured_stage2`` (stage 2 with and without the kinds) and
 ``structured_stage4`` (the shipped policy against stage 4 of the chain with the kinds, from
-``eval_chain.sh``, its stage 5 and stage 4 resumed for 120 more iterations; the shipped policy's summaries are the model card's, policies/eval/, and its
-level 4 at seeds 1-2 from here). Writes ``compare.json`` next to this file.
+``eval_chain.sh``, its stage 5 and stage 4 resumed for 120 more iterations; the shipped policy's
+summaries are the model card's, policies/eval/, and its level 4 at seeds 1-2 from here). Writes
+``compare.json`` next to this file.
 
     python experiments/structured/compare.py
 """
