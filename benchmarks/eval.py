@@ -1,14 +1,16 @@
 """Evaluation wall time: ``dronerace eval`` end to end, per case, and the env-steps each case pays for.
 
 Run:  python benchmarks/eval.py [--policy shipped|scripted] [--device cuda] [--quick]
-                                [--baseline OLD_CHECKOUT/src]
+                                [--baseline OLD_CHECKOUT/src] [--threads 1] [--jobs 2]
 
 Full: the whole ``all`` suite at paper size (4 levels x 100 tracks x 10 episodes, 100 episodes
 on each shipped track, tagged hard and structured tracks included). ``--quick``: the ``--quick``
 suite (minutes; checks the script, writes nothing). ``--baseline``: first run the same suite
 with the dronerace sources at that path (e.g. a ``git worktree`` of an older commit) in its own
 process, then this checkout's, and tabulate both side by side (the same machine, one after the
-other).
+other). ``--threads``: torch threads of each run (default 1, the CLI's default). ``--jobs N``:
+then this checkout once more with ``--jobs N`` (worker processes; total wall time only, as the
+per-case timers live in this process).
 
 Per case it counts the env-steps stepped (the batch size of every ``RacingEnv.step`` call,
 summed) and the useful ones (the steps of the kept episodes, the episode table's ``steps``), and
@@ -31,13 +33,21 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 from _common import ROOT, machine_info, write_results  # noqa: E402
 
 
-def worker(suite: str, policy: str, device: str, quick: bool, out: Path, run_dir: Path | None) -> None:
+def worker(suite: str, policy: str, device: str, quick: bool, out: Path, run_dir: Path | None,
+           threads: int, jobs: int) -> None:
     """Run the suite with the dronerace on ``sys.path`` and write its per-case numbers to ``out``;
     the eval's run directory goes to ``run_dir`` (kept) or a temporary folder."""
+    import importlib.util
+
     import torch
 
     import dronerace
     import dronerace.app.evaluate as run_mod
+
+    torch.set_num_threads(threads)
+    # where fly_case is called: the case pool (eval --jobs), or the app in older checkouts
+    fly_mod = (importlib.import_module("dronerace.evaluate.pool")
+               if importlib.util.find_spec("dronerace.evaluate.pool") else run_mod)
     from dronerace.env.racing_env import RacingEnv
 
     stepped = [0]  # env-steps stepped by the case being flown
@@ -51,7 +61,7 @@ def worker(suite: str, policy: str, device: str, quick: bool, out: Path, run_dir
 
     RacingEnv.step = counted_step
     per_case: list[dict] = []
-    fly = run_mod.fly_case
+    fly = fly_mod.fly_case
 
     def timed(case, *a, **k):  # wall and CPU time of each case's rollout and post-processing (no figures)
         stepped[0] = calls[0] = 0
@@ -71,37 +81,49 @@ def worker(suite: str, policy: str, device: str, quick: bool, out: Path, run_dir
               f"load {row['load']:.1f}", flush=True)
         return out_case
 
-    run_mod.fly_case = timed
+    fly_mod.fly_case = timed
     load_before = os.getloadavg()[0]
     with tempfile.TemporaryDirectory() as tmp:
         t0, c0 = time.perf_counter(), time.process_time()
         run_dir = run_mod.evaluate(suite, policy, run_dir or Path(tmp) / "run", quick=quick, device=device,
-                                   progress=False)
+                                   progress=False, **({"jobs": jobs} if jobs > 1 else {}))
         total, cpu = time.perf_counter() - t0, time.process_time() - c0
         summary = json.loads((run_dir / "summary.json").read_text())
     source = Path(dronerace.__file__).resolve().parent.parent
     commit = subprocess.run(["git", "-C", str(source), "describe", "--always", "--dirty"], capture_output=True,
                             text=True).stdout.strip()
     out.write_text(json.dumps({
-        "source": str(source), "commit": commit, "total_s": total, "cpu_s": cpu,
+        "source": str(source), "commit": commit, "total_s": total, "cpu_s": cpu, "threads": threads,
+        "jobs": jobs,
         "episodes": sum(c["episodes"] for c in per_case), "cases": per_case,
         "load_before": load_before, "load_after": os.getloadavg()[0],
         "success": {c["case"]: c["success"]["rate"] for c in summary["cases"]}}, indent=2))
 
 
-def run_variant(src: Path, args: argparse.Namespace, run_dir: Path | None = None) -> dict:
+def run_variant(src: Path, args: argparse.Namespace, run_dir: Path | None = None, jobs: int = 1) -> dict:
     """One suite run in a child process with ``src`` first on its path (its eval's run directory
     kept in ``run_dir`` if given); its worker's numbers."""
     with tempfile.NamedTemporaryFile(suffix=".json", delete=False) as f:
         out = Path(f.name)
     env = dict(os.environ, PYTHONPATH=str(src))
     cmd = [sys.executable, __file__, "--worker", str(out), "--policy", args.policy, "--device", args.device,
-           "--suite", args.suite] + (["--quick"] if args.quick else []) + (
+           "--suite", args.suite, "--threads", str(args.threads), "--jobs", str(jobs)] + (
+               ["--quick"] if args.quick else []) + (
                ["--run-dir", str(run_dir)] if run_dir is not None else [])
     subprocess.run(cmd, env=env, check=True)
     result = json.loads(out.read_text())
     out.unlink()
     return result
+
+
+def _total(name: str, r: dict) -> str:
+    """One run's totals: wall and CPU time, env-steps (runs timed per case), the load around it."""
+    steps = (f" ({r['cpu_s'] / 60:.1f} min CPU), {sum(c['env_steps'] for c in r['cases']):,} env-steps stepped "
+             f"for {sum(c['useful_env_steps'] for c in r['cases']):,} useful" if r["cases"] else
+             f" ({r.get('jobs', 1)} worker processes)")
+    loaded = max(r["load_before"], r["load_after"]) > 1.5
+    return (f"{name}: **{r['total_s'] / 60:.1f} min** wall{steps}, 1-min load {r['load_before']:.2f} before / "
+            f"{r['load_after']:.2f} after" + (" (**loaded**: other processes shared the cores)" if loaded else ""))
 
 
 def _waste(r: dict) -> str:
@@ -122,9 +144,13 @@ def main() -> None:
                         help="run the suite with the dronerace on the path and write its numbers to this JSON")
     parser.add_argument("--run-dir", type=Path, default=None,
                         help="keep the eval's run directory (of this checkout) here")
+    parser.add_argument("--threads", type=int, default=1, help="torch threads per run (default 1)")
+    parser.add_argument("--jobs", type=int, default=1,
+                        help="also run this checkout with eval --jobs N (worker processes)")
     args = parser.parse_args()
     if args.worker is not None:
-        worker(args.suite, args.policy, args.device, args.quick, args.worker, args.run_dir)
+        worker(args.suite, args.policy, args.device, args.quick, args.worker, args.run_dir, args.threads,
+               args.jobs)
         return
 
     runs = {}
@@ -133,10 +159,12 @@ def main() -> None:
     elif args.baseline is not None:
         runs["before"] = run_variant(args.baseline.resolve(), args)
     runs["after" if "before" in runs else "this"] = run_variant(ROOT / "src", args, args.run_dir)
+    if args.jobs > 1:
+        runs[f"--jobs {args.jobs}"] = run_variant(ROOT / "src", args, jobs=args.jobs)
     info = machine_info(args.device)
     payload = {"machine": info, "policy": args.policy, "suite": args.suite, "quick": args.quick, "runs": runs}
 
-    names = list(runs)
+    names = [n for n, r in runs.items() if r["cases"]]  # the runs timed per case
     head = " | ".join(f"{n} s | {n} env-steps | {n} waste" for n in names)
     rows = []
     for i, c in enumerate(runs[names[-1]]["cases"]):
@@ -145,13 +173,7 @@ def main() -> None:
         rows.append(f"| {c['case']} | {c['episodes']} | {c['num_envs']} x {c['episodes_per_env']} | "
                     f"{c['finish_step_p50']:.0f} / {c['finish_step_p90']:.0f} / {c['finish_step_max']:.0f} | "
                     f"{cells} |")
-    totals = "; ".join(f"{n}: **{r['total_s'] / 60:.1f} min** wall ({r['cpu_s'] / 60:.1f} min CPU), "
-                       f"{sum(c['env_steps'] for c in r['cases']):,} env-steps stepped for "
-                       f"{sum(c['useful_env_steps'] for c in r['cases']):,} useful, 1-min load "
-                       f"{r['load_before']:.2f} before / {r['load_after']:.2f} after"
-                       + (" (**loaded**: other processes shared the cores)"
-                          if max(r["load_before"], r["load_after"]) > 1.5 else "")
-                       for n, r in runs.items())
+    totals = "; ".join(_total(n, r) for n, r in runs.items())
     baseline = (f" `before`: the sources at `{runs['before']['source']}` (commit "
                 f"{runs['before'].get('commit', '?')}), `after`: this checkout (commit "
                 f"{runs[names[-1]].get('commit', '?')}), each in its own process, one after the other."
@@ -169,7 +191,7 @@ def main() -> None:
           f"| case | episodes | envs x episodes | finishing step p50 / p90 / max | {head} |\n"
           f"|---|---|---|---|{'---|---|---|' * len(names)}\n" + "\n".join(rows) +
           f"\n\nMachine: {info['cpu']}, {info['cores']} cores, torch {info['torch']} "
-          f"({info['torch_threads']} threads), device {args.device}, {info['date']}.")
+          f"({args.threads} thread(s) per process), device {args.device}, {info['date']}.")
     print(md)
     if not args.quick:  # --quick only checks the script
         write_results("eval", payload, md)

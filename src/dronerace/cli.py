@@ -108,7 +108,8 @@ def _cmd_eval(args: argparse.Namespace) -> None:
                        device=args.device, seed=args.seed, episodes=args.episodes,
                        tracks_per_level=args.tracks_per_level, level=args.level, track=args.track,
                        preset=args.preset, overrides=args.overrides, record=args.record,
-                       without_obstacles=args.without_obstacles, ablate=args.ablate, mirror=args.mirror)
+                       without_obstacles=args.without_obstacles, ablate=args.ablate, mirror=args.mirror,
+                       jobs=args.jobs)
     print(f"report: {run_dir / 'report.html'}")
 
 
@@ -252,6 +253,9 @@ def build_parser() -> argparse.ArgumentParser:
                     help="keep N episodes per case for `dronerace replay` (RUN/replays/; default 0)")
     ev.add_argument("--threads", type=_int_in(1, 1024), default=1,
                     help="torch CPU threads (default 1: a second spin-waits beside any other busy process)")
+    ev.add_argument("--jobs", type=_int_in(1, 1024), default=1,
+                    help="worker processes flying the cases in parallel, each with --threads (default 1; "
+                         "2 on 2 cores halves a full suite; the results do not change)")
     ev.set_defaults(func=_cmd_eval)
 
     rp = sub.add_parser("replay", help="write a recorded episode (eval --record) as a self-contained HTML viewer")

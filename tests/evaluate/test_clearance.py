@@ -26,21 +26,23 @@ def _random_scene(n: int, p: int, g: torch.Generator) -> Scene:
     return s
 
 
-def _random_path(n: int, t: int, s: int, g: torch.Generator) -> tuple[torch.Tensor, torch.Tensor]:
+def _random_path(n: int, t: int, s: int, g: torch.Generator,
+                 speed: float = 1.0) -> tuple[torch.Tensor, torch.Tensor]:
     start = torch.rand(n, 1, 1, 3, generator=g) * 10 - 5
-    vel = torch.randn(n, 1, 1, 3, generator=g)
+    vel = torch.randn(n, 1, 1, 3, generator=g) * speed
     time = torch.arange(t * s, dtype=torch.float32).view(1, t, s, 1) * 0.04
     quat = torch.randn(n, t, s, 4, generator=g)
     return start + vel * time, quat / quat.norm(dim=-1, keepdim=True)
 
 
+@pytest.mark.parametrize("speed", [1.0, 60.0])  # m/s: the prune bounds a step's path by its box
 @pytest.mark.parametrize("seed", [0, 1, 2])
-def test_pruned_centre_equals_full(seed: int) -> None:
+def test_pruned_centre_equals_full(seed: int, speed: float) -> None:
     g = torch.Generator().manual_seed(seed)
     scene = _random_scene(6, 40, g)
-    pos, _ = _random_path(6, 1, 5, g)
+    pos, _ = _random_path(6, 1, 5, g, speed)
     got = step_centre_clearance(scene, pos[:, 0], nearest=3)
-    torch.testing.assert_close(got, signed_distance(scene, pos[:, 0], ground=True).amin(1))
+    assert torch.equal(got, signed_distance(scene, pos[:, 0], ground=True).amin(1))  # exact, not close
 
 
 @pytest.mark.parametrize("seed", [0, 1])

@@ -53,6 +53,17 @@ def test_figures_are_column_sized_pngs(tmp_path) -> None:
         assert 550 <= w <= 800, (entry.title, w)
 
 
+def test_paths_are_drawn_one_point_per_step_of_arc_length() -> None:
+    x = np.arange(8) * 0.125  # eight points 1/8 m apart on a line, exact in binary
+    line = np.stack([x, np.zeros(8)], 1)
+    assert plots._path_points(line, 0.25).tolist() == [0, 2, 4, 6, 7]  # the last one is always kept
+    assert plots._path_points(line[:7], 0.25).tolist() == [0, 2, 4, 6]
+    hover = np.zeros((50, 2))  # no arc length: the first and the last point
+    assert plots._path_points(hover, 0.25).tolist() == [0, 49]
+    zigzag = np.array([[0.0, 0.0], [0.3, 0.4], [0.0, 0.8], [0.3, 1.2]])  # 0.5 m legs
+    assert plots._path_points(zigzag, 0.25).tolist() == [0, 1, 2, 3]
+
+
 def test_violin_panels_and_success_overlay() -> None:
     success = [wilson_interval(9, 10), wilson_interval(4, 10)]
     values = {"safety_margin": [np.array([1.0, 2.0, 3.0]), np.array([0.5])],

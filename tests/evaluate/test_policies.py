@@ -6,7 +6,7 @@ import pytest
 import torch
 
 from dronerace.app.evaluate import _base_cfg, evaluate
-from dronerace.errors import DroneraceError
+from dronerace.errors import ConfigError, DroneraceError
 from dronerace.learn.checkpoint import list_checkpoints
 from dronerace.learn.train import train
 
@@ -65,13 +65,15 @@ class _Flat(torch.nn.Module):
         return torch.tanh(x @ self.w.T) - 1.0  # throttle -1: a drone that stays on the ground
 
 
-def test_training_env_runs_eager_unless_asked(camera_checkpoint: Path, tmp_path: Path) -> None:
+def test_training_env_runs_uncompiled_unless_asked(camera_checkpoint: Path, tmp_path: Path) -> None:
     state = torch.load(camera_checkpoint, weights_only=True)
     state["config"]["env"]["sim"]["compile"] = True  # as the shipped train presets
     path = tmp_path / "compiled.pt"
     torch.save(state, path)
     assert _base_cfg(str(path), None, []).sim.compile is False
-    assert _base_cfg(str(path), None, ["sim.compile=true"]).sim.compile is True
+    assert _base_cfg(str(path), None, ["sim.backend=torch", "sim.compile=true"]).sim.compile is True
+    with pytest.raises(ConfigError, match="compile: true applies to backend torch only"):
+        _base_cfg(str(path), None, ["sim.compile=true"])  # evaluation flies warp unless told
     assert _base_cfg(str(path), None, []).camera.width == 64  # the rest is the training env
 
 

@@ -26,17 +26,21 @@ from dronerace.env.terminations import Termination
 from dronerace.errors import DroneraceError
 from dronerace.evaluate.metrics import episode_metrics
 from dronerace.evaluate.policies import checkpoint_env_cfg, default_policy, policy_file, policy_label
+from dronerace.evaluate.pool import fly_cases
 from dronerace.evaluate.replay_html import write_replay_html
 from dronerace.evaluate.replays import REPLAY_DIR, save_replay, slug
 from dronerace.evaluate.report import FigureEntry, ReplayLink, build_report, format_summary_table
-from dronerace.evaluate.rollout import CaseRollout, check_case_memory, fly_case
+from dronerace.evaluate.rollout import CaseRollout, check_case_memory
 from dronerace.evaluate.stats import Proportion
 from dronerace.evaluate.suites import FULL, QUICK, Case, build_cases
 from dronerace.evaluate.summary import episode_rows, summarize_case, summarize_pool, write_episodes_csv
 from dronerace.evaluate.training import read_scalars
 from dronerace.learn.checkpoint import CHECKPOINT_DIR
 from dronerace.learn.shipped import shipped_names
+from dronerace.sim.config import Backend
 
+EVAL_SIM = {"backend": Backend.WARP, "compile": False}
+"""The physics settings every evaluation starts from (see :func:`_base_cfg`)."""
 DEFAULT_OUT = Path("runs")
 """Parent of the default run directories (``runs/eval-...``), relative to the working directory."""
 
@@ -46,7 +50,7 @@ def evaluate(suite: str = "all", policy: str | None = None, out_dir: Path | None
              tracks_per_level: int | None = None, level: int | None = None, track: str | None = None,
              preset: str | None = None, overrides: list[str] | None = None,
              progress: bool = True, record: int = 0, without_obstacles: bool = False,
-             ablate: bool = False, mirror: bool = False) -> Path:
+             ablate: bool = False, mirror: bool = False, jobs: int = 1) -> Path:
     """Evaluate a policy on a suite and write the run directory.
 
     Args:
@@ -75,6 +79,8 @@ def evaluate(suite: str = "all", policy: str | None = None, out_dir: Path | None
             (a diagnosis: which obstacle?).
         mirror: fly the track cases' mirror images (y -> -y), names ending in ``-mirror`` (a
             diagnosis: does the policy fly left turns as it flies right ones?).
+        jobs: worker processes flying cases in parallel (:mod:`dronerace.evaluate.pool`; the
+            results do not depend on it); 1 = this process alone.
 
     Returns:
         The run directory.
@@ -107,7 +113,7 @@ def evaluate(suite: str = "all", policy: str | None = None, out_dir: Path | None
                              f"{exc.strerror or clip(str(exc))}") from None
     try:
         return _evaluate_into(run_dir, cases, label, spec, preset, overrides, device, seed, quick, progress,
-                              record)
+                              record, jobs)
     except BaseException:
         if created and not any(run_dir.iterdir()):  # a failed evaluation leaves no empty folder behind
             run_dir.rmdir()
@@ -116,25 +122,19 @@ def evaluate(suite: str = "all", policy: str | None = None, out_dir: Path | None
 
 def _evaluate_into(run_dir: Path, cases: list[Case], label: str, spec: str, preset: str | None,
                    overrides: list[str] | None, device: str, seed: int, quick: bool, progress: bool,
-                   record: int) -> Path:
+                   record: int, jobs: int) -> Path:
     """The body of :func:`evaluate` once its run directory exists."""
     base = _base_cfg(spec, preset, overrides)
     for case in cases:  # every case's memory is checked before the first one flies
         check_case_memory(case, base, device, record)
 
     t0 = time.perf_counter()
-    rollouts: list[CaseRollout] = []
     with tqdm(total=sum(c.episodes for c in cases), unit="ep", disable=not progress,
               desc="eval") as bar:
-        flown: dict[Case, CaseRollout] = {}
-        for case in cases:
-            bar.set_postfix_str(case.name)
-            key = replace(case, name="", suite="")  # a track in two suites is flown once
-            if key not in flown:
-                flown[key] = fly_case(case, spec, base, device, bar.update, record)
-            else:
-                bar.update(case.episodes)
-            rollouts.append(replace(flown[key], case=case))
+        if jobs > 1:
+            bar.set_postfix_str(f"{jobs} jobs")
+        rollouts = fly_cases(cases, spec, base, device, jobs, bar.update, record,
+                             lambda case: bar.set_postfix_str(case.name))
     wall_s = time.perf_counter() - t0
 
     summary, all_rows = _summarize(rollouts, label, spec, device, seed, quick)
@@ -167,15 +167,17 @@ def _write_replays(run_dir: Path, rollouts: list[CaseRollout], spec: str) -> lis
 def _base_cfg(spec: str, preset: str | None, overrides: list[str] | None) -> EnvCfg:
     """The env a policy flies in: a preset, else a checkpoint's own training env, else ``state``.
 
-    A training env's ``sim.compile`` is reset to false: compiling is a training-speed setting
-    (bit-identical physics) that would recompile for every case size here; ``sim.compile=true``
-    on the command line turns it back on.
+    The physics runs on the Warp backend, uncompiled (:data:`EVAL_SIM`): evaluation flies batches
+    of about 100 envs that shrink as envs finish, where the eager torch step pays its per-op
+    overhead at every one of ~30 ops and a compiled one would recompile for every batch size;
+    Warp is one launch per step and bit-identical to the torch step on the CPU
+    (docs/simulator.md). ``sim.backend=torch`` on the command line turns it back (with
+    ``sim.compile=true``, compiled).
     """
     trained = checkpoint_env_cfg(spec) if preset is None else None
-    if trained is None:
-        return load_env_cfg(preset or "state", overrides)
-    trained.sim.compile = False
-    return update(trained, parse_overrides(list(overrides or [])), "command line")
+    cfg = load_env_cfg(preset or "state") if trained is None else trained
+    cfg.sim = replace(cfg.sim, **EVAL_SIM)
+    return update(cfg, parse_overrides(list(overrides or [])), "command line")
 
 
 def _summarize(rollouts: list[CaseRollout], label: str, spec: str, device: str, seed: int,

@@ -52,6 +52,9 @@ STYLE = {"font.size": 7, "axes.titlesize": 7, "axes.labelsize": 7, "xtick.labels
          "ytick.labelsize": 6, "legend.fontsize": 6, "lines.linewidth": 0.8,
          "axes.spines.top": False, "axes.spines.right": False}
 SPEED_CMAP = "viridis"
+PATH_STEP_M = 0.25
+"""m of path between drawn trajectory points (at :data:`COLUMN_IN` and :data:`DPI`, a 40 m track
+is about 17 px per m: 4 px)."""
 
 METRIC_LABELS = {
     "safety_margin": "safety margin [m]",
@@ -459,13 +462,24 @@ def _draw_paths(ax, trajectories: Sequence[Trajectory], i: int, j: int, norm: No
         p = t.pos_w.numpy()
         if p.shape[0] < 2:
             continue
-        seg = np.stack([p[:-1][:, [i, j]], p[1:][:, [i, j]]], axis=1)
+        keep = _path_points(p[:, [i, j]], PATH_STEP_M)
+        q = p[keep][:, [i, j]]
+        seg = np.stack([q[:-1], q[1:]], axis=1)
         lc = LineCollection(seg, cmap=SPEED_CMAP, norm=norm, linewidths=0.9, alpha=0.9, zorder=7)
-        lc.set_array(t.speed.numpy()[1:])
+        lc.set_array(t.speed.numpy()[keep[1:]])
         ax.add_collection(lc)
         ax.plot(p[-1, i], p[-1, j], "x" if t.termination else ".", color="k", markersize=2.5,
                 zorder=8)
     ax.autoscale_view()
+
+
+def _path_points(p: np.ndarray, step: float) -> np.ndarray:
+    """Indices of the points of a (K, 2) path drawn: the first, then the first point of each
+    further ``step`` of arc length, and the last (at 250 Hz a lap is thousands of points, and
+    matplotlib pays per segment: a figure of 100 laps took 12 s)."""
+    arc = np.concatenate(([0.0], np.cumsum(np.hypot(*np.diff(p, axis=0).T))))
+    first = np.flatnonzero(np.diff(np.floor(arc / step), prepend=-1.0) > 0)
+    return first if first[-1] == len(p) - 1 else np.append(first, len(p) - 1)
 
 
 def _speed_colorbar(fig: Figure, axes: list, norm: Normalize) -> None:

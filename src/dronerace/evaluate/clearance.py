@@ -12,8 +12,9 @@ primitive (obstacles and gates) and the ground:
   ``centre - reach <= body <= centre`` at every pose, so a step whose centre minimum exceeds the
   episode's centre minimum by more than ``reach`` cannot be the episode's body minimum.
 
-The centre query is pruned too: a point p is at least ``|p - c| - r`` away from a primitive of
-centre c and bounding radius r (the primitive lies inside that sphere). The exact query runs on
+The centre query is pruned too: a step's points lie within ``e`` of the centre m of their bounding
+box (e: half its diagonal), so each is at least ``|m - c| - e - r`` away from a primitive of centre
+c and bounding radius r (the primitive lies inside that sphere). The exact query runs on
 the K primitives with the smallest such bound over the step; the result is exact whenever it is
 no larger than the (K+1)-th smallest bound, which no other primitive can beat. Envs where that
 certificate fails are recomputed against the whole scene.
@@ -26,11 +27,12 @@ import math
 import torch
 from torch import Tensor
 
+from dronerace.world._geom import norm3
 from dronerace.world.config import DroneBox
 from dronerace.world.distance import drone_clearance, signed_distance
 from dronerace.world.scene import Scene
 
-NEAREST = 8
+NEAREST = 12
 """K: primitives per env measured exactly by the pruned centre query."""
 CHUNK_STEPS = 512
 """env steps per exact box-clearance batch (S poses each)."""
@@ -49,7 +51,9 @@ def step_centre_clearance(scene: Scene, pos_w: Tensor, nearest: int = NEAREST) -
     """
     if scene.num_prims <= nearest:
         return signed_distance(scene, pos_w, ground=True).amin(1)
-    gap = (pos_w.unsqueeze(2) - scene.pos_w.unsqueeze(1)).norm(dim=-1).amin(1)  # (N, P)
+    lo, hi = pos_w.amin(1), pos_w.amax(1)  # the step's path lies in this box: within `spread` of `mid`
+    mid, spread = (lo + hi) * 0.5, norm3(hi - lo) * 0.5
+    gap = norm3(mid.unsqueeze(1) - scene.pos_w) - spread.unsqueeze(1)  # (N, P), <= every substep's
     lower = (gap - scene.bounding_radius()).masked_fill(~scene.active, math.inf)
     bound, idx = lower.topk(nearest + 1, dim=1, largest=False)
     centre = signed_distance(_gather(scene, idx[:, :nearest]), pos_w, ground=True).amin(1)
