@@ -28,7 +28,8 @@ SOURCES = {
     "shipped_hard_seed1": "policies/eval/shipped-hard-seed1.json",
     "shipped_hard_seed2": "policies/eval/shipped-hard-seed2.json",
     "scripted_levels": "policies/eval/scripted-levels.json",
-    "scripted_suites": "benchmarks/results/eval_scripted.json",  # the scripted pilot's full suites
+    "scripted_tracks": "policies/eval/scripted-tracks.json",
+    "scripted_hard": "policies/eval/scripted-hard.json",
     "stage1": "benchmarks/results/train_curve.json",  # the `state --seed 0` run (stage 1)
     "shipped_hard_mirror": "policies/eval/shipped-hard-mirror.json",
     "shipped_hard_gates_only": "policies/eval/shipped-hard-gates-only.json",
@@ -109,9 +110,9 @@ def stage_compute() -> list[dict]:
 def results_table() -> str:
     """Paper vs shipped vs scripted baseline, with the goals (README.md and policies/README.md)."""
     lv, tr, hd = cases(load("shipped_levels")), cases(load("shipped_tracks")), load("shipped_hard")
-    sc_lv, sc = cases(load("scripted_levels")), load("scripted_suites")
-    sc_rate = sc["success"]
-    sc_n = {c["case"]: c["episodes"] for c in sc["cases"]}
+    sc_lv, sc_tr = cases(load("scripted_levels")), cases(load("scripted_tracks"))
+    sc_rate = {t: c["success"]["rate"] for t, c in sc_tr.items()}
+    sc_pool = load("scripted_hard")["pools"][0]["success"]
     rows = []
     for lvl in (1, 2, 3, 4):
         c, key = lv[f"level-{lvl}"], f"level-{lvl}"
@@ -122,13 +123,10 @@ def results_table() -> str:
     pool = hd["pools"][0]["success"]
     by_track = ", ".join(f"{c['case']} {c['success']['successes']}" for c in hd["cases"] if c["success"]["successes"])
     seeds = " and ".join(str(load(f"shipped_hard_seed{s}")["pools"][0]["success"]["successes"]) for s in (1, 2))
-    hard_names = [c["case"] for c in hd["cases"]]
-    sc_hard = sum(round(sc_rate[t] * sc_n[t]) for t in hard_names)
-    sc_trials = sum(sc_n[t] for t in hard_names)
     rows.append(("hard tracks, pooled", PAPER["hard"],
                  f"**{pool['rate']:.2f}** ({pool['successes']} of {pool['trials']}: {by_track}; "
                  f"spawn seeds 1 and 2: {seeds} of {pool['trials']})",
-                 f"{sc_hard / sc_trials:.2f} ({sc_hard} of {sc_trials})", _goal("hard", pool["rate"])))
+                 f"{sc_pool['rate']:.2f} ({sc_pool['successes']} of {sc_pool['trials']})", _goal("hard", pool["rate"])))
     free = [tr[t]["success"]["rate"] for t in FREE_TRACKS]
     must, stretch = GOALS["free"]
     rows.append(("obstacle-free named tracks", PAPER["free"], ", ".join(f"{t} {r:.2f}" for t, r in zip(FREE_TRACKS, free)),
