@@ -82,3 +82,42 @@ def test_the_oracle_flags_each_kind_of_defect(tmp_path: Path, monkeypatch, plant
     assert plant in verdict.defects, verdict
     clean = harness.execute(Case("test", "planted", {"in/track.yaml": b"name: a\n"}, {"plant": "none"}), tmp_path)
     assert clean.defects == [], clean
+
+
+@pytest.mark.parametrize("started, rewrites, broken", [
+    (False, "config.yaml", "a refused resume leaves the run's files as they were (changed: config.yaml)"),
+    (True, "config.yaml", None),  # it trained, then failed: its config and logs may change
+    (True, "checkpoints/model_000001.pt", "a failed resume never rewrites a checkpoint it had"),
+])
+def test_the_oracle_judges_a_failed_resume_by_whether_it_started(tmp_path: Path, monkeypatch, started: bool,
+                                                                 rewrites: str, broken: str | None) -> None:
+    """A resume that exits 2 before training must leave every file; one that trained and then
+    diverged may log, never rewrite a checkpoint it had (the fuzzer's first rule flagged both)."""
+    import json
+
+    import torch
+
+    import dronerace.cli
+
+    run = tmp_path / "in" / "run"
+    (run / "checkpoints").mkdir(parents=True)
+    torch.save({"w": torch.zeros(2)}, run / "checkpoints" / "model_000001.pt")
+    (run / "config.yaml").write_text("num_envs: 4\n")
+    (run / "meta.json").write_text(json.dumps({"starts": [{"iteration": 0}]}))
+
+    def fake_main(argv):
+        if started:
+            (run / "meta.json").write_text(json.dumps({"starts": [{"iteration": 0}, {"iteration": 1}]}))
+        target = run / rewrites
+        if target.suffix == ".pt":
+            torch.save({"w": torch.ones(2)}, target)
+        else:
+            target.write_text("num_envs: 8\n")
+        return 2
+
+    monkeypatch.setattr(dronerace.cli, "main", fake_main)
+    outcome = entries.cli(Case("run_dir", "cli", {}, {"argv": ["train", "--resume", "../in/run"], "run": "in/run"}),
+                          tmp_path)
+    assert outcome.status == "refused"
+    found = [b for b in outcome.broken if "resume" in b]
+    assert len(found) == (broken is not None) and all(broken in b for b in found)

@@ -94,6 +94,7 @@ def cli(case: Case, where: Path) -> Outcome:
     interrupt = case.args.get("interrupt")
     resumed = where / case.args["run"] if "run" in case.args else None
     kept = _run_files(resumed) if resumed is not None else {}
+    starts = _starts(resumed) if resumed is not None else 0
     rc = _interrupted(main, argv, interrupt) if interrupt else main(argv)
     broken: list[str] = []
     run = new_run if new_run is not None else resumed
@@ -101,7 +102,11 @@ def cli(case: Case, where: Path) -> Outcome:
         broken += _run_rules(run, rc, kept)
     if resumed is not None and rc == 2:
         changed = sorted(k for k, v in _run_files(resumed).items() if kept.get(k) != v)
-        if changed:
+        if _starts(resumed) > starts:  # it trained, then failed (diverged): its log and config may change
+            changed = [k for k in changed if k in kept and k.startswith("checkpoints/")]
+            if changed:
+                broken.append(f"a failed resume never rewrites a checkpoint it had (changed: {', '.join(changed[:4])})")
+        elif changed:
             broken.append(f"a refused resume leaves the run's files as they were (changed: {', '.join(changed[:4])})")
     if "replay_file" in case.args and rc == 0:
         broken += rules.replay_rules(where / case.args["replay_file"])
@@ -134,6 +139,16 @@ def _run_files(run: Path) -> dict[str, bytes]:
         return {}
     return {str(p.relative_to(run)): p.read_bytes() for p in run.rglob("*")
             if p.is_file() and p.name != ".lock" and not p.name.startswith("meta.json") and "tb" not in p.parts}
+
+
+def _starts(run: Path) -> int:
+    """How many times a run directory's training started (its meta.json's ``starts``; 0 if unreadable)."""
+    import json
+
+    try:
+        return len(json.loads((run / "meta.json").read_text())["starts"])
+    except (OSError, ValueError, KeyError, TypeError):
+        return 0
 
 
 def _run_rules(run: Path, rc: int, kept: dict[str, bytes]) -> list[str]:

@@ -261,7 +261,7 @@ def test_diverging_run_stops_with_a_clear_error_and_keeps_its_last_finite_checkp
 
     monkeypatch.setattr(RandomizingRunner, "iterate", poisoned)
     with pytest.raises(DroneraceError, match=r"diverged at iteration 4: Loss/value = nan, parameter .* are not "
-                                             r"finite; saved the last finite iteration \(3\)"):
+                                             r"finite; the last finite iteration \(3\) is saved in"):
         _run(tmp_path, "nan", tiny + ["run.iterations=8", "run.save_interval=1", "run.keep_checkpoints=2"])
     kept = list_checkpoints(tmp_path / "nan")
     assert [p.name for p in kept] == ["model_000002.pt", "model_000003.pt"]
@@ -269,6 +269,30 @@ def test_diverging_run_stops_with_a_clear_error_and_keeps_its_last_finite_checkp
     assert all(bool(torch.isfinite(t).all()) for t in state["actor_state_dict"].values())
     lines = (tmp_path / "nan" / "progress.jsonl").read_text().splitlines()
     assert [json.loads(ln)["iteration"] for ln in lines] == [1, 2, 3]  # the NaN iteration is not logged
+
+
+def test_a_resume_that_diverges_at_once_leaves_the_checkpoint_it_resumed_from_alone(
+        tmp_path: Path, tiny: list[str], monkeypatch: pytest.MonkeyPatch) -> None:
+    """Found by the run-directory fuzzer: a resume that diverged in its first iteration rewrote
+    model_000002.pt (the last finite iteration is the one it resumed from, on disk already)."""
+    from dronerace.learn.runner import RandomizingRunner
+
+    run = _run(tmp_path, "r", tiny + ["run.iterations=2", "run.save_interval=1"])
+    path = run / "checkpoints" / "model_000002.pt"
+    before, mtime = path.read_bytes(), path.stat().st_mtime_ns
+    iterate = RandomizingRunner.iterate
+
+    def poisoned(self):
+        stats = iterate(self)
+        stats.losses["value"] = float("nan")
+        return stats
+
+    monkeypatch.setattr(RandomizingRunner, "iterate", poisoned)
+    with pytest.raises(DroneraceError, match=r"diverged at iteration 3: .* the last finite iteration \(2\) is saved "
+                                             r"in .*model_000002\.pt"):
+        train("state", ["run.iterations=4"], resume=run, env_factory=fake_factory())
+    assert path.read_bytes() == before and path.stat().st_mtime_ns == mtime
+    assert [p.name for p in list_checkpoints(run)] == ["model_000001.pt", "model_000002.pt"]
 
 
 def test_a_run_directory_in_use_is_refused(tmp_path: Path, tiny: list[str]) -> None:

@@ -218,6 +218,9 @@ class _Session:
             if self.runner.is_distributed:
                 self.runner.alg.broadcast_parameters()
         self.snapshot = self._checkpoint()
+        self._on_disk = self.snapshot["iter"] if state is not None else None
+        """the iteration whose checkpoint file holds :attr:`snapshot` already (the one resumed from,
+        or the last one :meth:`_save` wrote): saving it again would rewrite that file for nothing."""
 
     def _curriculum(self, state: dict | None) -> DensityCurriculum | None:
         """The density curriculum (resumed at the checkpoint's level), applied to the env; None when off."""
@@ -304,12 +307,12 @@ class _Session:
         return self.run_dir
 
     def _diverged(self, what: str) -> str:
-        """The message of a diverged run, whose last finite iteration :meth:`_save` just wrote."""
+        """The message of a diverged run, whose last finite iteration :meth:`_save` just saved."""
         path = clip(str(checkpoint_path(self.run_dir, self.snapshot["iter"])))  # a run directory can be long
         analytic = self.cfg.analytic.enabled  # its learning rate is its own, and fixed
         field, rate = ("analytic", self.cfg.analytic.learning_rate) if analytic else ("ppo", self.cfg.ppo.learning_rate)
         return (f"training diverged at iteration {self.runner.current_learning_iteration}: {what} not finite; "
-                f"saved the last finite iteration ({self.snapshot['iter']}) to {path}. --resume keeps the "
+                f"the last finite iteration ({self.snapshot['iter']}) is saved in {path}. --resume keeps the "
                 f"learning rate and would diverge again: start a new run from that checkpoint with a lower one, "
                 f"e.g. dronerace train --config {clip(str(self.run_dir / 'config.yaml'))} policy.warm_start={path} "
                 f"{field}.learning_rate={rate / 3:.3g}" + ("" if analytic else " (or ppo.schedule=adaptive)"))
@@ -345,9 +348,13 @@ class _Session:
         return state
 
     def _save(self) -> None:
-        if not self.main:
+        """Write :attr:`snapshot`, unless its iteration's checkpoint holds it already (a resume that
+        diverges or is interrupted before its first iteration leaves the file it resumed from alone)."""
+        path = checkpoint_path(self.run_dir, self.snapshot["iter"])
+        if not self.main or (self._on_disk == self.snapshot["iter"] and path.is_file()):
             return
-        atomic_save(self.snapshot, checkpoint_path(self.run_dir, self.snapshot["iter"]))
+        atomic_save(self.snapshot, path)
+        self._on_disk = self.snapshot["iter"]
         prune_checkpoints(self.run_dir, self.cfg.run.keep_checkpoints)
 
     def _restore(self, state: dict) -> None:
