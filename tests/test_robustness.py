@@ -119,5 +119,9 @@ def test_the_oracle_judges_a_failed_resume_by_whether_it_started(tmp_path: Path,
     outcome = entries.cli(Case("run_dir", "cli", {}, {"argv": ["train", "--resume", "../in/run"], "run": "in/run"}),
                           tmp_path)
     assert outcome.status == "refused"
+    assert entries._starts(run) == 1 + started
+    (tmp_path / "deep").mkdir()
+    (tmp_path / "deep" / "meta.json").write_text("[" * 100_000 + "]" * 100_000)  # as the fuzzer damages it
+    assert entries._starts(tmp_path / "deep") == 0
     found = [b for b in outcome.broken if "resume" in b]
     assert len(found) == (broken is not None) and all(broken in b for b in found)

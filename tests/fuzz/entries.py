@@ -147,7 +147,7 @@ def _starts(run: Path) -> int:
 
     try:
         return len(json.loads((run / "meta.json").read_text())["starts"])
-    except (OSError, ValueError, KeyError, TypeError):
+    except (OSError, ValueError, KeyError, TypeError, RecursionError):  # the fuzzer damages meta.json too
         return 0
 
 
