@@ -23,6 +23,8 @@ import yaml
 ROOT = Path(__file__).resolve().parent.parent
 SOURCES = {
     "shipped_levels": "policies/eval/shipped-levels.json",
+    "shipped_levels_seed1": "policies/eval/shipped-levels-seed1.json",
+    "shipped_levels_seed2": "policies/eval/shipped-levels-seed2.json",
     "shipped_tracks": "policies/eval/shipped-tracks.json",
     "shipped_hard": "policies/eval/shipped-hard.json",
     "shipped_hard_seed1": "policies/eval/shipped-hard-seed1.json",
@@ -113,11 +115,14 @@ def results_table() -> str:
     sc_lv, sc_tr = cases(load("scripted_levels")), cases(load("scripted_tracks"))
     sc_rate = {t: c["success"]["rate"] for t, c in sc_tr.items()}
     sc_pool = load("scripted_hard")["pools"][0]["success"]
+    seeds = [lv] + [cases(load(f"shipped_levels_seed{s}")) for s in (1, 2)]
     rows = []
     for lvl in (1, 2, 3, 4):
-        c, key = lv[f"level-{lvl}"], f"level-{lvl}"
-        rate = c["success"]["rate"]
-        shipped = f"**{rate:.2f}** [{c['success']['ci_low']:.2f}, {c['success']['ci_high']:.2f}]"
+        key = f"level-{lvl}"
+        per_seed = [s[key]["success"] for s in seeds]
+        rate = sum(p["successes"] for p in per_seed) / sum(p["trials"] for p in per_seed)
+        each = ", ".join(f"{p['rate']:.2f}" for p in per_seed)
+        shipped = f"**{rate:.2f}** (seeds 0, 1, 2: {each})"
         rows.append((f"level {lvl} success", PAPER[key], shipped, f"{sc_lv[key]['success']['rate']:.2f}",
                      _goal(key, rate)))
     pool = hd["pools"][0]["success"]
