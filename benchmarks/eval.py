@@ -180,7 +180,8 @@ def main() -> None:
                 if "before" in runs else "")
     cmd = "python benchmarks/eval.py" + (" --quick" if args.quick else "") + (
         f" --policy {args.policy}" if args.policy != "shipped" else "") + (
-        " --baseline OLD/src" if "before" in runs else "")
+        " --baseline OLD/src" if "before" in runs else "") + (f" --jobs {args.jobs}" if args.jobs > 1 else "") + (
+        f" --threads {args.threads}" if args.threads != 1 else "")
     md = (f"## eval\n\n`{cmd}`: `dronerace eval --suite {args.suite}"
           f"{' --quick' if args.quick else ''} --policy {args.policy}` end to end (rollouts, exact "
           f"clearances, figures, report; a case flown by two suites runs once).{baseline} {totals}.\n\n"
