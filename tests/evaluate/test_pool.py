@@ -66,6 +66,15 @@ def test_parallel_cases_that_do_not_fit_together_are_refused_before_any_flies(mo
         fly_cases(_cases(), "scripted", _base_cfg("scripted", None, None), "cpu", 2)
 
 
+def test_a_worker_that_dies_is_a_clear_error_not_a_hang(tmp_path, monkeypatch) -> None:
+    (tmp_path / "dies_in_worker.py").write_text(
+        "import os\n\ndef act(obs):\n    os._exit(9)  # as the kernel's out-of-memory killer ends a process\n")
+    monkeypatch.syspath_prepend(str(tmp_path))  # spawned workers get this process's sys.path
+    cases = _cases()[:2]
+    with pytest.raises(DroneraceError, match=r"a worker process died while flying case .* give fewer --jobs"):
+        fly_cases(cases, "dies_in_worker:act", _base_cfg("scripted", None, None), "cpu", 2)
+
+
 def test_evaluation_flies_warp_physics_unless_told_and_gets_the_torch_steps_results() -> None:
     assert _base_cfg("scripted", None, None).sim.backend is Backend.WARP
     shipped = _base_cfg("shipped", None, None).sim

@@ -5,7 +5,8 @@ policy acts deterministically, so a case flown in a worker gives the same
 :class:`~dronerace.evaluate.rollout.CaseRollout` as in the main process, bit for bit (tested);
 workers change only the wall time. Each worker is a fresh (spawned) interpreter with the main
 process's torch thread count; it ignores Ctrl-C, which the main process handles by terminating
-the pool. A case flown by two suites (``--suite all``) is flown once.
+the workers, and a worker that dies (killed, out of memory) is a clear error, not a hang. A case
+flown by two suites (``--suite all``) is flown once.
 """
 
 from __future__ import annotations
@@ -15,6 +16,8 @@ import pickle
 import queue
 import signal
 from collections.abc import Callable
+from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
+from concurrent.futures.process import BrokenProcessPool
 from dataclasses import replace
 
 import torch
@@ -80,24 +83,37 @@ def _fly_parallel(cases: list[Case], policy_spec: str, base: EnvCfg, device: str
     progress = ctx.Queue()
     # the longest cases first (random levels: ten episodes per env), so no worker starts one last
     order = sorted(cases, key=lambda c: c.episodes_per_env * c.timeout_s, reverse=True)
-    pool = ctx.Pool(jobs, initializer=_init_worker, initargs=(progress, torch.get_num_threads()))
+    pool = ProcessPoolExecutor(jobs, mp_context=ctx, initializer=_init_worker,
+                               initargs=(progress, torch.get_num_threads()))
     try:
-        pending = {c: pool.apply_async(_fly_in_worker, (c, policy_spec, base, device, record)) for c in order}
+        pending = {pool.submit(_fly_in_worker, c, policy_spec, base, device, record): c for c in order}
         flown: dict[Case, CaseRollout] = {}
         while pending:
-            try:
-                on_progress(progress.get(timeout=_POLL_S))
-            except queue.Empty:
-                pass
-            for case in [c for c, result in pending.items() if result.ready()]:
-                flown[case] = pickle.loads(pending.pop(case).get())  # a worker's error is raised here
-        while not progress.empty():
-            on_progress(progress.get())
-        pool.close()
+            done, _ = wait(pending, timeout=_POLL_S, return_when=FIRST_COMPLETED)
+            _drain(progress, on_progress)
+            for future in done:
+                case = pending.pop(future)
+                try:
+                    flown[case] = pickle.loads(future.result())  # a worker's own error is raised here
+                except BrokenProcessPool:
+                    raise DroneraceError(f"a worker process died while flying case {case.name} (killed, or out "
+                                         "of memory?); give fewer --jobs") from None
+        _drain(progress, on_progress)
         return flown
     finally:
-        pool.terminate()  # on an error or Ctrl-C, the other cases stop at once
-        pool.join()
+        pool.shutdown(wait=False, cancel_futures=True)
+        for child in mp.active_children():  # on an error or Ctrl-C, the other cases stop at once
+            child.terminate()
+            child.join()
+
+
+def _drain(progress: mp.Queue, on_progress: Callable[[int], None]) -> None:
+    """Pass on every episode count the workers have reported so far."""
+    while True:
+        try:
+            on_progress(progress.get_nowait())
+        except queue.Empty:
+            return
 
 
 def _init_worker(progress: mp.Queue, threads: int) -> None:
