@@ -72,8 +72,8 @@ def test_a_diverged_optimizer_or_value_normalizer_is_never_saved_as_finite(
         return stats
 
     monkeypatch.setattr(RandomizingRunner, "iterate", poisoned)
-    with pytest.raises(DroneraceError, match=rf"diverged at iteration 3: {named} is not finite; saved the last "
-                                             r"finite iteration \(2\)") as err:
+    with pytest.raises(DroneraceError, match=rf"diverged at iteration 3: {named} is not finite; the last "
+                                             r"finite iteration \(2\) is saved in") as err:
         _run(tmp_path, "nan", tiny + ["run.iterations=6", "run.save_interval=1"])
     monkeypatch.undo()
     run = tmp_path / "nan"
