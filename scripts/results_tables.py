@@ -115,11 +115,11 @@ def results_table() -> str:
     sc_lv, sc_tr = cases(load("scripted_levels")), cases(load("scripted_tracks"))
     sc_rate = {t: c["success"]["rate"] for t, c in sc_tr.items()}
     sc_pool = load("scripted_hard")["pools"][0]["success"]
-    seeds = [lv] + [cases(load(f"shipped_levels_seed{s}")) for s in (1, 2)]
+    level_seeds = [lv] + [cases(load(f"shipped_levels_seed{s}")) for s in (1, 2)]
     rows = []
     for lvl in (1, 2, 3, 4):
         key = f"level-{lvl}"
-        per_seed = [s[key]["success"] for s in seeds]
+        per_seed = [s[key]["success"] for s in level_seeds]
         rate = sum(p["successes"] for p in per_seed) / sum(p["trials"] for p in per_seed)
         each = ", ".join(f"{p['rate']:.2f}" for p in per_seed)
         shipped = f"**{rate:.2f}** (seeds 0, 1, 2: {each})"

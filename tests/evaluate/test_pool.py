@@ -66,6 +66,22 @@ def test_parallel_cases_that_do_not_fit_together_are_refused_before_any_flies(mo
         fly_cases(_cases(), "scripted", _base_cfg("scripted", None, None), "cpu", 2)
 
 
+def test_the_pool_stops_only_its_own_workers(monkeypatch) -> None:
+    """A caller's own child process survives an evaluation with --jobs (the pool once terminated
+    every child of the main process)."""
+    import multiprocessing as mp
+    import time
+
+    mine = mp.get_context("spawn").Process(target=time.sleep, args=(60,))
+    mine.start()
+    try:
+        fly_cases(_cases()[:2], "scripted", _base_cfg("scripted", None, None), "cpu", 2)
+        assert mine.is_alive()
+    finally:
+        mine.terminate()
+        mine.join()
+
+
 def test_a_worker_that_dies_is_a_clear_error_not_a_hang(tmp_path, monkeypatch) -> None:
     (tmp_path / "dies_in_worker.py").write_text(
         "import os\n\ndef act(obs):\n    os._exit(9)  # as the kernel's out-of-memory killer ends a process\n")

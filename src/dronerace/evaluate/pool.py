@@ -83,6 +83,7 @@ def _fly_parallel(cases: list[Case], policy_spec: str, base: EnvCfg, device: str
     progress = ctx.Queue()
     # the longest cases first (random levels: ten episodes per env), so no worker starts one last
     order = sorted(cases, key=lambda c: c.episodes_per_env * c.timeout_s, reverse=True)
+    others = set(mp.active_children())  # a caller's own child processes, which must be left alone
     pool = ProcessPoolExecutor(jobs, mp_context=ctx, initializer=_init_worker,
                                initargs=(progress, torch.get_num_threads()))
     try:
@@ -102,7 +103,7 @@ def _fly_parallel(cases: list[Case], policy_spec: str, base: EnvCfg, device: str
         return flown
     finally:
         pool.shutdown(wait=False, cancel_futures=True)
-        for child in mp.active_children():  # on an error or Ctrl-C, the other cases stop at once
+        for child in set(mp.active_children()) - others:  # on an error or Ctrl-C, the other cases stop at once
             child.terminate()
             child.join()
 
