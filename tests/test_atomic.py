@@ -116,3 +116,28 @@ def test_name_max_is_255_where_the_file_system_cannot_say(tmp_path: Path, monkey
         assert len(os.fsencode(tmp.name)) == 255
         tmp.write_bytes(b"graph")
     assert os.listdir(tmp_path) == [name]
+
+
+
+def test_interrupt_right_after_the_temporary_file_is_made_leaves_nothing(tmp_path: Path, monkeypatch) -> None:
+    """A Ctrl-C that lands the moment the temporary file exists, before its name is back in the writer's
+    hands (the window the interrupt fuzzer hit: ``mkstemp`` made the file, the interrupt came before it
+    returned, and a ``.model_000003.pt.*.tmp.pt`` stayed behind) still interrupts and leaves no file."""
+    import signal
+
+    real_open = os.open
+
+    def open_then_interrupted(file, flags, *args, **kwargs):
+        fd = real_open(file, flags, *args, **kwargs)
+        if flags & os.O_CREAT and ".tmp" in os.fspath(file):
+            os.kill(os.getpid(), signal.SIGINT)  # KeyboardInterrupt at the next bytecode
+        return fd
+
+    monkeypatch.setattr(os, "open", open_then_interrupted)
+    previous = signal.signal(signal.SIGINT, signal.default_int_handler)
+    try:
+        with pytest.raises(KeyboardInterrupt):
+            write_atomic(tmp_path / "model_000003.pt", b"state")
+    finally:
+        signal.signal(signal.SIGINT, previous)
+    assert os.listdir(tmp_path) == []

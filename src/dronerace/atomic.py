@@ -14,9 +14,10 @@ from __future__ import annotations
 
 import errno
 import os
-import tempfile
+import secrets
+import string
 from collections.abc import Callable, Iterator
-from contextlib import contextmanager
+from contextlib import contextmanager, suppress
 from pathlib import Path
 from typing import BinaryIO
 
@@ -82,7 +83,8 @@ def check_suffix(path: Path | str, suffixes: tuple[str, ...], option: str, what:
 NAME_MAX = 255
 """The longest file name (one path component, in bytes) of the common file systems (ext4, xfs, btrfs,
 tmpfs): :func:`name_max` where the file system cannot be asked."""
-_RANDOM = 8  # the characters tempfile.mkstemp puts between its prefix and suffix
+_RANDOM = 8  # the random characters between a temporary name's prefix and suffix (as tempfile's)
+_ALPHABET = string.ascii_lowercase + string.digits + "_"
 _SUFFIX_MAX = 32  # a longer "suffix" (``a.<240 characters>``) is no format's: such a name is cut as a whole
 
 
@@ -107,7 +109,7 @@ def _cut(text: str, limit: int) -> str:
 
 
 def _temp_affixes(name: str, limit: int) -> tuple[str, str]:
-    """The ``mkstemp`` prefix and suffix of a temporary file for the destination ``name``:
+    """The prefix and suffix of a temporary file for the destination ``name``:
     ``.<name>.`` and ``.tmp<suffix>``, where a long name's stem is cut (its suffix kept) so that the
     whole temporary name is at most ``limit`` bytes (:func:`name_max`)."""
     suffix = Path(name).suffix
@@ -130,9 +132,13 @@ def temp_glob(pattern: str, folder: Path) -> str:
     return f"{prefix}*.tmp*"
 
 
-def temp_file(path: Path) -> Path:
-    """A new empty file (mode 0600) beside ``path`` under a temporary name: ``.<name>.<random>.tmp<suffix>``,
-    cut to the folder's limit (:func:`name_max`, bytes) and found by :func:`temp_glob`.
+@contextmanager
+def temp_beside(path: Path) -> Iterator[Path]:
+    """A new empty file (mode 0600) beside ``path`` under a temporary name, ``.<name>.<random>.tmp<suffix>``
+    (cut to the folder's limit, :func:`name_max`, bytes; found by :func:`temp_glob`), removed when the
+    block ends however it ends (nothing to remove once the block renamed it away). The name is the
+    caller's before the file exists, so a Ctrl-C at any point leaves no file behind (``mkstemp``
+    makes the file first and hands its name over after: an interrupt in between left it).
 
     Raises:
         OSError: ``path``'s own name is over the limit (ENAMETOOLONG: a rename onto it would fail
@@ -142,38 +148,41 @@ def temp_file(path: Path) -> Path:
     if len(os.fsencode(path.name)) > limit:
         raise OSError(errno.ENAMETOOLONG, os.strerror(errno.ENAMETOOLONG), str(path))
     prefix, suffix = _temp_affixes(path.name, limit)
-    fd, name = tempfile.mkstemp(dir=path.parent, prefix=prefix, suffix=suffix)
-    os.close(fd)
-    return Path(name)
+    tmp = None
+    try:
+        while tmp is None:
+            tmp = path.parent / f"{prefix}{''.join(secrets.choice(_ALPHABET) for _ in range(_RANDOM))}{suffix}"
+            try:
+                os.close(os.open(tmp, os.O_WRONLY | os.O_CREAT | os.O_EXCL, 0o600))
+            except FileExistsError:  # another writer's file, never ours to remove
+                tmp = None
+        yield tmp
+    finally:
+        if tmp is not None:
+            with suppress(OSError):  # the error that ended the block is the one to report
+                tmp.unlink(missing_ok=True)
 
 
 @contextmanager
 def atomic_path(path: Path, what: str = "") -> Iterator[Path]:
     """A temporary path beside ``path`` (same suffix, so writers that infer a format from the name
-    work; :func:`temp_file`) to write the whole file to; on a clean exit it is fsynced and renamed over
+    work; :func:`temp_beside`) to write the whole file to; on a clean exit it is fsynced and renamed over
     ``path``. Its name fits the folder's limit (:func:`name_max`, bytes), whatever the length of
     ``path``'s name; a ``path`` whose own name is longer fails at once.
 
-    On any error the temporary file is removed and ``path`` is left as it was; an :class:`OSError`
-    becomes a :class:`DroneraceError` naming ``path``.
+    On any error or interrupt the temporary file is removed and ``path`` is left as it was; an
+    :class:`OSError` becomes a :class:`DroneraceError` naming ``path``.
     """
     path = Path(path)
     try:
-        tmp = temp_file(path)
+        with temp_beside(path) as tmp:
+            yield tmp
+            with open(tmp, "rb+") as f:
+                os.fsync(f.fileno())
+            os.chmod(tmp, 0o644)  # the temporary file is 0600; outputs are ordinary readable files
+            os.replace(tmp, path)
     except OSError as exc:
         raise write_error(path, exc, what) from None
-    try:
-        yield tmp
-        with open(tmp, "rb+") as f:
-            os.fsync(f.fileno())
-        os.chmod(tmp, 0o644)  # mkstemp creates 0600; outputs are ordinary readable files
-        os.replace(tmp, path)
-    except OSError as exc:
-        tmp.unlink(missing_ok=True)
-        raise write_error(path, exc, what) from None
-    except BaseException:
-        tmp.unlink(missing_ok=True)
-        raise
 
 
 def write_atomic(path: Path, data: bytes | memoryview | str | Callable[[BinaryIO], None], what: str = "") -> Path:

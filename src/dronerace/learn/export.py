@@ -16,14 +16,14 @@ import json
 import os
 import shutil
 from collections.abc import Iterator
-from contextlib import contextmanager
+from contextlib import ExitStack, contextmanager
 from dataclasses import asdict
 from pathlib import Path
 
 import torch
 from torch import Tensor, nn
 
-from dronerace.atomic import atomic_path, check_output_folder, check_suffix, temp_file, write_error
+from dronerace.atomic import atomic_path, check_output_folder, check_suffix, temp_beside, write_error
 from dronerace.env.config import EnvCfg
 from dronerace.errors import DroneraceError
 from dronerace.learn.checkpoint import check_finite_weights, checkpoint_env, load_checkpoint
@@ -103,31 +103,27 @@ def _restored_on_error(path: Path, what: str) -> Iterator[None]:
     """Put the file at ``path`` back as it was on entry (content and mode) if the block raises, an
     error or Ctrl-C; no file on entry: remove the one the block made. The previous file is copied to
     a temporary beside ``path`` (removed on exit) that one rename puts back whole."""
-    previous = None
-    if path.is_file():
+    with ExitStack() as temporary:  # the copy's temporary file, removed on exit however the block ends
+        previous = None
+        if path.is_file():
+            try:
+                previous = temporary.enter_context(temp_beside(path))
+                shutil.copy2(path, previous)
+            except OSError as exc:
+                raise write_error(path, exc, what) from None
         try:
-            previous = temp_file(path)
-            shutil.copy2(path, previous)
-        except OSError as exc:
-            if previous is not None:
-                previous.unlink(missing_ok=True)
-            raise write_error(path, exc, what) from None
-    try:
-        yield
-    except BaseException:
-        try:
-            if previous is None:
-                path.unlink(missing_ok=True)
-            else:
-                with open(previous, "rb+") as f:
-                    os.fsync(f.fileno())
-                os.replace(previous, path)
-        except OSError:
-            pass  # the first error is the one to report; the contract's sha256 still tells the graph apart
-        raise
-    finally:
-        if previous is not None:
-            previous.unlink(missing_ok=True)
+            yield
+        except BaseException:
+            try:
+                if previous is None:
+                    path.unlink(missing_ok=True)
+                else:
+                    with open(previous, "rb+") as f:
+                        os.fsync(f.fileno())
+                    os.replace(previous, path)
+            except OSError:
+                pass  # the first error is the one to report; the contract's sha256 still tells the graph apart
+            raise
 
 
 def example_inputs(policy: Policy, obs_dims: dict[str, int]) -> dict[str, Tensor]:
