@@ -100,6 +100,12 @@ def _cmd_export(args: argparse.Namespace) -> None:
     print(f"onnx: {graph}\ncontract: {contract}")
 
 
+def _cmd_interpolate(args: argparse.Namespace) -> None:
+    from dronerace.app.interpolate import interpolate_policy
+
+    print(f"wrote {interpolate_policy(args.start, args.tuned, args.alpha, args.out)}")
+
+
 def _cmd_eval(args: argparse.Namespace) -> None:
     _threads(args)
     from dronerace.app.evaluate import evaluate
@@ -145,6 +151,15 @@ def _int_in(lo: int | None, hi: int | None) -> Callable[[str], int]:
                                              else f"{show(value, 60)} is out of range [{lo}, {top}]")
         return value
     return parse
+
+
+def _number(text: str) -> float:
+    """argparse type: any float, ``nan`` and ``inf`` too (the command checks its range), not argparse's
+    ``float``, whose error quotes the whole text."""
+    try:
+        return float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"not a number: {show(text, 60)}") from None
 
 
 _seed = _int_in(0, MAX_SEED)
@@ -222,6 +237,19 @@ def build_parser() -> argparse.ArgumentParser:
     exp.add_argument("--onnx", type=Path, required=True,
                      help="output .onnx file (another suffix is refused); the contract goes beside it (.json)")
     exp.set_defaults(func=_cmd_export)
+
+    mix = sub.add_parser("interpolate", help="a policy between two checkpoints of one lineage (weight interpolation)")
+    mix.add_argument("start", metavar="START",
+                     help=f"the checkpoint TUNED's run was warm-started from: a training checkpoint (.pt), or "
+                          f"{SHIPPED_HELP}")
+    mix.add_argument("tuned", metavar="TUNED",
+                     help="the fine-tuned checkpoint (the same kinds as START), same layers and inputs; the output "
+                          "keeps its config, observation sizes, critic and optimizer")
+    mix.add_argument("--alpha", type=_number, required=True,
+                     help="weight of TUNED, in [0, 1]: each actor tensor is (1 - alpha) * START + alpha * TUNED")
+    mix.add_argument("--out", type=Path, required=True,
+                     help="output checkpoint, a .pt file (another suffix is refused; never START or TUNED)")
+    mix.set_defaults(func=_cmd_interpolate)
 
     ev = sub.add_parser("eval", help="run the paper's evaluation suites and write a report")
     ev.add_argument("--suite", default="all", help="levels, tracks, hard, structured or all (default all)")

@@ -9,7 +9,7 @@ train_config   train preset YAML: ``load_train_cfg``; a sample through ``dronera
 override       ``key.sub=value`` overrides: ``load_env_cfg`` / ``load_train_cfg`` of a shipped preset
 replay         replay ``.npz``: ``dronerace replay RUN_DIR`` (``--list``, ``--out``, ``--episode``)
 checkpoint     ``.pt``: ``checkpoint_env_cfg`` + ``resolve_policy`` (as eval loads it); a sample
-               through ``dronerace eval --quick``, ``export`` and ``train policy.warm_start=``
+               through ``dronerace eval --quick``, ``export``, ``interpolate`` and ``train policy.warm_start=``
 run_dir        config.yaml, meta.json, progress.jsonl, checkpoints of a run: ``dronerace train --resume``
 cli            argv of every command, hostile values: ``dronerace.cli.main``
 gym            ``RacingGymEnv.reset(seed)`` / ``step(action)``, ``RacingVectorEnv(num_envs)``
@@ -508,10 +508,11 @@ def _checkpoint(draw, t: Templates) -> Case:
     says = ("unsafe", "not a readable checkpoint") if unsafe else ()
     odds = 3 if variant in ("valid", "nan") else 25  # the commands judge these where the loaders cannot
     if draw(st.integers(0, odds - 1)) == 0:
-        verb = draw(st.sampled_from(["eval", "export", "warm_start"]))
+        verb = draw(st.sampled_from(["eval", "export", "warm_start", "interpolate"]))
         argv = {"eval": ["eval", "--policy", f"../{path}", "--quick", "--episodes", "1", "--track", "../in/tiny.yaml",
                          "--out", "ev"],
                 "export": ["export", f"../{path}", "--onnx", "x.onnx"],
+                "interpolate": ["interpolate", f"../{path}", f"../{path}", "--alpha", "0.5", "--out", "x.pt"],
                 "warm_start": ["train", "--config", "state", *TRAIN_CLI, f"policy.warm_start=../{path}",
                                "--run-dir", "run"]}[verb]
         args: dict[str, Any] = {"argv": argv} | ({"new_run": "out/run"} if verb == "warm_start" else {})
@@ -724,8 +725,8 @@ def _cli(draw, t: Templates) -> Case:
     paths = _paths(t.root)
     num = st.sampled_from(NUMBERS)
     path = st.one_of(st.sampled_from(paths), yt.hostile_names(t.root).filter(lambda s: "\x00" not in s))
-    verb = draw(weighted({"eval": 3, "train": 3, "track": 3, "replay": 2, "export": 2, "fly": 2, "pretrain": 2,
-                          "misc": 2}))
+    verb = draw(weighted({"eval": 3, "train": 3, "track": 3, "replay": 2, "export": 2, "interpolate": 2, "fly": 2,
+                          "pretrain": 2, "misc": 2}))
     opts: list[list[str]] = []
 
     def maybe(*choices: list[str]) -> None:
@@ -778,6 +779,21 @@ def _cli(draw, t: Templates) -> Case:
     elif verb == "export":
         argv = ["export", draw(st.one_of(st.just("../in/policy.pt"), path)),
                 *draw(st.sampled_from([["--onnx", "x.onnx"], ["--onnx", draw(path)], []]))]
+    elif verb == "interpolate":
+        policy = st.one_of(st.just("../in/policy.pt"), path)
+        start, tuned = draw(policy), draw(policy)
+        alpha = draw(st.sampled_from([*VALID_ALPHAS, *BAD_ALPHAS, *NUMBERS]))
+        given = draw(st.sampled_from([["--alpha", alpha], []]))
+        out = draw(st.sampled_from([["--out", "x.pt"], ["--out", draw(path)], ["--out", "../in/policy.pt"],
+                                    ["--out", "x.onnx"], ["--out", "sub/x.pt"], []]))
+        argv = ["interpolate", start, tuned, *given, *out]
+        inputs = "../in/policy.pt" in (start, tuned) and not any(p.startswith("-") for p in (start, tuned))
+        if inputs and out[1:] == ["../in/policy.pt"]:
+            return Case("cli", "cli", _cli_files(t), {"argv": argv}, must_refuse=("--out naming an input is refused",),
+                        writes=_named(argv), limit_s=CLI_LIMIT_S, notes=(verb,))
+        valid = start == tuned == "../in/policy.pt" and given[1:] in [[a] for a in VALID_ALPHAS] and out[1:] == ["x.pt"]
+        return Case("cli", "cli", _cli_files(t), {"argv": argv}, must_accept=valid, writes=_named(argv),
+                    limit_s=CLI_LIMIT_S, notes=(verb,))
     elif verb == "fly":
         maybe(["--duration", draw(st.sampled_from(["-1", "0", "0.5", "1", "601", "1e9", "nan", "inf", "x"]))],
               ["--seed", draw(num)], ["--track", draw(st.sampled_from(["../in/tiny.yaml", "kebab", "nope", ""]))],
@@ -799,6 +815,12 @@ def _cli(draw, t: Templates) -> Case:
         argv = draw(st.sampled_from([[], ["--version"], ["--help"], ["nope"], ["eval", "--help"], ["-x"], ["--"],
                                      ["fly", "--duration"], ["train", "--resume"], ["export"]]))
     return Case("cli", "cli", _cli_files(t), {"argv": argv}, writes=_named(argv), limit_s=CLI_LIMIT_S, notes=(verb,))
+
+
+VALID_ALPHAS = ["0", "0.5", "1", "0.25", "1e-300", " 0.5 "]
+"""``interpolate --alpha`` values in [0, 1]: with the template as START and TUNED, ``must_accept``."""
+BAD_ALPHAS = ["nan", "-nan", "-1", "1e400", "-1e-9", "1.0000001", "x" * 5000, "0.5" * 2000, "0,5", "1/2"]
+"""``interpolate --alpha`` values out of [0, 1], not finite or no number (``NUMBERS`` add more)."""
 
 
 def _cli_files(t: Templates) -> dict[str, bytes]:
@@ -858,10 +880,11 @@ def disk(t: Templates) -> st.SearchStrategy[Case]:
 @st.composite
 def _disk(draw, t: Templates) -> Case:
     name, _ = t.replay
-    verb = draw(weighted({"track": 3, "replay": 3, "export": 2, "train": 3, "eval": 1}))
+    verb = draw(weighted({"track": 3, "replay": 3, "export": 2, "interpolate": 2, "train": 3, "eval": 1}))
     argv = {"track": ["track", "show", "../in/tiny.yaml", "--out", "t.png"],
             "replay": ["replay", "../in/run", "--out", "r.html"],
             "export": ["export", "../in/policy.pt", "--onnx", "x.onnx"],
+            "interpolate": ["interpolate", "../in/policy.pt", "../in/policy.pt", "--alpha", "0.5", "--out", "p.pt"],
             "train": ["train", "--config", "state", *TRAIN_CLI, "--run-dir", "run"],
             "eval": ["eval", "--policy", "scripted", "--quick", "--episodes", "1", "--track", "../in/tiny.yaml",
                      "--out", "ev", "--record", "1"]}[verb]
