@@ -17,10 +17,15 @@ segments (seed 987654321, which no evaluation suite and no training run uses) of
   8 waypoints (6 gates) in 250 steps, and no obstacle but the gates' bars and the blockers: a
   random slalom of the hard ``walls`` track's kind (short legs, level-4 turns, a wall on every
   straight line, nothing else; added with the ``depth_slalom`` stage).
+* ``K4``: ``L4`` with every track one of the generator's structured segment kinds (zigzags, wide
+  entries, small gates, vertical gates, low gates, poles and walls across the line, frames, cages;
+  in ``depth_structured``'s proportions, scaled to sum to 1): held-out random worlds of the kinds
+  that the structured training draws, for selecting among its checkpoints without touching the
+  ``structured`` or hard suites (added with issue 34's soups).
 
 The selection score (``score``) is the mean of the sets a checkpoint was measured on, and ``sets``
-says how many: rows measured before ``L4close`` (3), ``L4block`` (4) or ``L4slalom`` (5) existed keep
-their score. Writes
+says how many: rows measured before ``L4close`` (3), ``L4block`` (4), ``L4slalom`` (5) or ``K4`` (6)
+existed keep their score; compare scores of rows with the same ``sets``. Writes
 results/validation.json (merged with the checkpoints measured before) and the ``validation`` section of BENCHMARKS.md.
 
     .venv/bin/python benchmarks/validate.py RUN_DIR ITERATION [ITERATION ...] [--episodes 128]
@@ -43,12 +48,14 @@ from train import curve_env_cfg, success_rate
 
 from dronerace.cfg import load_yaml
 from dronerace.learn.checkpoint import checkpoint_path
-from dronerace.learn.config import train_cfg_from_dict
+from dronerace.learn.config import load_train_cfg, train_cfg_from_dict
 from dronerace.world.config import OrbitPoolCfg
 
 SEED = 987_654_321
 WALLS = ((-120.0, -120.0, -60.0), (120.0, 120.0, 100.0))
-SETS = ("L1", "L4", "L1long", "L4close", "L4block", "L4slalom")
+SETS = ("L1", "L4", "L1long", "L4close", "L4block", "L4slalom", "K4")
+KINDS_PRESET = "depth_structured"
+"""The train preset whose structured kinds' proportions ``K4`` draws."""
 WORLDS = 2
 """Version of the random world draws a row was measured on: 1 until 2026-12-23, when float rounding
 still decided whether an orbit obstacle on an obstacle-free sphere stayed (the level-4 sets' worlds
@@ -73,7 +80,10 @@ def validation_cfgs(env_cfg) -> dict:
         block.world, generator=replace(block.world.generator, num_waypoints=8, r_range=(3.0, 6.0),
                                        gamma_range=(0.0, 0.6)),
         obstacles=replace(block.world.obstacles, num_trees=0, num_walls=0, num_orbit=OrbitPoolCfg())))
-    return {"L1": l1, "L4": l4, "L1long": long, "L4close": close, "L4block": block, "L4slalom": slalom}
+    kinds = load_train_cfg(KINDS_PRESET).env.world.generator.kinds
+    kinds = replace(kinds, share_scale=1.0 / sum(kinds.shares()))  # every track one of the kinds
+    k4 = replace(l4, world=replace(l4.world, generator=replace(l4.world.generator, kinds=kinds)))
+    return {"L1": l1, "L4": l4, "L1long": long, "L4close": close, "L4block": block, "L4slalom": slalom, "K4": k4}
 
 
 def main() -> None:
@@ -112,7 +122,8 @@ def write(points: list[dict]) -> None:
     points.sort(key=lambda p: (p["run"], p["iteration"], p["episodes"], p.get("cpu") or "", p["worlds"]))
     payload = {"machine": machine_info("cpu"), "seed": SEED, "points": points}
     newest = max(p["worlds"] for p in points)
-    full = [p for p in points if p["sets"] == len(SETS) and p["worlds"] == newest]
+    sets = max(p["sets"] for p in points if p["worlds"] == newest)
+    full = [p for p in points if p["sets"] == sets and p["worlds"] == newest]
     most = max(p["episodes"] for p in full)
     best = max((p for p in full if p["episodes"] == most), key=lambda p: p["score"])
     lines = ["## validation", "",
@@ -122,13 +133,15 @@ def write(points: list[dict]) -> None:
              "+-120 m (350 steps), L4close = level-4 worlds with obstacles beside and behind the gates (no "
              "extra clearance, legs 3-18 m, gates 1-2 m, 6 waypoints, 200 steps), L4block = L4close with a "
              "wall across the straight line of every flown segment, L4slalom = L4block with legs of 3-6 m, "
-             "gates up to 34 deg oblique, 8 waypoints (250 steps) and no other obstacles; score = the mean of the sets a row "
-             "was measured on (sets: 3 before L4close existed, 4 before L4block, 5 before L4slalom); cpu = "
+             "gates up to 34 deg oblique, 8 waypoints (250 steps) and no other obstacles, K4 = L4 with every track "
+             "one of the structured segment kinds (depth_structured's proportions); score = the mean of the sets a "
+             "row was measured on (sets: 3 before L4close existed, 4 before L4block, 5 before L4slalom, 6 before "
+             "K4; compare scores with the same sets); cpu = "
              "the CPU model of the row (— = before it was recorded: an Intel Xeon or an AMD EPYC; the same "
              "policy on another model can differ by a few episodes); worlds = the version of the world draws "
              "(1: until 2026-12-23, when float rounding decided whether some level-4 orbit obstacles stayed; "
-             "2: since; compare scores within one version). Best of the six-set rows "
-             f"on worlds {newest} with the most episodes ({most}): "
+             "2: since; compare scores within one version). Best of the rows with the most sets "
+             f"({sets}) on worlds {newest} with the most episodes ({most}): "
              f"`{best['run']}` iteration {best['iteration']} (score {best['score']:.3f}).", "",
              "| run | iteration | episodes | cpu | worlds | " + " | ".join(f"{k} %" for k in SETS) + " | sets | score |",
              "|---|---|---|---|---|" + "---|" * (len(SETS) + 2)]
