@@ -43,15 +43,23 @@ SOURCES = {
 STAGES = (  # stage, preset, what it learns, progress log and resolved config of the run (None: stage 1, see
     # SOURCES["stage1"]), processes
     (1, "state --seed 0", "gate racing from the state alone, obstacle-free segments", None, None, 1),
-    (2, "depth", "to see and avoid obstacles: level-4 worlds, density curriculum",
-     "policies/two_process/depth.progress.jsonl", "src/dronerace/data/policies/depth.config.yaml", 2),
-    (3, "depth_long", "to keep racing after two gates: 6-waypoint segments",
-     "policies/two_process/depth_long.progress.jsonl", "src/dronerace/data/policies/depth_long.config.yaml", 2),
-    (4, "depth_union_wide", "obstacles beside, behind and between gates, tight segments, the ground near "
-     "the gates; trunk widened to 512-256-128-64", "policies/two_process/depth_union_wide.progress.jsonl",
-     "policies/two_process/depth_union_wide.config.yaml", 2),
+    (2, "depth_structured", "to see and avoid obstacles: level-4 worlds, density curriculum; the structured "
+     "segment kinds on half the tracks, depth rendered at 4x",
+     "policies/two_process/depth_structured.progress.jsonl",
+     "src/dronerace/data/policies/depth_structured.config.yaml", 2),
+    (3, "depth_long_structured", "to keep racing after two gates: 6-waypoint segments",
+     "policies/two_process/depth_long_structured.progress.jsonl",
+     "src/dronerace/data/policies/depth_long_structured.config.yaml", 2),
+    (4, "depth_union_wide_structured", "obstacles beside, behind and between gates, tight segments, the "
+     "ground near the gates; trunk widened to 512-256-128-64",
+     "policies/two_process/depth_union_wide_structured.progress.jsonl",
+     "src/dronerace/data/policies/depth_union_wide_structured.config.yaml", 2),
+    (5, "depth_union_wide_structured_dense", "denser worlds, the kinds on a quarter of the tracks; "
+     "the shipped policy is the weight interpolation of stages 4 and 5",
+     "policies/two_process/depth_union_wide_structured_dense.progress.jsonl",
+     "src/dronerace/data/policies/depth_union_wide_structured_dense.config.yaml", 2),
 )
-"""The shipped chain (scripts/train_shipped.sh: stage 1 on one process, stages 2-4 on RANKS=2)."""
+"""The shipped chain (scripts/train_shipped.sh: stage 1 on one process, stages 2-5 on RANKS=2)."""
 PAPER = {  # /work/shared/paper/obstacle-aware-drone-racing.tex
     "level-1": "0.90",  # Sec. "Random tracks": "The success rate starts at 0.9 for level 1"
     "level-2": "—",
@@ -189,7 +197,7 @@ def compute_table() -> str:
     rows = [(str(s["stage"]), f"`{s['preset']}`", s["what"], str(s["ranks"]), str(s["iterations"]),
              f"{s['samples'] / 1e6:.1f} M", f"{s['minutes']:.1f} min") for s in stage_compute()]
     total = stage_compute()
-    rows.append(("", "", "**all four**", "", "", f"{sum(s['samples'] for s in total) / 1e6:.1f} M",
+    rows.append(("", "", "**all stages**", "", "", f"{sum(s['samples'] for s in total) / 1e6:.1f} M",
                  f"**{sum(s['minutes'] for s in total):.1f} min**"))
     return _markdown(("stage", "preset", "what it learns", "processes", "iterations", "samples", "wall"), rows)
 

@@ -4,9 +4,10 @@ Pools evaluation summaries (``dronerace eval ... --seed N --out DIR``: DIR/summa
 to ``eval/NAME-SUITE-sN.json``, each holding its own seed) of each policy over their seeds, per
 case and per suite: successes / trials. Two tables, each between its markers in docs/tracks.md
 (rewritten in place): ``structured_stage2`` (stage 2 with and without the kinds) and
-``structured_stage4`` (the shipped policy against stage 4 of the chain with the kinds, from
-``eval_chain.sh``, its stage 5 and stage 4 resumed for 120 more iterations; the shipped policy's
-summaries are the model card's, policies/eval/, and its level 4 at seeds 1-2 from here). Writes
+``structured_stage4`` (the previous release against stage 4 of the chain with the kinds, from
+``eval_chain.sh``, its stage 5, stage 4 resumed for 120 more iterations and the interpolation of
+stages 4 and 5 that ships; the previous release's summaries are experiments/eval/release-*, its
+level 4 at seeds 1-2 from here). Writes
 ``compare.json`` next to this file.
 
     python experiments/structured/compare.py
@@ -25,20 +26,22 @@ sys.path.insert(0, str(ROOT / "scripts"))
 from sb3_curves import replace_block  # noqa: E402
 
 EVAL = HERE / "eval"
-SHIPPED = [*(ROOT / "policies" / "eval").glob("shipped-structured-seed*.json"),
-           *(ROOT / "policies" / "eval" / f"shipped-{s}.json" for s in
-             ("hard", "hard-seed1", "hard-seed2", "levels", "tracks")),
-           *EVAL.glob("shipped-levels-s*.json")]
+RELEASE = [*(ROOT / "experiments" / "eval" / f"release-depth_union_wide-{s}.json" for s in
+             ("structured-seed0", "structured-seed1", "structured-seed2", "hard", "hard-seed1", "hard-seed2",
+              "levels", "tracks")),
+           *EVAL.glob("release-levels-s*.json")]
 TABLES = {
-    "structured_stage2": {"stage 2 (shipped chain, `shipped:depth`)": sorted(EVAL.glob("stage2-*.json")),
+    "structured_stage2": {"stage 2 (previous release, `shipped:depth`)": sorted(EVAL.glob("stage2-*.json")),
                           "stage 2 with kinds (`depth_structured`)": sorted(EVAL.glob("structured2-*.json"))},
-    "structured_stage4": {"shipped (stage 4, `shipped`)": sorted(SHIPPED),
+    "structured_stage4": {"previous release (`depth_union_wide`)": sorted(RELEASE),
                           "stage 4 with kinds (`depth_union_wide_structured`)":
                               sorted(EVAL.glob("structured4-*.json")),
                           "stage 5: denser, kinds halved (`depth_union_wide_structured_dense`)":
                               sorted(EVAL.glob("structured5-*.json")),
                           "stage 4 resumed to 390 iterations (`train_chain.sh RUNS 4+`)":
-                              sorted(EVAL.glob("structured4long-*.json"))},
+                              sorted(EVAL.glob("structured4long-*.json")),
+                          "stages 4 and 5 interpolated at 0.5 (`shipped` since 2026-12-25)":
+                              sorted(EVAL.glob("soup45-*.json"))},
 }
 POOLED = ("structured", "hard")
 """Suites whose cases also pool into one row."""

@@ -183,8 +183,9 @@ def test_an_unknown_stage_is_one_line_listing_the_shipped_names(argv: list[str],
     monkeypatch.chdir(tmp_path)
     assert main([*argv, "shipped:xyz"]) == 2
     assert capsys.readouterr().err == ("dronerace: error: unknown stage 'xyz' of the shipped chain; the shipped "
-                                       "checkpoints: shipped, shipped:state, shipped:depth, shipped:depth_long, "
-                                       "shipped:depth_union_wide\n")
+                                       "checkpoints: shipped, shipped:state, shipped:depth_structured, "
+                                       "shipped:depth_long_structured, shipped:depth_union_wide_structured, "
+                                       "shipped:depth_union_wide_structured_dense, shipped:depth, shipped:depth_long\n")
     assert not any(tmp_path.iterdir())  # refused before any output
 
 
@@ -194,4 +195,4 @@ def test_fly_lists_the_policies_it_takes(capsys) -> None:
 
     assert main(["fly", "--track", "kebab", "--policy", "os:" + "g" * 3000]) == 2
     err = capsys.readouterr().err
-    assert "...: fly needs a shipped name (shipped, shipped:state, shipped:depth, " in err and len(err) < 450
+    assert "...: fly needs a shipped name (shipped, shipped:state, shipped:depth_structured, " in err and len(err) < 550

@@ -84,7 +84,8 @@ def test_every_kept_checkpoint_loads_its_policy_and_env(path: Path) -> None:
 def test_a_checkpoint_env_with_a_retired_option_set_is_refused_by_name() -> None:
     state = load_checkpoint(data_path("policies", "shipped.pt"))
     obs = state["config"]["env"]["obs"]
-    assert obs["geometry"] == 0 and "geometry" not in to_dict(checkpoint_env(state, "s"))["obs"]
+    obs["geometry"] = 0  # as checkpoints from before the option was retired hold it: its default is dropped
+    assert "geometry" not in to_dict(checkpoint_env(state, "s"))["obs"]
     obs["geometry"] = 16  # a DAgger student's env computed a teacher's group
     with pytest.raises(ConfigError, match=rf"shipped: config.env: obs.geometry: 16: this option was retired with "
                                           rf"the lost experiment that used it \(experiments/README.md, rows teacher "

@@ -44,7 +44,7 @@ def _fake_cli(tmp_path: Path) -> dict:
     log = tmp_path / "calls.txt"
     record = f"""echo "$*" >> {log}
 d=$(echo "$*" | sed -n 's/.*--run-dir \\([^ ]*\\).*/\\1/p; s/.*--resume \\([^ ]*\\).*/\\1/p')
-mkdir -p "$d/checkpoints" && touch "$d/checkpoints/model_000001.pt"
+if [ -n "$d" ]; then mkdir -p "$d/checkpoints" && touch "$d/checkpoints/model_000001.pt"; fi
 """
     dronerace, python = tmp_path / "dronerace", tmp_path / "python"
     dronerace.write_text(f"#!/bin/bash\n{record}")
@@ -62,28 +62,40 @@ def _train_shipped(env: dict, runs: Path) -> list[str]:
     return Path(env["LOG"]).read_text().splitlines()
 
 
+STAGES = (("depth_structured", "num_envs=256 ppo.minibatch_size=8192"),
+          ("depth_long_structured", "num_envs=256 ppo.minibatch_size=12800"),
+          ("depth_union_wide_structured", "num_envs=256 ppo.minibatch_size=12800"),
+          ("depth_union_wide_structured_dense", "num_envs=256 ppo.minibatch_size=12800"))
+"""Stages 2-5 of the shipped chain and their per-rank splits."""
+
+
+def _interpolate(runs: Path) -> str:
+    """The chain's last call: the shipped policy, stages 4 and 5 interpolated at 0.5."""
+    four, five = (f"{runs}/{stage}/checkpoints/model_000001.pt" for stage, _ in STAGES[-2:])
+    return f"interpolate {four} {five} --alpha 0.5 --out {runs}/shipped.pt"
+
+
 @pytest.mark.parametrize("ranks", [None, "2"])  # the default, and RANKS=2 given: stage 1 stays one process
-def test_train_shipped_runs_stage_1_on_one_process_and_stages_2_to_4_on_two(tmp_path: Path, ranks: str | None) -> None:
+def test_train_shipped_runs_stage_1_on_one_process_and_stages_2_to_5_on_two(tmp_path: Path, ranks: str | None) -> None:
     env, runs = _fake_cli(tmp_path) | ({"RANKS": ranks} if ranks else {}), tmp_path / "runs"
     calls = _train_shipped(env, runs)
-    assert len(calls) == 4
+    assert len(calls) == 6
     assert calls[0] == f"train --config state --run-dir {runs}/state --seed 0 run.progress_bar=false"
     previous = "state"
-    for call, (stage, split) in zip(calls[1:], [("depth", "num_envs=256 ppo.minibatch_size=8192"),
-                                               ("depth_long", "num_envs=256 ppo.minibatch_size=12800"),
-                                               ("depth_union_wide", "num_envs=256 ppo.minibatch_size=12800")]):
+    for call, (stage, split) in zip(calls[1:5], STAGES):
         assert call == (f"{TORCHRUN} --config {stage} --run-dir {runs}/{stage} --seed 0 run.progress_bar=false {split} "
                         f"policy.warm_start={runs}/{previous}/checkpoints/model_000001.pt")
         previous = stage
-    # run again: every stage resumes its run instead of starting a new one
-    again = _train_shipped(env, runs)[4:]
+    assert calls[5] == _interpolate(runs)
+    # run again: every stage resumes its run instead of starting a new one; the interpolation is redone
+    again = _train_shipped(env, runs)[6:]
     assert again[0] == f"train --resume {runs}/state run.progress_bar=false"
-    assert again[1:] == [f"{TORCHRUN} --resume {runs}/{s} run.progress_bar=false"
-                         for s in ("depth", "depth_long", "depth_union_wide")]
+    assert again[1:5] == [f"{TORCHRUN} --resume {runs}/{s} run.progress_bar=false" for s, _ in STAGES]
+    assert again[5:] == [_interpolate(runs)]
 
 
 def test_train_shipped_with_one_rank_runs_every_stage_in_one_process(tmp_path: Path) -> None:
     env = _fake_cli(tmp_path) | {"RANKS": "1"}
     calls = _train_shipped(env, tmp_path / "runs")
-    assert [c.split()[:3] for c in calls] == [["train", "--config", s] for s in
-                                              ("state", "depth", "depth_long", "depth_union_wide")]
+    assert [c.split()[:3] for c in calls[:5]] == [["train", "--config", s] for s in ("state", *(s for s, _ in STAGES))]
+    assert calls[5:] == [_interpolate(tmp_path / "runs")]

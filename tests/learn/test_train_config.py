@@ -80,7 +80,8 @@ def _preset(name: str) -> str:
 
 
 def test_the_package_ships_the_chain_and_the_open_issues_presets_only() -> None:
-    assert preset_names() == ["cpu", "depth", "depth_analytic", "depth_long", "depth_structured", "depth_union_wide",
+    assert preset_names() == ["cpu", "depth", "depth_analytic", "depth_long", "depth_long_structured", "depth_structured",
+                              "depth_union_wide", "depth_union_wide_structured", "depth_union_wide_structured_dense",
                               "paper", "state"]
     assert not set(LOST) & set(preset_names())
 
@@ -386,11 +387,14 @@ PINNED = {
     "depth_close": "b6750f2d8e53daadc142da5f12fd4aabd42b9f1cd19d9b18b6253a608a05c8e3",
     "depth_ground": "ecb5b95408735ad5c27b91294debeea33b24b9425af39a03b27b4f9545dfb396",
     "depth_long": "a71c6b4e7cbf4ff49f60ad337d3327d2954edb0b62903900821a45cd32fb9175",
+    "depth_long_structured": "c12a8ab0d0b458e229127fc24f6ae5341c22be9c2b7879d86a847976f9ee673d",
     "depth_mix": "002e6b969d56e0607888314f73a452a07bbbc8c0e4acc0b0515c5cefaf5de031",
     "depth_slalom": "56ae8e3e299aa17d5392bc5defcbbd017e10cb1bf658017a651b3261e014a5a7",
     "depth_structured": "01e3433bf5622d52b55eaefb034dff17d3451e8842e839341d88899c9fb280a0",
     "depth_union": "03ae09d800ddc73a36bf2f79521a62f83e3fd45b383b28d4b65353339c1cdb35",
     "depth_union_wide": "436835933f5b65177602535dee8322e3f6a092bd2f0a035d0ace46cb2efbe2f5",
+    "depth_union_wide_structured": "94dda4b543c099f2c9c856b86252ba686fd33db295177224a06199200060f7b8",
+    "depth_union_wide_structured_dense": "ebaf2a12d601314db65a4756ea4d558e5583254bd6454bb55f0b831a00f9da9a",
     "paper": "44136fa355b3678a1146ad16f7e8649e94fb4fc21fe77e8310c060f61caaff8a",
     "state": "3027f109917ab9921d368421064e7326f622c47582e7de6b6377bbab5529c9fe",
 }

@@ -3,15 +3,17 @@
 The fingerprints were recorded before the world configs moved to ``world/config.py`` and the two
 ``gate_bar_width`` fields became one; ``depth_block`` (stage 4 with blockers) when blockers were
 added, recorded as ``shipped`` until ``depth_union`` replaced it; ``depth_close`` is the release
-before's (recorded as ``shipped`` before that); ``shipped`` (``depth_union``: blockers, tight
-segments, the ground near the gates) when it shipped, from the config it was trained with (its
-successor ``depth_union_wide`` trains a wider network on the same worlds: the same fingerprint). Each
+before's (recorded as ``shipped`` before that); ``depth_union_wide`` (recorded as ``shipped`` until
+2026-12-25: blockers, tight segments, the ground near the gates) from the config it was trained with
+(its predecessor ``depth_union`` trained the paper's network on the same worlds: the same
+fingerprint); ``shipped`` (stage 5 of the structured chain, whose config the shipped interpolation
+keeps: those worlds with the structured kinds on a quarter of the tracks) when it shipped. Each
 tensor's position-weighted sum must match to 1e-7 (relative): room for last-ulp differences between
 CPU vector units, none for a changed draw.
 
 The ``active`` entries of ``level3``, ``level4`` and the three policy worlds were re-pinned when the
 obstacle-free spheres got their tolerance (``world.obstacles.ON_SPHERE_TOL``): orbit obstacles placed
-at exactly the free radius had been kept or cleared by float rounding, and the ``shipped`` world's
+at exactly the free radius had been kept or cleared by float rounding, and the then ``shipped`` world's
 ``active`` differed between an Intel Xeon and an AMD EPYC, most likely for that reason (env 2 has
 one, 0.0 m from its sphere on the EPYC; not re-checked on a Xeon); now they are all cleared.
 """
@@ -100,6 +102,13 @@ EXPECTED: dict[str, dict[str, float]] = {
         'lo': -3579.130434782609, 'hi': 4073.04347826087, 'rho': 153.36369675778326,
     },
     'shipped': {
+        'wp_pos': 1608.8860465013065, 'wp_quat': 20.30425092238075, 'wp_width': 104.74222483787129,
+        'wp_height': 109.5675627956999, 'wp_gate': 48.0, 'kind': 2044.8115419296664,
+        'pos': 106668.38040984218, 'quat': 222.18314394535292, 'size': 7785.629216937956,
+        'active': 2128.2013826269913, 'tag': 10819.71265404268, 'ground_z': 172.164516721453,
+        'lo': -3579.130434782609, 'hi': 4073.04347826087, 'rho': 153.36369615412772,
+    },
+    'depth_union_wide': {
         'wp_pos': 1653.9818927841588, 'wp_quat': 25.3812997246756, 'wp_width': 104.74222483787129,
         'wp_height': 109.5675627956999, 'wp_gate': 48.0, 'kind': 1956.7200862378727,
         'pos': 89964.15857986824, 'quat': 35.732361342130304, 'size': 5044.481231690304,
@@ -125,8 +134,14 @@ def test_default_world_is_pinned():
     _check("default", _world(WorldCfg()))
 
 
-@pytest.mark.parametrize("name", ["shipped", "depth_block", "depth_close"])
+POLICY_CONFIGS = {"shipped": data_path("policies"), "depth_union_wide": Path(__file__).parents[2] / "experiments" /
+                  "two_process", "depth_block": RELEASES, "depth_close": RELEASES}
+"""Where each pinned policy's training config is: the shipped one's in the package, the previous
+releases' in experiments/."""
+
+
+@pytest.mark.parametrize("name", POLICY_CONFIGS)
 def test_policy_configs_load_and_give_the_same_worlds(name):
-    path = str((data_path("policies") if name == "shipped" else RELEASES) / f"{name}.config.yaml")
+    path = str(POLICY_CONFIGS[name] / f"{name}.config.yaml")
     cfg = train_cfg_from_dict(load_yaml(path), path)
     _check(name, _world(cfg.env.world))

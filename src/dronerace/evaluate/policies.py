@@ -16,7 +16,7 @@ The contract (``dronerace.env.rollout.Policy``, the one policy interface of the 
 Policy strings: ``shipped`` (the default: the project's shipped policy, a training checkpoint that
 ships inside the package as ``dronerace/data/policies/shipped.pt``, found through the installed
 package and never through the working directory: ``dronerace.learn.shipped``), ``shipped:STAGE``
-(a stage of the shipped chain, e.g. ``shipped:depth``, as ``policy.warm_start`` names it),
+(a stage of the shipped chain, e.g. ``shipped:depth_structured``, as ``policy.warm_start`` names it),
 ``scripted`` (the env's pursuit pilot, ``dronerace.env.scripted.ScriptedPolicy``), a training
 checkpoint ``.pt`` (``dronerace.learn.policy.load_policy``: mean action, DCE latent mean; the env
 is built from the checkpoint's own env config), a TorchScript ``.pt`` exported from the flat

@@ -108,9 +108,9 @@ class PolicyCfg(Validated):
     copied, the first layer's columns are matched by observation group and new groups' columns start at
     zero; a wider ``hidden_dims`` (same number of layers) keeps the old units first and starts every
     weight from a new unit to an old one at zero; so the new policy first acts exactly as the old one.
-    A path, or a stage of the shipped chain, read from the installed package (``learn/shipped.py``):
-    ``shipped:state``, ``shipped:depth``, ``shipped:depth_long``, ``shipped:depth_union_wide`` (= ``shipped``,
-    the shipped policy). Empty: random initialization."""
+    A path, ``shipped`` (the shipped policy) or a packaged stage of the shipped chain, read from the
+    installed package (``learn/shipped.py``): ``shipped:state``, ``shipped:depth_structured``, ... (the
+    list: ``dronerace train --help``). Empty: random initialization."""
     warm_start_std: bool = True
     """With warm_start: keep the old policy's action std (True) or restart it at init_log_std (False,
     more exploration than a converged policy has)."""

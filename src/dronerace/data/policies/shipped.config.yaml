@@ -210,6 +210,82 @@ env:
         r_range:
         - 3.0
         - 8.0
+      kinds:
+        zigzag:
+          share: 0.08
+          r_range:
+          - 3.0
+          - 6.0
+          turn_range:
+          - 0.5
+          - 1.6
+          climb_range:
+          - -0.2
+          - 0.2
+        wide_entry:
+          share: 0.07
+          angle_range:
+          - 0.8
+          - 2.1
+          exit_range:
+          - -0.3
+          - 0.3
+          r_range:
+          - 4.0
+          - 10.0
+          climb_range:
+          - -0.2
+          - 0.2
+        small_gates:
+          share: 0.05
+          size_range:
+          - 1.0
+          - 1.0
+        vertical:
+          share: 0.05
+          steep_range:
+          - 0.6
+          - 1.1
+          climb_range:
+          - -0.2
+          - 0.2
+          turn_range:
+          - -1.0
+          - 1.0
+          r_range:
+          - 4.0
+          - 8.0
+          floor_share: 0.5
+        low:
+          share: 0.05
+          ground_gap:
+          - 0.3
+          - 1.0
+          bounds_gap:
+          - 1.0
+          - 3.0
+        line_poles:
+          share: 0.08
+          radius:
+          - 0.05
+          - 0.3
+          length:
+          - 3.0
+          - 8.0
+          offset: 0.3
+          tilt: 0.3
+        frames:
+          share: 0.04
+          border:
+          - 1.0
+          - 3.0
+          depth: 0.2
+        cages:
+          share: 0.04
+        walls:
+          share: 0.04
+        approach: 1.0
+        share_scale: 0.5
     obstacles:
       num_trees: 8
       num_walls: 24
@@ -367,7 +443,7 @@ env:
     - 0.01
     tilt_range_deg: 5.0
     backend: warp
-    supersample: 2
+    supersample: 4
     cpu_threads: 1
     torch_chunk: 262144
   drone_box:
@@ -394,8 +470,9 @@ policy:
   - 64
   activation: elu
   init_log_std: -1.2
+  train_precision: float32
   separate_critic: false
-  warm_start: policies/two_process/stage3.pt
+  warm_start: experiments/structured/stage4_structured.pt
   warm_start_std: true
 ppo:
   num_steps_per_env: 200
@@ -420,7 +497,7 @@ ppo:
   normalize_advantage: true
   bootstrap_time_outs: false
 run:
-  iterations: 320
+  iterations: 100
   save_interval: 5
   keep_checkpoints: 1000
   naive: false
@@ -430,7 +507,33 @@ run:
   torch_threads: 1
 curriculum:
   enabled: true
-  start: 0.0
+  start: 0.65
   step: 0.05
   up: 0.5
   down: 0.3
+analytic:
+  enabled: false
+  backward: simulator
+  horizon: 32
+  gradient_decay: 0.9
+  learning_rate: 0.0003
+  safe: 0.6
+  gate_margin: 0.3
+  gate_lead: 1.0
+  weights:
+    progress: 1.0
+    obstacle: 2.0
+    ground: 2.0
+    bounds: 2.0
+    smooth: 0.02
+    action_bound: 1.0
+  critic: false
+  gamma: 0.99
+  lam: 0.95
+  crash_cost: 10.0
+  critic_learning_rate: 0.001
+  critic_hidden_dims:
+  - 128
+  - 64
+  critic_epochs: 4
+  critic_minibatches: 4

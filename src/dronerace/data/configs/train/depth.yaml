@@ -1,5 +1,6 @@
-# Stage 2 of the shipped chain (state -> depth -> depth_long -> depth_union_wide; scripts/train_shipped.sh),
-# recipe "flat depth" (docs/recipes.md, *The recipe that ships*): PPO on the raw 16x9 depth image
+# Stage 2 of the previous release's chain (state -> depth -> depth_long -> depth_union_wide; the shipped
+# chain's stage 2, `depth_structured`, is this plus the structured kinds), recipe "flat depth"
+# (docs/recipes.md, *The previous release*): PPO on the raw 16x9 depth image
 # (per-pixel nearness, no encoder) + state + waypoints + last action, warm-started from the stage-1
 # state policy (its weights copied, the depth columns at zero, the action std restarted at 0.30), on
 # level-4 worlds thinned by an obstacle-density curriculum (env preset depth). Its last checkpoint ships
@@ -25,6 +26,6 @@ curriculum:
   up: 0.7
   down: 0.5
 run:
-  iterations: 356            # stage 2 of the shipped policy ended here (then stage 3, `depth_long`)
+  iterations: 356            # stage 2 of both chains ended here (then stage 3, `depth_long`)
   save_interval: 5
   keep_checkpoints: 1000       # every checkpoint stays: benchmarks/train.py --curve reads them all

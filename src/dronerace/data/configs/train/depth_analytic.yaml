@@ -1,4 +1,4 @@
-# Stage 2 of the shipped chain (`depth`) learned with analytic policy gradients instead of PPO
+# Stage 2 of the previous release's chain (`depth`) learned with analytic policy gradients instead of PPO
 # (learn/analytic.py; docs/analytic.md): the same worlds, curriculum, warm start from the state
 # policy and 128 steps per env per iteration, here one window of 128 steps (one Adam step), the
 # gradient undecayed through the whole rollout. Lost to PPO on the same clock (docs/analytic.md).

@@ -1,4 +1,5 @@
-# Stage 3 of the shipped chain (state -> depth -> depth_long -> depth_union_wide; scripts/train_shipped.sh),
+# Stage 3 of the previous release's chain (state -> depth -> depth_long -> depth_union_wide; the shipped
+# chain's `depth_long_structured` is this plus the structured kinds),
 # recipe "flat depth, long segments" (experiments/narratives.md, *The long-segment failure, and stage 3*): the
 # stage-2 policy (`depth`) fine-tuned on random segments of 6 waypoints (4 gates to fly, the 5th only
 # observed) instead of the paper's 4 (2 gates), so that it learns to leave a gate lined up for the next

@@ -1,4 +1,4 @@
-# The structured-track recipe (issue 34; measured, not shipped: docs/tracks.md): stage 2 (`depth`) with half the envs drawing a
+# Stage 2 of the shipped chain (scripts/train_shipped.sh; docs/recipes.md, docs/tracks.md): `depth` with half the envs drawing a
 # structured segment kind instead of the paper's segments, from the first depth stage on
 # (world.generator.kinds, docs/world.md *Structured segment kinds*): zigzags of short legs, entries up
 # to 120° off the gate normal, 1.0 m gates, a gate facing up or down (half of them holes through a

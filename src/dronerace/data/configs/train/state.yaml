@@ -1,4 +1,4 @@
-# Stage 1 of the shipped chain (state -> depth -> depth_long -> depth_union_wide; scripts/train_shipped.sh
+# Stage 1 of the shipped chain (state -> depth_structured -> ... ; scripts/train_shipped.sh
 # runs it with --seed 0; its last checkpoint ships as `shipped:state`, src/dronerace/data/policies/state.pt):
 # obstacle-free, camera-less racing (env preset state, 56-d observations), sized for 2 CPU cores.
 env_preset: state
