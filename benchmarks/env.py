@@ -11,8 +11,9 @@ envs crash and reset as in early training. Profiles:
 * ``state``: no camera, no obstacles (the obstacle-free state-only task);
 * ``cpu``: the paper world (4 trees, 12 walls, gates, ground) with a 64 x 36 depth image;
 * ``paper``: the same world with the paper's 480 x 270 depth image (small N only);
-* ``depth-L1`` / ``depth-L4``: the shipped policy's env (``depth`` preset: 32 x 18 rays min-pooled
-  to 16 x 9) on the evaluation's level-1 / level-4 worlds.
+* ``depth-L1`` / ``depth-L4``: the ``depth`` env preset (32 x 18 rays min-pooled to 16 x 9: the
+  previous release's input; the shipped chain renders 64 x 36) on the evaluation's level-1 / level-4
+  worlds.
 """
 
 from __future__ import annotations

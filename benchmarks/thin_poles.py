@@ -9,7 +9,8 @@ height above the ground.
 
 Candidates: the camera renders at k x 16 by k x 9 (``supersample = k``; k = 1 is a direct 16x9
 render) and pools each k x k block to one input pixel, by min (what ``supersample`` does: the
-nearest sub-ray) or by mean. The shipped policy's input is k = 2, min.
+nearest sub-ray) or by mean. The previous release's input is k = 2, min; the shipped chain's (since
+2026-12-25) k = 4, min. A re-run reads the shipped config of its day.
 
 A pole *shows* in a frame if at least one input pixel is at least ``MARGIN_M`` nearer than the same
 pixel of the pole-free render (same camera, same ground). It is *read at its depth* if, in
@@ -243,11 +244,12 @@ def markdown(payload: dict) -> str:
         f"tall on the ground, at the given horizontal distance through a uniformly random image point; drone "
         f"{CAM_HEIGHT_M[0]:g}-{CAM_HEIGHT_M[1]:g} m above the ground, any yaw; attitudes {_regimes()} "
         "(FLU, pitch > 0 = nose down; *cruise* levels the optical axis, so a pole runs along a column). "
-        f"k = render at k x {cam['width']} by k x {cam['height']}, pool k x k blocks; the shipped input is "
-        f"`supersample: {cam['supersample']}` (min-pool, marked \\*). Requirement: >= {REQUIRED_SHARE:.0%} "
+        f"k = render at k x {cam['width']} by k x {cam['height']}, pool k x k blocks; the input of the policy "
+        f"shipped when this ran (payload date) is `supersample: {cam['supersample']}` (min-pool, marked \\*; the "
+        "structured chain shipped since 2026-12-25 renders k = 4). Requirement: >= {REQUIRED_SHARE:.0%} "
         f"for the {REQUIRED_DIAMETER_M:g} m pole at {REQUIRED_DISTANCE_M:g} m, in every attitude regime.",
         "",
-        f"Render cost: ms per frame of {payload['cost'][0]['num_envs']} envs of the shipped env's worlds (level-4 "
+        f"Render cost: ms per frame of {payload['cost'][0]['num_envs']} envs of the then shipped env's worlds (level-4 "
         f"segments, per-env obstacle density), Warp {cam['cpu_threads']} thread, torch "
         f"{m['torch_threads']} thread, wall (process CPU), timed on the camera's own min-pool path (a mean pool is "
         f"one op on the same image: a k costs the same with either). {m['cpu']}, {m['cores']} cores, "
