@@ -125,3 +125,18 @@ def test_the_oracle_judges_a_failed_resume_by_whether_it_started(tmp_path: Path,
     assert entries._starts(tmp_path / "deep") == 0
     found = [b for b in outcome.broken if "resume" in b]
     assert len(found) == (broken is not None) and all(broken in b for b in found)
+
+
+def test_a_command_that_leaves_grad_off_is_one_defect_and_the_next_case_starts_clean() -> None:
+    """The interrupt fuzzer trains in one process: a case that left torch's grad mode off made every
+    later case fail (1,302 'defects' of 2,000 at 200f410, one cause). The rule flags the case and
+    restores the mode."""
+    import torch
+
+    assert entries._grad_mode_rule() == []
+    torch.set_grad_enabled(False)
+    try:
+        assert entries._grad_mode_rule() == ["the command left torch's grad mode off"]
+        assert torch.is_grad_enabled()
+    finally:
+        torch.set_grad_enabled(True)

@@ -96,7 +96,7 @@ def cli(case: Case, where: Path) -> Outcome:
     kept = _run_files(resumed) if resumed is not None else {}
     starts = _starts(resumed) if resumed is not None else 0
     rc = _interrupted(main, argv, interrupt) if interrupt else main(argv)
-    broken: list[str] = []
+    broken: list[str] = _grad_mode_rule()
     run = new_run if new_run is not None else resumed
     if run is not None:
         broken += _run_rules(run, rc, kept)
@@ -119,6 +119,20 @@ def cli(case: Case, where: Path) -> Outcome:
     if rc == 130 and interrupt:
         return Outcome("accepted", broken=broken)
     return Outcome("error", f"exit status {rc}")
+
+
+def _grad_mode_rule() -> list[str]:
+    """A command leaves the process's torch grad mode on, as every case starts (a Ctrl-C inside an
+    interrupted ``no_grad`` entry once left it off, and every later case of the same process failed
+    in its update: one defect counted as a thousand). Restored here, so that cases stay independent."""
+    import torch
+
+    if torch.is_grad_enabled() and not torch.is_inference_mode_enabled():
+        return []
+    torch.set_grad_enabled(True)
+    inference = torch.is_inference_mode_enabled()
+    return ["the command left torch's grad mode off" + (" (inference mode on: not restorable, later cases "
+                                                         "of this process may fail)" if inference else "")]
 
 
 def _refused_start_rules(run: Path) -> list[str]:

@@ -147,6 +147,15 @@ def test_every_env_preset_is_a_profile() -> None:
         assert PretrainCfg(profile=name).profile == name
 
 
+def test_pretraining_runs_whatever_grad_mode_the_thread_is_in(tmp_path) -> None:
+    """As training (tests/learn/test_train.py): a grad mode left off by an interrupted ``no_grad``
+    entry does not stop the encoder from learning, and is the caller's again afterwards."""
+    with torch.no_grad():
+        pretrain_encoder(PretrainCfg(num_images=12, epochs=1, batch_size=6, scenes_per_batch=8), tmp_path / "enc")
+        assert not torch.is_grad_enabled()
+    load_dce(tmp_path / "enc" / "encoder.pt")
+
+
 def test_a_full_disk_is_a_clear_error_that_keeps_the_old_files(tmp_path, full_disk) -> None:  # noqa: F811
     """A full disk ended pretrain-encoder in torch's RuntimeError traceback, and metrics.json was
     written in place (issue)."""

@@ -336,6 +336,24 @@ def test_a_run_directory_that_is_a_file_is_a_clear_error(tmp_path: Path, tiny: l
         train("state", tiny, run_dir=tmp_path / "taken", env_factory=fake_factory())
 
 
+@pytest.mark.parametrize("stale", ["no_grad", "inference_mode"])
+def test_training_runs_whatever_grad_mode_an_earlier_interrupt_left(tmp_path: Path, tiny: list[str], stale: str) -> None:
+    """A Ctrl-C that lands inside the entry of a ``torch.no_grad()`` or ``torch.inference_mode()`` block
+    leaves the thread's grad mode off (its ``__exit__`` never runs); the interrupt fuzzer, which trains
+    in one process, then saw every later update fail ("element 0 of tensors does not require grad").
+    Training in such a thread (a notebook: train, Ctrl-C, train again) still learns, and leaves the
+    mode as it found it."""
+    left = torch.no_grad() if stale == "no_grad" else torch.inference_mode()
+    left.__enter__()  # what the interrupted entry left behind
+    try:
+        run = train("state", tiny + ["run.iterations=2"], run_dir=tmp_path / "run", env_factory=fake_factory())
+        assert not torch.is_grad_enabled() or torch.is_inference_mode_enabled()  # still the caller's mode
+    finally:
+        left.__exit__(None, None, None)
+    assert torch.is_grad_enabled() and not torch.is_inference_mode_enabled()
+    assert [load_checkpoint(c)["iter"] for c in list_checkpoints(run)][-1] == 2
+
+
 def test_a_second_ctrl_c_during_the_interrupt_save_does_not_abort_it(tmp_path: Path, tiny: list[str],
                                                                      monkeypatch: pytest.MonkeyPatch) -> None:
     """Two Ctrl-C within a millisecond lost the interrupt save (issue)."""

@@ -54,6 +54,8 @@ class Pretrained:
     """(B, 1, H, W) in [0, 1]: the trained VAE's decoding of the latent mean of ``depth``."""
 
 
+@torch.inference_mode(False)  # grad on, whatever an interrupted earlier call left (learn/train.py, train)
+@torch.enable_grad()
 def pretrain_encoder(cfg: PretrainCfg, out_dir: Path, device: str = "cpu") -> Pretrained:
     """Train the DCE for the camera and drone of an env preset (``cfg.profile``); returns the weight
     file and :data:`NUM_SAMPLES` held-out samples with their reconstructions.

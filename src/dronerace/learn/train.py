@@ -118,8 +118,12 @@ def train(config: str = "cpu", overrides: list[str] | None = None, resume: Path 
             state = None
         if cfg.run.torch_threads:
             torch.set_num_threads(cfg.run.torch_threads)
+        # grad on whatever the thread's state: a Ctrl-C that lands inside a ``no_grad`` or
+        # ``inference_mode`` entry of an earlier call in this process (train, interrupt, train again)
+        # leaves it off, and every later update would fail
         try:
-            return _Session(cfg, run_dir, device, env_factory or make_env, state).run()
+            with torch.inference_mode(False), torch.enable_grad():
+                return _Session(cfg, run_dir, device, env_factory or make_env, state).run()
         finally:
             _end_distributed()
 
