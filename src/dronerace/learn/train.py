@@ -59,6 +59,11 @@ EnvFactory = Callable[[TrainCfg, int, str, int], tuple[VecEnv, torch.Generator]]
 _STREAM = {"env": 0, "latent": 1, "policy": 2}
 
 
+# grad on whatever the thread's mode: a Ctrl-C that lands inside a ``no_grad`` or ``inference_mode``
+# entry of an earlier call in this process (train, interrupt, train again) leaves it off, and every
+# later update would fail; the caller's mode is back on return
+@torch.inference_mode(False)
+@torch.enable_grad()
 def train(config: str = "cpu", overrides: list[str] | None = None, resume: Path | None = None,
           run_dir: Path | None = None, device: str = "cpu", seed: int | None = None, *,
           env_factory: EnvFactory | None = None) -> Path:
@@ -118,12 +123,8 @@ def train(config: str = "cpu", overrides: list[str] | None = None, resume: Path 
             state = None
         if cfg.run.torch_threads:
             torch.set_num_threads(cfg.run.torch_threads)
-        # grad on whatever the thread's state: a Ctrl-C that lands inside a ``no_grad`` or
-        # ``inference_mode`` entry of an earlier call in this process (train, interrupt, train again)
-        # leaves it off, and every later update would fail
         try:
-            with torch.inference_mode(False), torch.enable_grad():
-                return _Session(cfg, run_dir, device, env_factory or make_env, state).run()
+            return _Session(cfg, run_dir, device, env_factory or make_env, state).run()
         finally:
             _end_distributed()
 
