@@ -21,7 +21,7 @@ from dronerace.errors import DroneraceError
 from dronerace.learn.shipped import shipped_names
 
 SHIPPED_HELP = (f"{', '.join(shipped_names())} (checkpoints in the package: the shipped policy, "
-                "then the stages of its training chain)")
+                "then the stages of its training chain and the previous release's stages 2-3)")
 """How the help of every option that takes a policy checkpoint names the shipped ones."""
 
 
