@@ -23,6 +23,7 @@ from dronerace.atomic import WriteError
 from dronerace.cli import main
 from dronerace.errors import ConfigError, DroneraceError
 from dronerace.learn.checkpoint import list_checkpoints, load_checkpoint
+from dronerace.learn.run_dir import RunLog
 from dronerace.learn.runner import RandomizingRunner
 from dronerace.learn.train import train
 
@@ -195,6 +196,33 @@ def _each_second_ctrl_c(tmp_path: Path, overrides: list[str], places: list[str])
         assert [p.name for p in list_checkpoints(run)] == ["model_000001.pt"], f"second Ctrl-C at {injector.where}"
         if injector.where.startswith("_save:"):
             break  # from here on the save runs with the signals ignored (test_train.py tests a Ctrl-C in it)
+
+
+def test_a_ctrl_c_during_the_log_write_is_taken_once_the_write_is_done(
+        tmp_path: Path, tiny: list[str], monkeypatch: pytest.MonkeyPatch) -> None:
+    """A SIGINT that landed inside ``threading.Condition.wait`` in TensorBoard's event queue (during
+    the log write) broke the lock, and the run ended in "release unlocked lock" (the fuzzer, 1 of 1,606
+    cases). The iteration's bookkeeping now finishes, then the interrupt saves that iteration."""
+    finished: list[int] = []
+    original = RunLog.write
+
+    def write(self, it: int, *args) -> None:
+        if it == 2:
+            signal.raise_signal(signal.SIGINT)  # handled at the next line: before, it raised there
+            finished.append(it)
+        original(self, it, *args)
+
+    monkeypatch.setattr(RunLog, "write", write)
+    previous = signal.signal(signal.SIGINT, signal.default_int_handler)
+    try:
+        with pytest.raises(KeyboardInterrupt):
+            _run(tmp_path, "run", tiny + ["run.iterations=5", "run.save_interval=100"])
+    finally:
+        signal.signal(signal.SIGINT, previous)
+    assert finished == [2]
+    run = tmp_path / "run"
+    assert [p.name for p in list_checkpoints(run)] == ["model_000002.pt"]
+    assert [json.loads(line)["iteration"] for line in (run / "progress.jsonl").read_text().splitlines()] == [1, 2]
 
 
 # ---- 3. a full disk ---------------------------------------------------------------------------

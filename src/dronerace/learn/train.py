@@ -19,7 +19,7 @@ import os
 import signal
 import sys
 import threading
-from collections.abc import Callable
+from collections.abc import Callable, Iterator
 from pathlib import Path
 
 import torch
@@ -276,21 +276,23 @@ class _Session:
             interrupts.install()
             while runner.current_learning_iteration < cfg.run.iterations:
                 stats = runner.iterate()
-                self._step_curriculum(stats)
-                snapshot = self._checkpoint()
-                diverged = _divergence(stats, snapshot)
-                if diverged:
-                    self._save()  # self.snapshot still holds the last finite iteration
-                    raise DroneraceError(self._diverged(diverged))
-                it = runner.current_learning_iteration
-                if log is not None:  # before the snapshot: an interrupt in between re-runs this iteration
-                    log.write(it, stats, runner.alg.get_policy().distribution.std.mean().item())
-                self.snapshot = snapshot
-                bar.update(1)
-                bar.set_postfix(_postfix(stats), refresh=False)
-                if it % cfg.run.save_interval == 0:
-                    self._save()
-            self._save()  # inside the try: an interrupt during this save takes the interrupt's save
+                with interrupts.deferred():  # the bookkeeping takes locks (TensorBoard's queue, tqdm)
+                    self._step_curriculum(stats)
+                    snapshot = self._checkpoint()
+                    diverged = _divergence(stats, snapshot)
+                    if diverged:
+                        self._save()  # self.snapshot still holds the last finite iteration
+                        raise DroneraceError(self._diverged(diverged))
+                    it = runner.current_learning_iteration
+                    if log is not None:
+                        log.write(it, stats, runner.alg.get_policy().distribution.std.mean().item())
+                    self.snapshot = snapshot
+                    bar.update(1)
+                    bar.set_postfix(_postfix(stats), refresh=False)
+                    if it % cfg.run.save_interval == 0:
+                        self._save()
+            with interrupts.deferred():
+                self._save()
             failed = False
         except KeyboardInterrupt:
             interrupts.disarm()  # a KeyboardInterrupt raised without a signal: later Ctrl-Cs wait too
@@ -471,6 +473,8 @@ class _Interrupts:
     def __init__(self) -> None:
         self._armed = [True]  # list.pop is atomic, even for a handler that interrupts this one
         self._previous: dict[int, object] = {}
+        self._deferring = False
+        self._pending = False
 
     def install(self) -> None:
         if threading.current_thread() is not threading.main_thread():
@@ -485,7 +489,25 @@ class _Interrupts:
             self._armed.pop()
         except IndexError:
             return  # an interrupt is already under way: its save must finish
+        if self._deferring:
+            self._pending = True
+            return
         raise KeyboardInterrupt
+
+    @contextlib.contextmanager
+    def deferred(self) -> Iterator[None]:
+        """Inside the block the first signal is noted, and raised as KeyboardInterrupt when the block
+        ends without an error of its own. A KeyboardInterrupt raised inside ``threading.Condition.wait``
+        (a lock's internals: TensorBoard's event queue, tqdm's refresh) breaks the lock, and the run
+        would end in "release unlocked lock" instead of its interrupt save."""
+        self._deferring = True
+        try:
+            yield
+        finally:
+            self._deferring = False
+        if self._pending:
+            self._pending = False
+            raise KeyboardInterrupt
 
     def disarm(self) -> None:
         """From now on the signals are ignored (an interrupt is being handled)."""
