@@ -160,7 +160,8 @@ def markdown(payload: dict) -> str:
         for r in run["formats"]:
             kinds = ", ".join(f"{k} {n}" for k, n in sorted(r["defects"].items())) or "-"
             rate = r["cases"] / r["wall_s"] if r["wall_s"] else 0
-            note = "" if r["stopped"] == "all cases ran" else r["stopped"]
+            # a row merged from runs in parallel (seeds) says so in its own note
+            note = r.get("note") or ("" if r["stopped"] == "all cases ran" else r["stopped"])
             lines.append(f"| {r['format']} | {r['cases']} | {r['accepted']} | {r['refused']} | "
                          f"{r['defective_cases']} | {kinds} | {rate:.1f} | {r['date']}"
                          f"{' at ' + r['commit'] if r.get('commit') else ''} | {note} |")

@@ -110,3 +110,24 @@ def test_an_os_error_without_a_path_is_its_text_cut():
 
     assert _os_error_line(OSError("x" * 1000)) == "x" * 397 + "..."
     assert _os_error_line(OSError(13, "Permission denied", "a", None, "b")) == "a -> b: Permission denied"
+
+
+def test_the_console_script_keeps_ctrl_c_ignored_to_its_exit(monkeypatch, capsys):
+    """A third Ctrl-C in quick succession, after main had given Python's default handler back, ended
+    the console script in a KeyboardInterrupt traceback; the process ends next, so it keeps SIGINT
+    ignored instead. A library caller of main gets its handler back."""
+    import signal
+
+    from dronerace.cli import console
+
+    previous = signal.signal(signal.SIGINT, signal.default_int_handler)
+    try:
+        assert main([]) == 0
+        assert signal.getsignal(signal.SIGINT) is signal.default_int_handler
+        monkeypatch.setattr(sys, "argv", ["dronerace"])
+        with pytest.raises(SystemExit) as done:
+            console()
+        assert done.value.code == 0
+        assert signal.getsignal(signal.SIGINT) is signal.SIG_IGN
+    finally:
+        signal.signal(signal.SIGINT, previous)

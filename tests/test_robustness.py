@@ -140,3 +140,39 @@ def test_a_command_that_leaves_grad_off_is_one_defect_and_the_next_case_starts_c
         assert torch.is_grad_enabled()
     finally:
         torch.set_grad_enabled(True)
+
+
+def test_a_ctrl_c_that_lands_as_main_gives_sigint_back_is_the_callers(monkeypatch) -> None:
+    """The interrupt fuzzer at a5edbc2 counted a KeyboardInterrupt raised inside main's restore of the
+    caller's SIGINT handler (three SIGINTs within 1.1 ms, 1 of 5,000 cases): the caller's own handler
+    raised it, so it is the caller's. The oracle tells it from one that escaped a command."""
+    import signal
+
+    from dronerace import cli
+
+    real, armed = signal.signal, [True]
+
+    def set_then_ctrl_c(sig, handler):
+        old = real(sig, handler)
+        if handler is signal.default_int_handler and armed:
+            armed.pop()
+            signal.raise_signal(signal.SIGINT)  # handled before this returns, by the handler just set
+        return old
+
+    previous = real(signal.SIGINT, signal.default_int_handler)
+    try:
+        monkeypatch.setattr(signal, "signal", set_then_ctrl_c)
+        with pytest.raises(KeyboardInterrupt) as caller_s:
+            cli.main([])
+        monkeypatch.undo()
+        assert entries.given_back(caller_s.value)
+        assert signal.getsignal(signal.SIGINT) is signal.default_int_handler
+    finally:
+        real(signal.SIGINT, previous)
+
+    def escaped() -> None:
+        raise KeyboardInterrupt
+
+    with pytest.raises(KeyboardInterrupt) as escaped_one:
+        escaped()
+    assert not entries.given_back(escaped_one.value)

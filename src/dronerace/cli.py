@@ -316,10 +316,24 @@ def _os_error_line(exc: OSError) -> str:
     return f"{paths}: {exc.strerror}"
 
 
-def main(argv: list[str] | None = None) -> int:
+def main(argv: list[str] | None = None, *, keep_sigint: bool = False) -> int:
+    """Run the command line ``argv`` (default ``sys.argv[1:]``); the exit status: 0, 2 (an error, its
+    message on stderr), 130 (interrupted). While it runs, Ctrl-C takes :func:`_interrupt_once`
+    (when the caller's handler is Python's default); the caller's handler is given back as its last
+    act, so that a Ctrl-C from then on is the caller's. ``keep_sigint`` (the console script, whose
+    process ends next): Ctrl-C stays ignored instead, so that a third one in quick succession ends in
+    the exit status and not in a KeyboardInterrupt traceback."""
     ours = threading.current_thread() is threading.main_thread() and \
         signal.getsignal(signal.SIGINT) is signal.default_int_handler
     previous = signal.signal(signal.SIGINT, _interrupt_once) if ours else None
+    try:
+        return _run(argv, ours)
+    finally:
+        if ours:
+            _give_back(signal.SIG_IGN if keep_sigint else previous)
+
+
+def _run(argv: list[str] | None, ours: bool) -> int:
     try:
         parser = build_parser()
         args = parser.parse_args(argv)
@@ -338,11 +352,20 @@ def main(argv: list[str] | None = None) -> int:
             signal.signal(signal.SIGINT, signal.SIG_IGN)
         print("dronerace: interrupted", file=sys.stderr)
         return 130
-    finally:
-        if ours:
-            signal.signal(signal.SIGINT, previous)
     return 0
 
 
+def _give_back(handler: object) -> None:
+    """SIGINT to ``handler`` (the caller's): :func:`main`'s last act. A Ctrl-C that lands during or
+    after this call is the caller's, raised by its own handler (the fuzzer's oracle, which calls
+    :func:`main` in-process, tells it from one that escaped the command by this frame)."""
+    signal.signal(signal.SIGINT, handler)
+
+
+def console() -> None:
+    """The ``dronerace`` console script: :func:`main` with ``keep_sigint``, then exit with its status."""
+    sys.exit(main(keep_sigint=True))
+
+
 if __name__ == "__main__":
-    sys.exit(main())
+    console()

@@ -208,6 +208,19 @@ for t in times:
 from outside, at any moment, not when this process's threads get the GIL)."""
 
 
+def given_back(exc: KeyboardInterrupt) -> bool:
+    """Whether ``exc`` was raised by the caller's own SIGINT handler once ``dronerace.cli.main`` had
+    given it back (its last act, ``_give_back``): that Ctrl-C is the caller's, not one that escaped
+    the command."""
+    tb = exc.__traceback__
+    while tb is not None:
+        code = tb.tb_frame.f_code
+        if code.co_name == "_give_back" and code.co_filename.endswith(os.path.join("dronerace", "cli.py")):
+            return True
+        tb = tb.tb_next
+    return False
+
+
 def _interrupted(main: Callable[[list[str]], int], argv: list[str], times: list[float]) -> int:
     """``main(argv)`` with SIGINTs sent to this process at ``times`` s after the start."""
     import subprocess
@@ -216,17 +229,15 @@ def _interrupted(main: Callable[[list[str]], int], argv: list[str], times: list[
     sender = subprocess.Popen([sys.executable, "-c", SENDER, str(os.getpid()), *map(str, times)],
                               stdin=subprocess.PIPE)
     signal.signal(signal.SIGINT, signal.default_int_handler)
-    finished = False
     try:
         assert sender.stdin is not None
         sender.stdin.write(b"g")
         sender.stdin.close()
         rc = main(argv)
-        finished = True
-    except KeyboardInterrupt:
-        if not finished:
+    except KeyboardInterrupt as exc:
+        if not given_back(exc):
             raise
-        rc = 0
+        rc = 130  # main's status is lost with it: judged as an interrupted run (the stricter rules)
     finally:
         while True:  # block SIGINT first: a signal handled inside this block would skip the rest of it
             try:
