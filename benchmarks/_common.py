@@ -22,18 +22,26 @@ RESULTS = ROOT / "benchmarks" / "results"
 BENCHMARKS_MD = ROOT / "BENCHMARKS.md"
 
 
+VECTOR_FLAGS = ("avx2", "avx512f", "avx512_bf16", "amx_bf16")
+"""CPU flags a benchmark row records: the "AMD EPYC" of this project's machines has come with and
+without AVX-512 and native bfloat16, which decides what bfloat16 training costs."""
+
+
 def machine_info(device: str = "cpu") -> dict:
     """Where and with what a benchmark ran."""
-    cpu = platform.processor() or platform.machine()
+    cpu, flags = platform.processor() or platform.machine(), set()
     try:
         for line in Path("/proc/cpuinfo").read_text().splitlines():
-            if line.startswith("model name"):
+            if line.startswith("model name"):  # the first processor's: its flags line follows, and ends the loop
                 cpu = line.split(":", 1)[1].strip()
+            elif line.startswith("flags"):
+                flags = set(line.split(":", 1)[1].split())
                 break
     except OSError:
         pass
     info = {
         "cpu": cpu,
+        "cpu_flags": [f for f in VECTOR_FLAGS if f in flags],
         "cores": os.cpu_count(),
         "torch_threads": torch.get_num_threads(),
         "python": platform.python_version(),

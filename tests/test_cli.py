@@ -131,3 +131,33 @@ def test_the_console_script_keeps_ctrl_c_ignored_to_its_exit(monkeypatch, capsys
         assert signal.getsignal(signal.SIGINT) is signal.SIG_IGN
     finally:
         signal.signal(signal.SIGINT, previous)
+
+
+def test_a_ctrl_c_while_main_handles_the_first_is_ignored(monkeypatch, capsys):
+    """`train` raises its interrupt with its own handler and gives main's back as it unwinds; a second
+    Ctrl-C that reached main's handler inside main's own `except KeyboardInterrupt` escaped as a
+    traceback (the interrupt fuzzer at d174a18: SIGINTs 10 ms apart). Here the first interrupt comes
+    from the command and the second lands as main's except block starts."""
+    import signal
+
+    from dronerace import cli
+
+    real = signal.signal
+
+    def second_ctrl_c_first(sig, handler):
+        if handler is signal.SIG_IGN and sys._getframe(1).f_code.co_name == "_run":
+            signal.raise_signal(signal.SIGINT)  # handled now, by the handler in place (main's)
+        return real(sig, handler)
+
+    def interrupted_command():
+        raise KeyboardInterrupt
+
+    previous = real(signal.SIGINT, signal.default_int_handler)
+    try:
+        monkeypatch.setattr(cli, "build_parser", interrupted_command)
+        monkeypatch.setattr(signal, "signal", second_ctrl_c_first)
+        assert cli.main([]) == 130
+    finally:
+        monkeypatch.undo()
+        real(signal.SIGINT, previous)
+    assert "interrupted" in capsys.readouterr().err

@@ -302,8 +302,13 @@ def build_parser() -> argparse.ArgumentParser:
 def _interrupt_once(signum: int, frame: object) -> None:
     """The command's SIGINT handler: the first Ctrl-C raises KeyboardInterrupt, the ones after it are
     ignored (a second Ctrl-C while the first unwound, or while "interrupted" was printed, escaped as
-    a traceback). ``dronerace train`` holds its own handler while it trains (it saves first)."""
+    a traceback). ``dronerace train`` holds its own handler while it trains (it saves first) and gives
+    this one back as its interrupt unwinds: a Ctrl-C that comes while a KeyboardInterrupt is already
+    being handled is the same request, and is ignored too (raised, it escaped main's own handling of
+    the first one: the fuzzer, 1 of 2,000 cases)."""
     signal.signal(signal.SIGINT, signal.SIG_IGN)
+    if isinstance(sys.exc_info()[1], KeyboardInterrupt):
+        return
     raise KeyboardInterrupt
 
 
