@@ -146,7 +146,12 @@ def measure_case(command: str, setting: tuple[int, int, str], repeats: int, quic
 
 
 def key(row: dict) -> tuple:
-    return row["command"], row["torch_threads"], row["camera_threads"], row["wait"]
+    """A row's case: command, setting, and the CPU's vector flags (rows of another machine are kept)."""
+    return row["command"], row["torch_threads"], row["camera_threads"], row["wait"], _flags(row)
+
+
+def _flags(row: dict) -> str:
+    return ", ".join(row["cpu_flags"]) if "cpu_flags" in row else "not recorded"
 
 
 def merged(new: list[dict], old: list[dict]) -> list[dict]:
@@ -155,7 +160,7 @@ def merged(new: list[dict], old: list[dict]) -> list[dict]:
     rows = new + [r for r in old if key(r) not in measured]
     commands = ["train", "eval", "fly", "gym"]
     return sorted(rows, key=lambda r: (commands.index(r["command"]) if r["command"] in commands else 99,
-                                       SETTINGS.index(key(r)[1:]) if key(r)[1:] in SETTINGS else 99, key(r)[1:]))
+                                       SETTINGS.index(key(r)[1:4]) if key(r)[1:4] in SETTINGS else 99, key(r)[1:]))
 
 
 def markdown(rows: list[dict], info: dict) -> str:
@@ -164,15 +169,17 @@ def markdown(rows: list[dict], info: dict) -> str:
              f"Warp camera threads x OMP_WAIT_POLICY; each measurement in its own process, idle and beside in turn. "
              f"{info['cpu']}, {info['cores']} cores, torch {info['torch']}. Idle and beside are medians over the "
              "row's repeats (ratio = median beside / median idle); the load column is the 1-min load before each "
-             "repeat, and *else* says what else ran (a row measured beside other jobs is noisy). Units: samples/s "
-             "(train) or env-steps/s. Script: benchmarks/threads.py.", "",
-             "| command | torch threads | camera threads | OMP_WAIT_POLICY | idle | beside a busy process | ratio "
-             "| repeats | date | load | else |",
-             "|---|---|---|---|---|---|---|---|---|---|---|"]
+             "repeat, and *else* says what else ran (a row measured beside other jobs is noisy). The machines named "
+             "AMD EPYC differ (the CPU flags column; rows before 2026-12-25 10:00 did not record them): compare "
+             "throughput only within a flags value. Units: samples/s (train) or env-steps/s. Script: "
+             "benchmarks/threads.py.", "",
+             "| command | torch threads | camera threads | OMP_WAIT_POLICY | CPU flags | idle | beside a busy process "
+             "| ratio | repeats | date | load | else |",
+             "|---|---|---|---|---|---|---|---|---|---|---|---|"]
     for r in rows:
         loads = r["load_before"]
         lines.append(f"| {r['command']} | {r['torch_threads']} | {r['camera_threads']} | {r['wait'] or 'default'} "
-                     f"| {r['idle']:,.0f} | {r['busy']:,.0f} | {r['ratio']:.2f} | {r['repeats']} "
+                     f"| {_flags(r)} | {r['idle']:,.0f} | {r['busy']:,.0f} | {r['ratio']:.2f} | {r['repeats']} "
                      f"| {r['date']} | {'–'.join(f'{x:.1f}' for x in (min(loads), max(loads)))} | {r['beside']} |")
     return "\n".join(lines)
 
@@ -192,8 +199,8 @@ def main() -> None:
     rows = []
     for command in args.commands:
         for setting in args.settings:
-            row = measure_case(command, setting, args.repeats, args.quick) | {"date": info["date"],
-                                                                             "beside": args.beside}
+            row = measure_case(command, setting, args.repeats, args.quick) | {
+                "date": info["date"], "beside": args.beside, "cpu_flags": info["cpu_flags"]}
             rows.append(row)
             print(row, flush=True)
     if args.quick:
