@@ -225,6 +225,29 @@ def test_a_ctrl_c_during_the_log_write_is_taken_once_the_write_is_done(
     assert [json.loads(line)["iteration"] for line in (run / "progress.jsonl").read_text().splitlines()] == [1, 2]
 
 
+def test_a_ctrl_c_while_a_finished_run_closes_its_logs_is_dropped(
+        tmp_path: Path, tiny: list[str], monkeypatch: pytest.MonkeyPatch) -> None:
+    """Closing the logs flushes TensorBoard's queue (its locks, as in the write above); the run has
+    finished and is saved, so a Ctrl-C then is dropped, not raised inside the flush."""
+    finished: list[bool] = []
+    original = RunLog.close
+
+    def close(self, *args, **kw) -> None:
+        signal.raise_signal(signal.SIGINT)  # handled at the next line: before, it raised there
+        finished.append(True)
+        original(self, *args, **kw)
+
+    monkeypatch.setattr(RunLog, "close", close)
+    previous = signal.signal(signal.SIGINT, signal.default_int_handler)
+    try:
+        run = _run(tmp_path, "run", tiny + ["run.iterations=2"])
+        assert signal.getsignal(signal.SIGINT) is signal.default_int_handler, "train left its handler"
+    finally:
+        signal.signal(signal.SIGINT, previous)
+    assert finished == [True]
+    assert [p.name for p in list_checkpoints(run)] == ["model_000002.pt"]
+
+
 # ---- 3. a full disk ---------------------------------------------------------------------------
 
 def _fill_at(disk: FullDisk, iteration: int, free: int, monkeypatch: pytest.MonkeyPatch) -> None:

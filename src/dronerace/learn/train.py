@@ -307,10 +307,11 @@ class _Session:
         except WriteError as exc:
             raise self._write_failed(exc) from None
         finally:
-            interrupts.restore()
+            interrupts.disarm()  # closing the logs takes locks too; the run's end is on its way
             bar.close()
             if log is not None:
                 log.close(quiet=failed)  # a failure in flight is the error to report, not a second one
+            interrupts.restore()
         return self.run_dir
 
     def _diverged(self, what: str) -> str:
@@ -510,7 +511,7 @@ class _Interrupts:
             raise KeyboardInterrupt
 
     def disarm(self) -> None:
-        """From now on the signals are ignored (an interrupt is being handled)."""
+        """From now on the signals are ignored (an interrupt is being handled, or the run is closing)."""
         self._armed.clear()
 
     def restore(self) -> None:
