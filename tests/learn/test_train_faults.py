@@ -18,6 +18,7 @@ import torch
 from fake_env import PointMassEnv, fake_factory
 from full_disk import FullDisk, full_disk  # noqa: F401 (a fixture)
 
+import dronerace.learn.signals as signals_module
 import dronerace.learn.train as train_module
 from dronerace.atomic import WriteError
 from dronerace.cli import main
@@ -105,13 +106,14 @@ def test_resume_refuses_a_checkpoint_that_is_not_finite(tmp_path: Path, tiny: li
 
 # ---- 2. a second Ctrl-C anywhere between the first one and the end of its save -------------------
 
-_WATCHED = {"run", "_handler", "disarm", "_signals_held", "<dictcomp>", "_save"}
-"""The functions of train.py in whose lines the second Ctrl-C is injected (not ``train`` and the run
-lock: a signal there could reach pytest after ``train`` returned)."""
+_FILES = {train_module.__file__, signals_module.__file__}
+_WATCHED = {"run", "_handler", "disarm", "held", "_blocked", "note", "_save"}
+"""The functions of train.py and signals.py in whose lines the second Ctrl-C is injected (not ``train``
+and the run lock: a signal there could reach pytest after ``train`` returned)."""
 
 
 class _SecondCtrlC:
-    """Sends SIGINT at the ``k``-th line executed in :data:`_WATCHED` functions of train.py after
+    """Sends SIGINT at the ``k``-th line executed in :data:`_WATCHED` functions after
     :meth:`start` (which the env calls just before it sends the first SIGINT)."""
 
     def __init__(self, k: int) -> None:
@@ -123,7 +125,7 @@ class _SecondCtrlC:
         sys.settrace(self._call)
         frame = sys._getframe()
         while frame is not None:  # the frames already on the stack (run) trace their lines too
-            if frame.f_code.co_filename == train_module.__file__:
+            if frame.f_code.co_filename in _FILES:
                 frame.f_trace = self._line
             frame = frame.f_back
 
@@ -131,7 +133,7 @@ class _SecondCtrlC:
         sys.settrace(self.previous)
 
     def _call(self, frame, event, arg):
-        return self._line if frame.f_code.co_filename == train_module.__file__ else None
+        return self._line if frame.f_code.co_filename in _FILES else None
 
     def _line(self, frame, event, arg):
         if event == "line" and self.where is None and frame.f_code.co_name in _WATCHED:

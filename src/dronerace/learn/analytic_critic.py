@@ -30,6 +30,7 @@ from torch import Tensor
 
 from dronerace.learn.config import AnalyticCfg, PolicyCfg
 from dronerace.learn.models import TrunkModel
+from dronerace.learn.signals import device_scope
 
 STATE_KEYS = ("analytic_critic_state_dict", "analytic_critic_optimizer_state_dict")
 """A checkpoint's keys of the critic's weights and of its Adam state (present only with ``analytic.critic``)."""
@@ -96,7 +97,7 @@ class WindowCritic:
         self.cfg, self.generator = cfg, generator
         self.world_size, self.bucket_mb = world_size, bucket_mb
         shape = dataclasses.replace(policy, hidden_dims=cfg.critic_hidden_dims)
-        with torch.device(generator.device):  # train=False: float32 whatever policy.train_precision says
+        with device_scope(generator.device):  # train=False: float32 whatever policy.train_precision says
             self.net = TrunkModel(obs, {"critic": groups}, "critic", 1, shape, generator, stochastic=False,
                                   value_head=False)
         self.params = list(self.net.parameters())

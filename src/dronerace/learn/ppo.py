@@ -30,6 +30,7 @@ from torch import Tensor, nn
 from dronerace.errors import DroneraceError
 from dronerace.learn.config import PolicyCfg, PPOCfg, Schedule
 from dronerace.learn.models import SharedValueModel, build_actor_critic
+from dronerace.learn.signals import device_scope
 
 _VALUE_EPS = 1e-5
 """Added to the running std of the returns (rl_games RunningMeanStd uses 1e-5)."""
@@ -68,7 +69,7 @@ class RacingPPO(PPO):
                                      f"provides {sorted(obs.keys())}")
         policy_cfg: PolicyCfg = cfg["policy"]
         generator: torch.Generator = cfg["generator"]
-        with torch.device(device):  # parameters are born on the generator's device
+        with device_scope(device):  # parameters are born on the generator's device
             actor, critic = build_actor_critic(obs, cfg["obs_groups"], env.num_actions, policy_cfg, generator)
         storage = RolloutStorage("rl", env.num_envs, cfg["num_steps_per_env"], obs, [env.num_actions], device)
         return RacingPPO(actor.to(device), critic.to(device), storage, cfg["ppo"], generator, device,

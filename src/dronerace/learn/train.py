@@ -19,7 +19,7 @@ import os
 import signal
 import sys
 import threading
-from collections.abc import Callable, Iterator
+from collections.abc import Callable
 from pathlib import Path
 
 import torch
@@ -50,6 +50,7 @@ from dronerace.learn.models import init_parameters
 from dronerace.learn.run_dir import RunLog, default_run_dir, load_run_cfg, progress_lines, run_lock
 from dronerace.learn.runner import FIRST_EPISODE_FINISH, IterationStats, RandomizingRunner
 from dronerace.learn.shipped import checkpoint_file
+from dronerace.learn.signals import device_scope, held
 from dronerace.learn.warm_start import warm_start
 from dronerace.sim.device import resolve_device
 
@@ -179,7 +180,7 @@ def build_encoder(cfg: TrainCfg, height: int, width: int, generator: torch.Gener
         return load_dce(cfg.encoder.weights)
     print("dronerace: warning: encoder.weights is empty, using a randomly initialized frozen encoder "
           "(only useful for plumbing tests; run `dronerace pretrain-encoder`)", file=sys.stderr)
-    with torch.device(generator.device):
+    with device_scope(generator.device):
         vae = VAE(height, width)
     init_parameters(vae, generator)
     return vae
@@ -276,7 +277,9 @@ class _Session:
             interrupts.install()
             while runner.current_learning_iteration < cfg.run.iterations:
                 stats = runner.iterate()
-                with interrupts.deferred():  # the bookkeeping takes locks (TensorBoard's queue, tqdm)
+                # the bookkeeping takes locks (TensorBoard's queue, tqdm's refresh): a KeyboardInterrupt inside
+                # threading.Condition.wait breaks one, and the run would end in "release unlocked lock"
+                with held(deliver=True):
                     self._step_curriculum(stats)
                     snapshot = self._checkpoint()
                     diverged = _divergence(stats, snapshot)
@@ -291,12 +294,12 @@ class _Session:
                     bar.set_postfix(_postfix(stats), refresh=False)
                     if it % cfg.run.save_interval == 0:
                         self._save()
-            with interrupts.deferred():
+            with held(deliver=True):
                 self._save()
             failed = False
         except KeyboardInterrupt:
             interrupts.disarm()  # a KeyboardInterrupt raised without a signal: later Ctrl-Cs wait too
-            with _signals_held():  # a second Ctrl-C must not abort the save of the first
+            with held(deliver=False):  # a second Ctrl-C must not abort the save of the first
                 try:
                     self._save()
                 except WriteError as exc:
@@ -474,8 +477,6 @@ class _Interrupts:
     def __init__(self) -> None:
         self._armed = [True]  # list.pop is atomic, even for a handler that interrupts this one
         self._previous: dict[int, object] = {}
-        self._deferring = False
-        self._pending = False
 
     def install(self) -> None:
         if threading.current_thread() is not threading.main_thread():
@@ -490,25 +491,7 @@ class _Interrupts:
             self._armed.pop()
         except IndexError:
             return  # an interrupt is already under way: its save must finish
-        if self._deferring:
-            self._pending = True
-            return
         raise KeyboardInterrupt
-
-    @contextlib.contextmanager
-    def deferred(self) -> Iterator[None]:
-        """Inside the block the first signal is noted, and raised as KeyboardInterrupt when the block
-        ends without an error of its own. A KeyboardInterrupt raised inside ``threading.Condition.wait``
-        (a lock's internals: TensorBoard's event queue, tqdm's refresh) breaks the lock, and the run
-        would end in "release unlocked lock" instead of its interrupt save."""
-        self._deferring = True
-        try:
-            yield
-        finally:
-            self._deferring = False
-        if self._pending:
-            self._pending = False
-            raise KeyboardInterrupt
 
     def disarm(self) -> None:
         """From now on the signals are ignored (an interrupt is being handled, or the run is closing)."""
@@ -520,21 +503,6 @@ class _Interrupts:
             sig, handler = self._previous.popitem()
             if handler is not None:
                 signal.signal(sig, handler)
-
-
-@contextlib.contextmanager
-def _signals_held():
-    """Ignore SIGINT and SIGTERM inside the block (main thread only), then restore the handlers;
-    a signal that arrived meanwhile is dropped: the interrupt it asks for is already under way."""
-    if threading.current_thread() is not threading.main_thread():
-        yield
-        return
-    previous = {sig: signal.signal(sig, signal.SIG_IGN) for sig in (signal.SIGINT, signal.SIGTERM)}
-    try:
-        yield
-    finally:
-        for sig, handler in previous.items():
-            signal.signal(sig, handler)
 
 
 def distributed_device(device: str) -> str:
