@@ -11,6 +11,11 @@ first by wrapping the methods that do it (CPU ops are synchronous, so wall time 
 * learning: returns (GAE), the update's forward passes, backward, gradient clipping, optimizer step;
 * around: the per-iteration snapshot of the state (divergence check) and the log line.
 
+The update's arithmetic rate is set beside what the same core does in bare matrix products, measured
+in the same run: the update's own layer shapes (the minibatch through the trunk's linear layers) and
+a 2048 x 2048 product. FLOPs count 2 per multiply-add, from the trained actor's weight shapes; the
+backward pass computes weight and input gradients of every layer but the first's input.
+
     .venv/bin/python benchmarks/train_profile.py [--iterations 3] [--threads 1] [--set key=value ...]
 
 ``--set`` adds train overrides (e.g. to measure a change alone); ``--name`` picks the result file
@@ -30,10 +35,12 @@ from collections.abc import Callable
 from pathlib import Path
 
 import torch
-from _common import machine_info, write_results
+from _common import machine_info, median_time, write_results
 
 from dronerace.env.racing_env import TIMED_SECTIONS, RacingEnv
 from dronerace.learn import encoded_env, ppo, run_dir, runner, train
+from dronerace.learn.checkpoint import list_checkpoints, load_checkpoint
+from dronerace.learn.run_dir import load_run_cfg
 
 PRESET = "depth_union_wide"
 ONE_RANK = ["num_envs=256", "ppo.minibatch_size=12800", "curriculum.enabled=false"]
@@ -111,6 +118,26 @@ def instrument(timers: Timers) -> None:
     runner.RandomizingRunner.iterate = iterate
 
 
+def update_flops(actor: dict[str, torch.Tensor], samples: int, epochs: int) -> dict[str, float]:
+    """FLOPs per iteration of the update's forward and backward passes (``actor``: the actor's state
+    dict, its 2-D weights the trunk's and heads' linear layers, the first one the input layer)."""
+    weights = [w for k, w in actor.items() if k.endswith("weight") and w.dim() == 2]
+    macs, passes = sum(w.numel() for w in weights), samples * epochs
+    return {"forward": 2 * macs * passes, "backward": 2 * (2 * macs - weights[0].numel()) * passes}
+
+
+def gemm_rates(actor: dict[str, torch.Tensor], minibatch: int, repeats: int = 5) -> dict[str, float]:
+    """FLOP/s of bare float32 products on this thread: the minibatch through the actor's layer shapes
+    (forward only, no bias or activation) and one 2048 x 2048 product."""
+    weights = [w.float() for k, w in actor.items() if k.endswith("weight") and w.dim() == 2]
+    inputs = [torch.randn(minibatch, w.shape[1]) for w in weights]
+    layers = median_time(lambda: [x @ w.T for x, w in zip(inputs, weights, strict=True)], repeats)
+    a, b = torch.randn(2048, 2048), torch.randn(2048, 2048)
+    square = median_time(lambda: a @ b, repeats)
+    return {"layer_shapes": 2 * minibatch * sum(w.numel() for w in weights) / layers,
+            "square_2048": 2 * 2048**3 / square}
+
+
 def summarize(per_iteration: list[dict[str, float]], samples: int) -> dict:
     """Medians over the measured iterations (the first, warm-up, dropped)."""
     kept = per_iteration[1:]
@@ -134,11 +161,24 @@ def markdown(result: dict, info: dict, name: str, overrides: list[str], load: fl
         f"## {name}", "",
         f"One process's share of the shipped stage 4 (`{PRESET}`, {' '.join(ONE_RANK + overrides)}), "
         f"{info['torch_threads']} torch thread(s), median of {result['iterations_measured']} iterations after one "
-        f"warm-up; {info['cpu']}, torch {info['torch']}, 1-min load {load:.1f} at start; beside it: {beside}. "
+        f"warm-up; {info['cpu']} ({', '.join(info.get('cpu_flags', [])) or 'CPU flags not recorded'}), torch {info['torch']}, 1-min load {load:.1f} at start; beside it: {beside}. "
         f"{result['samples_per_iteration']:,} samples per iteration: **{result['samples_per_s']:,.0f} samples/s** "
         "for this process. Parts nest: the env's sections are inside *env step*, the update's inside *update*; "
         "share = of collection + learning. Script: benchmarks/train_profile.py.", "",
-        "| part | s per iteration | share |", "|---|---|---|", *rows])
+        "| part | s per iteration | share |", "|---|---|---|", *rows, "",
+        *_rates(result)])
+
+
+def _rates(result: dict) -> list[str]:
+    """The update's FLOP rate against bare products of the same run (lines of the section)."""
+    if "gflops" not in result:
+        return []
+    g = result["gflops"]
+    return ["| float32 arithmetic on this thread | GFLOP/s | of the 2048² product |", "|---|---|---|",
+            *(f"| {label} | {g[key]:.0f} | {g[key] / g['square_2048']:.2f} |" for key, label in (
+                ("update_forward", "update: forward"), ("update_backward", "update: backward"),
+                ("layer_shapes", "the minibatch through the layer shapes, bare"),
+                ("square_2048", "2048 x 2048 product")))]
 
 
 def main() -> None:
@@ -155,13 +195,19 @@ def main() -> None:
     overrides = [*ONE_RANK, f"run.iterations={args.iterations + 1}", "run.progress_bar=false",
                  f"run.save_interval={10**6}", f"run.torch_threads={args.threads}", *args.overrides]
     with tempfile.TemporaryDirectory() as tmp:
-        train.train(PRESET, overrides, run_dir=Path(tmp) / "run", seed=0)
+        run = train.train(PRESET, overrides, run_dir=Path(tmp) / "run", seed=0)
+        actor = load_checkpoint(list_checkpoints(run)[-1])["actor_state_dict"]
+        cfg = load_run_cfg(run, [])
     result = summarize(timers.per_iteration, 256 * 200)
+    flops = update_flops(actor, result["samples_per_iteration"], cfg.ppo.num_learning_epochs)
+    med = result["median_s"]
+    result["gflops"] = {f"update_{k}": v / med[f"update: {k}"] / 1e9 for k, v in flops.items()} | {
+        k: v / 1e9 for k, v in gemm_rates(actor, cfg.ppo.minibatch_size).items()}
     info = machine_info()
     result |= {"preset": PRESET, "overrides": ONE_RANK + args.overrides, "load_1min_at_start": load,
                "beside": args.beside, "machine": info}
     print(json.dumps(result["median_s"], indent=1))
-    print(f"samples/s {result['samples_per_s']:.0f}")
+    print(f"samples/s {result['samples_per_s']:.0f}; GFLOP/s {json.dumps(result['gflops'])}")
     write_results(args.name, result, markdown(result, info, args.name, args.overrides, load, args.beside))
 
 
