@@ -522,3 +522,23 @@ def test_a_warm_start_with_nan_weights_is_refused_before_any_checkpoint(tmp_path
         train("state", [*tiny, "run.iterations=1", f"policy.warm_start={bad}"], run_dir=run,
               env_factory=fake_factory(None))
     assert not list(run.glob("checkpoints/*.pt"))
+
+
+@pytest.mark.parametrize("normalizer", ["x", {"_mean": torch.zeros(3)}])
+def test_a_warm_start_with_a_damaged_value_normalizer_is_a_clear_error(
+        tmp_path: Path, tiny: list[str], normalizer) -> None:
+    """Found by the fuzzer (benchmarks/robustness.py, checkpoint format, seed 2): a warm-start checkpoint
+    whose value normalizer was a string ended in torch's "Expected state_dict to be dict-like" traceback;
+    one with missing or misshapen entries in its RuntimeError."""
+    from dronerace.learn.shipped import shipped_path
+
+    state = load_checkpoint(shipped_path("state"))
+    state["value_normalizer_state_dict"] = normalizer
+    bad = tmp_path / "bad.pt"
+    torch.save(state, bad)
+    run = tmp_path / "run"
+    with pytest.raises(DroneraceError, match=r"policy.warm_start: .*bad.pt: its value normalizer is damaged "
+                                             r"\((TypeError|RuntimeError): "):
+        train("state", [*tiny, "run.iterations=1", f"policy.warm_start={bad}"], run_dir=run,
+              env_factory=fake_factory(None))
+    assert not list(run.glob("checkpoints/*.pt"))

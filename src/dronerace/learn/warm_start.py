@@ -21,6 +21,7 @@ from pathlib import Path
 
 import torch
 
+from dronerace.cfg import clip
 from dronerace.errors import DroneraceError
 from dronerace.learn.checkpoint import check_finite_weights, load_checkpoint
 from dronerace.learn.ppo import RacingPPO
@@ -111,6 +112,7 @@ def warm_start(alg: RacingPPO, checkpoint: Path, obs_dims: dict[str, int], obs_g
 
     Raises:
         DroneraceError: unreadable checkpoint, fewer or more layers or a narrower one, incompatible groups,
+            a damaged value normalizer,
             or NaN or inf in the loaded weights.
     """
     if not checkpoint.is_file():
@@ -130,6 +132,11 @@ def warm_start(alg: RacingPPO, checkpoint: Path, obs_dims: dict[str, int], obs_g
     actor.load_state_dict({key: widen(value, new_state[key], key, checkpoint) if value.shape != new_state[key].shape
                            else value for key, value in loaded.items()}, strict=True)
     if "value_normalizer_state_dict" in state:
-        alg.value_normalizer.load_state_dict(state["value_normalizer_state_dict"])
+        try:  # a hand-edited or damaged file: not a state dict, or one of another shape
+            alg.value_normalizer.load_state_dict(state["value_normalizer_state_dict"])
+        except (TypeError, RuntimeError, ValueError, KeyError, AttributeError) as exc:
+            first = str(exc).splitlines()[0] if str(exc) else ""
+            raise DroneraceError(f"policy.warm_start: {clip(str(checkpoint))}: its value normalizer is damaged "
+                                 f"({type(exc).__name__}: {clip(first, 200)})") from None
     for module in (actor, alg.value_normalizer):  # before the new run saves its first checkpoint
         check_finite_weights(module, f"policy.warm_start: {checkpoint}")
