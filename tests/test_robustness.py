@@ -5,6 +5,7 @@ oracle, must show no defect; and the oracle flags planted defects of each kind i
 from __future__ import annotations
 
 import os
+import shutil
 import time
 from pathlib import Path
 
@@ -54,6 +55,9 @@ def _planted(case: Case, where: Path) -> Outcome:
         return Outcome("refused", "x" * 3000)
     if plant == "write outside":
         (where / "escaped.png").write_bytes(b"\x89PNG")
+    if plant == "write where named":  # ``--run-dir ../../named`` from out/: outside the case, where the user said
+        (where.parent / "named").mkdir()
+        (where.parent / "named" / "config.yaml").write_text("x: 1\n")
     if plant == "input modified":
         (where / "in" / "track.yaml").write_text("changed: true\n")
     if plant == "partial output":
@@ -82,6 +86,20 @@ def test_the_oracle_flags_each_kind_of_defect(tmp_path: Path, monkeypatch, plant
     assert plant in verdict.defects, verdict
     clean = harness.execute(Case("test", "planted", {"in/track.yaml": b"name: a\n"}, {"plant": "none"}), tmp_path)
     assert clean.defects == [], clean
+
+
+def test_a_write_where_the_command_line_names_is_no_defect_even_outside_the_case(tmp_path: Path, monkeypatch) -> None:
+    """``train --run-dir ../../escaped`` writes there, as asked: the fuzzer called it a write outside
+    (the cli format at seed 2), because the places a case may write dropped every named path that
+    climbs out of the case's folder. A write anywhere else still is one."""
+    monkeypatch.setitem(entries.ENTRIES, "planted", _planted)
+    writes = formats._named(["train", "--run-dir", "../../named"])
+    assert "../named" in writes
+    named = harness.execute(Case("test", "planted", {}, {"plant": "write where named"}, writes=writes), tmp_path)
+    assert named.defects == [], named
+    shutil.rmtree(tmp_path / "named")
+    unnamed = harness.execute(Case("test", "planted", {}, {"plant": "write where named"}), tmp_path)
+    assert "write outside" in unnamed.defects, unnamed
 
 
 @pytest.mark.parametrize("started, rewrites, broken", [

@@ -192,27 +192,28 @@ def load_yaml(path: str | Path) -> dict:
     """Read a YAML mapping (safe types only; no anchors, aliases or duplicate keys, see
     :class:`_StrictLoader`); an empty file is ``{}``."""
     path = Path(path)
+    where = clip(str(path))  # a path on a command line can be any length
     try:
         if not path.is_file():
-            raise ConfigError(f"{path}: file not found")
+            raise ConfigError(f"{where}: file not found")
         size = path.stat().st_size
     except OSError as exc:  # a name no file system holds (ENAMETOOLONG), a folder it cannot search, ...
-        raise ConfigError(f"{clip(str(path))}: cannot read it ({exc.strerror or exc})") from None
+        raise ConfigError(f"{where}: cannot read it ({exc.strerror or exc})") from None
     if size > MAX_YAML_BYTES:
-        raise ConfigError(f"{path}: {size / 2**20:.1f} MiB is too large for a config or track file "
+        raise ConfigError(f"{where}: {size / 2**20:.1f} MiB is too large for a config or track file "
                           f"(at most {MAX_YAML_BYTES // 2**20} MiB)")
     try:
         data = _parse_yaml(path.read_text(encoding="utf-8"))
     except _RefusedError as exc:
-        raise ConfigError(f"{path}: {exc}") from None
+        raise ConfigError(f"{where}: {exc}") from None
     except yaml.YAMLError as exc:
-        raise ConfigError(f"{path}: not valid YAML ({clip(str(exc), 2 * MAX_SHOWN)})") from None
+        raise ConfigError(f"{where}: not valid YAML ({clip(str(exc), 2 * MAX_SHOWN)})") from None
     except UnicodeDecodeError as exc:
-        raise ConfigError(f"{path}: not UTF-8 text (byte {exc.object[exc.start]:#04x} at offset {exc.start})") from None
+        raise ConfigError(f"{where}: not UTF-8 text (byte {exc.object[exc.start]:#04x} at offset {exc.start})") from None
     if data is None:
         return {}
     if not isinstance(data, dict):
-        raise ConfigError(f"{path}: top level must be a mapping, got {type(data).__name__}")
+        raise ConfigError(f"{where}: top level must be a mapping, got {type(data).__name__}")
     return data
 
 

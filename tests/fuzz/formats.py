@@ -829,14 +829,15 @@ def _cli_files(t: Templates) -> dict[str, bytes]:
 
 
 def _named(argv: list[str]) -> tuple[str, ...]:
-    """Where a command may write: ``out`` (its working directory) and every path its argv names."""
+    """Where a command may write: ``out`` (its working directory) and every path its argv names, relative
+    to the case's folder (``../escaped`` from ``out/../../escaped``: the user named it, so it is the
+    place to write, even outside the case)."""
     named = ["out"]
     for a in argv:
         if a and not a.startswith("-") and "\n" not in a and len(a) < 256:
             value = a.split("=", 1)[1] if "=" in a else a
-            path = os.path.normpath(os.path.join("out", value)) if not os.path.isabs(value) else value
-            if value and not path.startswith(".."):
-                named.append(path)
+            if value:
+                named.append(os.path.normpath(os.path.join("out", value)) if not os.path.isabs(value) else value)
     return tuple(named)
 
 

@@ -299,7 +299,7 @@ def judge(case: Case, outcome: Outcome, wall: float, cpu: float, capture: _Captu
         defects.append("false refusal")
         detail.append(outcome.message[:600])
     after = _tree(root)
-    allowed = [root / "case" / w if not Path(w).is_absolute() else Path(w) for w in case.writes]
+    allowed = [Path(os.path.normpath(root / "case" / w)) for w in case.writes]  # w may climb out: ../x
     changed = [p for p, v in after.items() if before.get(p) != v]
     outside = [p for p in changed if not _inside(root / p, allowed)]
     outside += [p for p in before if p not in after and not _inside(root / p, allowed)]

@@ -72,6 +72,21 @@ def test_unknown_track_lists_options():
         load_track("/nonexistent/track.yaml")
 
 
+
+@pytest.mark.parametrize("tail", ["", "nope.yaml", "FILE"])
+def test_a_path_of_any_length_gives_a_short_message(tmp_path: Path, tail: str) -> None:
+    """``track show ../../../...`` (a folder, thousands of characters) printed the whole path, a
+    2,101-character error (the cli fuzzer at seed 2); a missing file, or a file that is not a track
+    (a list), under such a path too."""
+    if tail == "FILE":
+        (tmp_path / "t.yaml").write_text("[1]\n")
+        tail = str(tmp_path / "t.yaml").lstrip("/")  # "../" * 700 climbs to the root first
+    long = "../" * 700 + tail
+    with pytest.raises(DroneraceError) as err:
+        load_track(long)
+    assert len(str(err.value)) < 600, len(str(err.value))
+
+
 GOOD = {
     "waypoints": [{"position": [0, 0, 1], "size": 1.5, "gate": False},
                   {"position": [5, 0, 1], "rpy_deg": [0, 0, 10], "size": [1.5, 2.0]}],

@@ -14,7 +14,7 @@ from pathlib import Path
 
 import torch
 
-from dronerace.cfg import data_path, load_yaml, show
+from dronerace.cfg import clip, data_path, load_yaml, show
 from dronerace.errors import ConfigError, DroneraceError
 from dronerace.sim.frames import quat_from_euler
 from dronerace.world import shapes
@@ -130,9 +130,10 @@ def load_track(name_or_path: str | Path) -> TrackSpec:
             raise DroneraceError(f"unknown track {show(str(name_or_path), 60)}; shipped tracks: {', '.join(names)} "
                                  "(or give the path of a track .yaml file)")
         path = _tracks_dir() / f"{name_or_path}.yaml"
+    where = clip(str(path))  # a path on a command line can be any length
     if not path.is_file():
-        raise DroneraceError(f"{path}: track file not found; shipped tracks: {', '.join(list_tracks())}")
-    spec = TrackSpec(path=path, **parse_track(load_yaml(path), str(path), path.stem))
+        raise DroneraceError(f"{where}: track file not found; shipped tracks: {', '.join(list_tracks())}")
+    spec = TrackSpec(path=path, **parse_track(load_yaml(path), where, path.stem))
     _check_clear(spec)
     return spec
 
