@@ -542,3 +542,24 @@ def test_a_warm_start_with_a_damaged_value_normalizer_is_a_clear_error(
         train("state", [*tiny, "run.iterations=1", f"policy.warm_start={bad}"], run_dir=run,
               env_factory=fake_factory(None))
     assert not list(run.glob("checkpoints/*.pt"))
+
+
+@pytest.mark.parametrize("first_layer", [torch.zeros(3), torch.tensor(1.0), None])
+def test_a_warm_start_with_a_first_layer_of_another_rank_or_none_is_a_clear_error(
+        tmp_path: Path, tiny: list[str], first_layer) -> None:
+    """Found by the fuzzer (checkpoint format, seed 2): a warm-start checkpoint whose first-layer
+    weight was replaced by a tensor of another rank ended in an IndexError traceback."""
+    from dronerace.learn.shipped import shipped_path
+    from dronerace.learn.warm_start import FIRST_LAYER
+
+    state = load_checkpoint(shipped_path("state"))
+    if first_layer is None:
+        del state["actor_state_dict"][FIRST_LAYER]
+    else:
+        state["actor_state_dict"][FIRST_LAYER] = first_layer
+    bad = tmp_path / "bad.pt"
+    torch.save(state, bad)
+    message = r"not \(units, inputs\)" if first_layer is not None else r"has the layers .* the new policy"
+    with pytest.raises(DroneraceError, match=message):
+        train("state", [*tiny, "run.iterations=1", f"policy.warm_start={bad}"], run_dir=tmp_path / "run",
+              env_factory=fake_factory(None))

@@ -41,8 +41,11 @@ def first_layer_columns(old: torch.Tensor, old_groups: list[str], old_dims: dict
         old_dims, new_dims: group -> width.
 
     Raises:
-        DroneraceError: a shared group changed its width, or an old group is missing in the new input.
+        DroneraceError: ``old`` is not 2-D, a shared group changed its width, or an old group is missing
+            in the new input.
     """
+    if old.dim() != 2:
+        raise DroneraceError(f"warm start: the old first layer has shape {tuple(old.shape)}, not (units, inputs)")
     offsets, start = {}, 0
     for g in old_groups:
         offsets[g] = start
@@ -125,10 +128,10 @@ def warm_start(alg: RacingPPO, checkpoint: Path, obs_dims: dict[str, int], obs_g
     loaded = dict(state["actor_state_dict"])
     if not keep_std:
         loaded[STD_PARAM] = new_state[STD_PARAM]
-    loaded[FIRST_LAYER] = first_layer_columns(loaded[FIRST_LAYER], old_groups, old_dims, obs_groups["actor"], obs_dims)
     if set(loaded) != set(new_state):
         raise DroneraceError(f"policy.warm_start: {checkpoint} has the layers {sorted(loaded)}, the new policy "
                              f"{sorted(new_state)} (policy.hidden_dims needs as many layers; separate_critic must match)")
+    loaded[FIRST_LAYER] = first_layer_columns(loaded[FIRST_LAYER], old_groups, old_dims, obs_groups["actor"], obs_dims)
     actor.load_state_dict({key: widen(value, new_state[key], key, checkpoint) if value.shape != new_state[key].shape
                            else value for key, value in loaded.items()}, strict=True)
     if "value_normalizer_state_dict" in state:
