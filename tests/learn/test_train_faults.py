@@ -11,6 +11,7 @@ import re
 import shlex
 import signal
 import sys
+from collections.abc import Callable
 from pathlib import Path
 
 import pytest
@@ -506,22 +507,32 @@ def test_a_damaged_training_state_is_a_clear_error_on_resume(tmp_path: Path, tin
         train("state", ["run.iterations=2"], resume=run, env_factory=fake_factory())
 
 
+def _warm_start_from_edited(tmp_path: Path, tiny: list[str], edit: Callable[[dict], None], name: str) -> Path:
+    """One iteration warm-started from the packaged state policy's checkpoint after ``edit(state)``,
+    saved as ``name``; returns the run directory (the call raises what the warm start refuses)."""
+    from dronerace.learn.shipped import shipped_path
+
+    state = load_checkpoint(shipped_path("state"))
+    edit(state)
+    bad = tmp_path / name
+    torch.save(state, bad)
+    run = tmp_path / "run"
+    train("state", [*tiny, "run.iterations=1", f"policy.warm_start={bad}"], run_dir=run,
+          env_factory=fake_factory(None))
+    return run
+
+
 def test_a_warm_start_with_nan_weights_is_refused_before_any_checkpoint(tmp_path: Path, tiny: list[str]) -> None:
     """Found by the fuzzer (benchmarks/robustness.py, checkpoint format): `train policy.warm_start=<a
     checkpoint with a NaN weight>` was refused only after the new run had saved a checkpoint holding
     the NaN (model_000000.pt), which a later --resume would have read."""
-    from dronerace.learn.shipped import shipped_path
+    def edit(state: dict) -> None:
+        state["actor_state_dict"]["mlp.0.0.weight"][0, 0] = float("nan")
 
-    state = load_checkpoint(shipped_path("state"))
-    state["actor_state_dict"]["mlp.0.0.weight"][0, 0] = float("nan")
-    bad = tmp_path / "nan.pt"
-    torch.save(state, bad)
-    run = tmp_path / "run"
     with pytest.raises(DroneraceError, match=r"policy.warm_start: .*nan.pt: the policy's weights hold NaN or inf "
                                              r"\(1 of \d+ entries of mlp.0.0.weight\)"):
-        train("state", [*tiny, "run.iterations=1", f"policy.warm_start={bad}"], run_dir=run,
-              env_factory=fake_factory(None))
-    assert not list(run.glob("checkpoints/*.pt"))
+        _warm_start_from_edited(tmp_path, tiny, edit, "nan.pt")
+    assert not list((tmp_path / "run").glob("checkpoints/*.pt"))
 
 
 @pytest.mark.parametrize("normalizer", ["x", {"_mean": torch.zeros(3)}])
@@ -530,18 +541,11 @@ def test_a_warm_start_with_a_damaged_value_normalizer_is_a_clear_error(
     """Found by the fuzzer (benchmarks/robustness.py, checkpoint format, seed 2): a warm-start checkpoint
     whose value normalizer was a string ended in torch's "Expected state_dict to be dict-like" traceback;
     one with missing or misshapen entries in its RuntimeError."""
-    from dronerace.learn.shipped import shipped_path
-
-    state = load_checkpoint(shipped_path("state"))
-    state["value_normalizer_state_dict"] = normalizer
-    bad = tmp_path / "bad.pt"
-    torch.save(state, bad)
-    run = tmp_path / "run"
     with pytest.raises(DroneraceError, match=r"policy.warm_start: .*bad.pt: its value normalizer is damaged "
                                              r"\((TypeError|RuntimeError): "):
-        train("state", [*tiny, "run.iterations=1", f"policy.warm_start={bad}"], run_dir=run,
-              env_factory=fake_factory(None))
-    assert not list(run.glob("checkpoints/*.pt"))
+        _warm_start_from_edited(tmp_path, tiny, lambda state: state.update(value_normalizer_state_dict=normalizer),
+                                "bad.pt")
+    assert not list((tmp_path / "run").glob("checkpoints/*.pt"))
 
 
 @pytest.mark.parametrize("first_layer", [torch.zeros(3), torch.tensor(1.0), None])
@@ -549,17 +553,14 @@ def test_a_warm_start_with_a_first_layer_of_another_rank_or_none_is_a_clear_erro
         tmp_path: Path, tiny: list[str], first_layer) -> None:
     """Found by the fuzzer (checkpoint format, seed 2): a warm-start checkpoint whose first-layer
     weight was replaced by a tensor of another rank ended in an IndexError traceback."""
-    from dronerace.learn.shipped import shipped_path
     from dronerace.learn.warm_start import FIRST_LAYER
 
-    state = load_checkpoint(shipped_path("state"))
-    if first_layer is None:
-        del state["actor_state_dict"][FIRST_LAYER]
-    else:
-        state["actor_state_dict"][FIRST_LAYER] = first_layer
-    bad = tmp_path / "bad.pt"
-    torch.save(state, bad)
+    def edit(state: dict) -> None:
+        if first_layer is None:
+            del state["actor_state_dict"][FIRST_LAYER]
+        else:
+            state["actor_state_dict"][FIRST_LAYER] = first_layer
+
     message = r"not \(units, inputs\)" if first_layer is not None else r"has the layers .* the new policy"
     with pytest.raises(DroneraceError, match=message):
-        train("state", [*tiny, "run.iterations=1", f"policy.warm_start={bad}"], run_dir=tmp_path / "run",
-              env_factory=fake_factory(None))
+        _warm_start_from_edited(tmp_path, tiny, edit, "bad.pt")
